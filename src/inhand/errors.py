@@ -1,0 +1,41 @@
+"""The error hierarchy of inhand.
+
+Every error raised by the library derives from :class:`InHandError`, so a caller can catch the
+library's failures apart from programming errors. Messages say what was expected and what was
+given. Inside a control loop, expected conditions are returned as a status, never raised.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "ConfigError",
+    "ControllerFault",
+    "InHandError",
+    "ModelError",
+    "SensorError",
+    "TransportError",
+]
+
+
+class InHandError(Exception):
+    """Base class of every error raised by inhand."""
+
+
+class ConfigError(InHandError, ValueError):
+    """A configuration value or user input is invalid; the message names the value and what is allowed."""
+
+
+class ModelError(InHandError):
+    """A robot, object or scene model is inconsistent (missing frame, joint, site, ...)."""
+
+
+class SensorError(InHandError):
+    """A sensor is misconfigured or its reading cannot be produced."""
+
+
+class ControllerFault(InHandError):
+    """A controller met a condition it cannot recover from outside its loop."""
+
+
+class TransportError(InHandError):
+    """A message could not be sent, received or decoded."""

@@ -1,0 +1,115 @@
+"""Serial kinematic chains of revolute joints as data, with forward kinematics and Jacobians.
+
+A chain is structure only; functions take ``(chain, q)`` and keep no hidden state (as
+Pinocchio's ``forward_kinematics(model, data, q)``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from inhand.errors import ConfigError
+from inhand.spatial.rotations import axis_angle_to_matrix
+from inhand.spatial.transforms import make
+
+__all__ = ["RevoluteJoint", "SerialChain", "forward_kinematics", "joint_frames", "point_jacobian"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, kw_only=True)
+class RevoluteJoint:
+    """One revolute joint.
+
+    Attributes:
+        name: joint name (as in the MuJoCo model).
+        X_PJ: 4x4 pose of the joint's frame J in its parent link frame P at q = 0.
+        axis_J: unit rotation axis in J.
+        lower: lower limit, rad.
+        upper: upper limit, rad.
+    """
+
+    name: str
+    X_PJ: FloatArray
+    axis_J: FloatArray
+    lower: float
+    upper: float
+
+    def __post_init__(self) -> None:
+        if not self.lower < self.upper:
+            raise ConfigError(f"joint {self.name}: lower limit {self.lower} >= upper {self.upper}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class SerialChain:
+    """A chain from a base frame B (e.g. the palm frame {W}) to the last link frame L.
+
+    The link frame after joint i is J_i rotated by q_i about axis_J; the last link frame L is
+    the last joint's frame rotated by its q (there is no fixed offset after the last joint: put
+    tool points in L).
+
+    Attributes:
+        name: chain name (e.g. ``"index"``).
+        joints: the joints from base to tip.
+    """
+
+    name: str
+    joints: tuple[RevoluteJoint, ...]
+
+    @property
+    def dof(self) -> int:
+        """Number of joints."""
+        return len(self.joints)
+
+    @property
+    def lower(self) -> FloatArray:
+        """Lower joint limits, rad, shape (dof,)."""
+        return np.array([j.lower for j in self.joints])
+
+    @property
+    def upper(self) -> FloatArray:
+        """Upper joint limits, rad, shape (dof,)."""
+        return np.array([j.upper for j in self.joints])
+
+
+def _check_q(chain: SerialChain, q: NDArray[np.float64]) -> FloatArray:
+    q = np.asarray(q, dtype=float)
+    if q.shape != (chain.dof,):
+        raise ConfigError(f"chain {chain.name} has {chain.dof} joints, got q of shape {q.shape}")
+    return q
+
+
+def joint_frames(chain: SerialChain, q: NDArray[np.float64]) -> list[FloatArray]:
+    """Poses X_BLi (4x4) of every link frame after its joint rotation, base to tip."""
+    q = _check_q(chain, q)
+    X = np.eye(4)
+    frames = []
+    for joint, qi in zip(chain.joints, q, strict=True):
+        X = X @ joint.X_PJ @ make(axis_angle_to_matrix(joint.axis_J, float(qi)))
+        frames.append(X)
+    return frames
+
+
+def forward_kinematics(chain: SerialChain, q: NDArray[np.float64]) -> FloatArray:
+    """X_BL: pose (4x4) of the last link frame L in the base frame B."""
+    if chain.dof == 0:
+        return np.eye(4)
+    return joint_frames(chain, q)[-1]
+
+
+def point_jacobian(chain: SerialChain, q: NDArray[np.float64], p_L: NDArray[np.float64]) -> FloatArray:
+    """Translational Jacobian (3, dof) of the point p_L fixed in the last link, expressed in B.
+
+    v_B = J qdot, with column i = a_i x (p - o_i) for joint axis a_i through origin o_i.
+    """
+    frames = joint_frames(chain, q)
+    X_BL = frames[-1]
+    p_B = X_BL[:3, :3] @ np.asarray(p_L, dtype=float) + X_BL[:3, 3]
+    J = np.empty((3, chain.dof))
+    for i, (joint, X) in enumerate(zip(chain.joints, frames, strict=True)):
+        a_B = X[:3, :3] @ joint.axis_J
+        J[:, i] = np.cross(a_B, p_B - X[:3, 3])
+    return J

@@ -1,0 +1,7 @@
+"""Pure numpy spatial math: rotations, SE(3)/SE(2) transforms, wrenches. No MuJoCo here."""
+
+from __future__ import annotations
+
+from inhand.spatial import rotations, transforms
+
+__all__ = ["rotations", "transforms"]

@@ -1,0 +1,128 @@
+"""Rotations: axis-angle, SO(3) exp/log, quaternions (wxyz), swing-twist.
+
+Quaternions are wxyz (MuJoCo's order) everywhere in inhand; conversions to scipy use
+``scalar_first=True``. All functions are pure numpy.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial.transform import Rotation
+
+from inhand.errors import ConfigError
+
+__all__ = [
+    "axis_angle_to_matrix",
+    "matrix_to_quat",
+    "normalize_axis",
+    "orthonormal_basis",
+    "quat_to_matrix",
+    "rotation_angle",
+    "skew",
+    "so3_exp",
+    "so3_log",
+    "swing_twist",
+]
+
+FloatArray = NDArray[np.float64]
+_EPS = 1e-12
+
+
+def normalize_axis(axis: ArrayLike, *, name: str = "axis") -> FloatArray:
+    """Return ``axis`` as a unit 3-vector.
+
+    Raises:
+        ConfigError: if the axis is not a finite, non-zero 3-vector (the message names it).
+    """
+    a = np.asarray(axis, dtype=float).reshape(-1)
+    if a.shape != (3,) or not np.all(np.isfinite(a)):
+        raise ConfigError(f"{name} must be a finite 3-vector, got {np.asarray(axis).tolist()!r}")
+    n = float(np.linalg.norm(a))
+    if n < 1e-9:
+        raise ConfigError(f"{name} must be non-zero, got {a.tolist()!r}")
+    return a / n
+
+
+def skew(v: ArrayLike) -> FloatArray:
+    """The 3x3 cross-product matrix [v]x with [v]x w = v x w."""
+    x, y, z = np.asarray(v, dtype=float)
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def so3_exp(omega: ArrayLike) -> FloatArray:
+    """Rotation matrix exp([omega]x) of a rotation vector omega (rad), by Rodrigues' formula."""
+    w = np.asarray(omega, dtype=float)
+    theta = float(np.linalg.norm(w))
+    K = skew(w)
+    if theta < 1e-8:
+        return np.eye(3) + K + 0.5 * K @ K
+    return np.eye(3) + np.sin(theta) / theta * K + (1.0 - np.cos(theta)) / theta**2 * K @ K
+
+
+def so3_log(R: ArrayLike) -> FloatArray:
+    """Rotation vector (rad) of a rotation matrix; the inverse of :func:`so3_exp`."""
+    return np.asarray(Rotation.from_matrix(np.asarray(R, dtype=float)).as_rotvec(), dtype=float)
+
+
+def axis_angle_to_matrix(axis: ArrayLike, angle: float) -> FloatArray:
+    """Rotation matrix R(u, angle) about the unit axis u by ``angle`` rad (right-hand rule)."""
+    return so3_exp(normalize_axis(axis) * float(angle))
+
+
+def rotation_angle(R: ArrayLike) -> float:
+    """Angle (rad, in [0, pi]) of the rotation R."""
+    c = (float(np.trace(np.asarray(R, dtype=float))) - 1.0) / 2.0
+    return float(np.arccos(np.clip(c, -1.0, 1.0)))
+
+
+def quat_to_matrix(quat_wxyz: ArrayLike) -> FloatArray:
+    """Rotation matrix of a wxyz quaternion (normalised first)."""
+    q = np.asarray(quat_wxyz, dtype=float)
+    return np.asarray(Rotation.from_quat(q, scalar_first=True).as_matrix(), dtype=float)
+
+
+def matrix_to_quat(R: ArrayLike) -> FloatArray:
+    """wxyz quaternion of a rotation matrix, with w >= 0."""
+    q = np.asarray(Rotation.from_matrix(np.asarray(R, dtype=float)).as_quat(scalar_first=True))
+    return np.asarray(q if q[0] >= 0 else -q, dtype=float)
+
+
+def orthonormal_basis(z_axis: ArrayLike) -> FloatArray:
+    """A right-handed rotation matrix whose third column is the unit vector ``z_axis``.
+
+    The first column v1 is the unit vector orthogonal to z closest to the world axis least aligned
+    with z, so the basis is a deterministic, continuous-almost-everywhere function of z. This is
+    the {R} frame of s1 Section II.A (any two orthogonal vectors v1, v2 serve as x and y).
+    """
+    z = normalize_axis(z_axis, name="z_axis")
+    helper = np.eye(3)[int(np.argmin(np.abs(z)))]
+    x = helper - np.dot(helper, z) * z
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    return np.column_stack([x, y, z])
+
+
+def swing_twist(R: ArrayLike, axis: ArrayLike) -> tuple[float, float]:
+    """Decompose R = R_swing @ R_twist with R_twist a rotation about ``axis``.
+
+    Returns:
+        (twist_angle, swing_angle) in rad: the signed twist about the unit axis in (-pi, pi] and
+        the unsigned swing angle (the off-axis part) in [0, pi].
+    """
+    u = normalize_axis(axis)
+    q = matrix_to_quat(R)
+    w, v = q[0], q[1:]
+    proj = float(np.dot(v, u))
+    norm = float(np.hypot(w, proj))
+    if norm < _EPS:  # a 180 deg swing exactly: the twist is undefined, take zero
+        return 0.0, float(np.pi)
+    tw, tp = w / norm, proj / norm
+    twist = 2.0 * float(np.arctan2(tp, tw))
+    if twist > np.pi:
+        twist -= 2.0 * np.pi
+    elif twist <= -np.pi:
+        twist += 2.0 * np.pi
+    R_twist = axis_angle_to_matrix(u, twist)
+    R_swing = np.asarray(R, dtype=float) @ R_twist.T
+    return twist, rotation_angle(R_swing)
