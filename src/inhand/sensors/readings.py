@@ -52,7 +52,10 @@ class Force3(Reading):
         force_S: force the environment exerts on the sensor, N, expressed in the sensor frame S,
             shape (3,).
         frame: name of the sensor frame S.
+        saturated: True when an axis was clipped at the measuring range (the value is then the
+            range limit on that axis, still ``valid``).
     """
 
     force_S: FloatArray
     frame: str = ""
+    saturated: bool = False

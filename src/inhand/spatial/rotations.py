@@ -35,7 +35,10 @@ def normalize_axis(axis: ArrayLike, *, name: str = "axis") -> FloatArray:
     Raises:
         ConfigError: if the axis is not a finite, non-zero 3-vector (the message names it).
     """
-    a = np.asarray(axis, dtype=float).reshape(-1)
+    try:
+        a = np.asarray(axis, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} must be a finite 3-vector, got {axis!r}") from None
     if a.shape != (3,) or not np.all(np.isfinite(a)):
         raise ConfigError(f"{name} must be a finite 3-vector, got {np.asarray(axis).tolist()!r}")
     n = float(np.linalg.norm(a))
@@ -71,9 +74,15 @@ def axis_angle_to_matrix(axis: ArrayLike, angle: float) -> FloatArray:
 
 
 def rotation_angle(R: ArrayLike) -> float:
-    """Angle (rad, in [0, pi]) of the rotation R."""
-    c = (float(np.trace(np.asarray(R, dtype=float))) - 1.0) / 2.0
-    return float(np.arccos(np.clip(c, -1.0, 1.0)))
+    """Angle (rad, in [0, pi]) of the rotation R.
+
+    Computed as atan2(sin, cos) from the skew and trace parts of R, which stays accurate to
+    machine precision near 0 (where arccos of the trace loses half the digits) and near pi.
+    """
+    M = np.asarray(R, dtype=float)
+    s = 0.5 * float(np.linalg.norm([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]]))
+    c = 0.5 * (float(np.trace(M)) - 1.0)
+    return float(np.arctan2(s, c))
 
 
 def quat_to_matrix(quat_wxyz: ArrayLike) -> FloatArray:

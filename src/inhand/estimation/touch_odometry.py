@@ -1,0 +1,188 @@
+"""Touch odometry: the object's twist from rolling fingertip contacts, integrated to a rotation.
+
+Under rolling without slipping, the object's material velocity at each contact equals the
+finger's material velocity there (FACTS, "The s1 method in MuJoCo", touch odometry)::
+
+    v_O + omega x (p_i - p_ref) = v_i,     i = 1..k
+
+with v_O the velocity of the object point at p_ref and omega its angular velocity, both in W.
+Stacked, A x = b with A_i = [I, -[r_i]x], r_i = p_i - p_ref, x = (v_O, omega): 3k equations, six
+unknowns, solved by least squares. Three non-collinear contacts determine the twist; two leave
+the rotation about the line through them unobservable (rank 5) and the minimum-norm solution sets
+that spin to zero when p_ref is on that line (choose p_ref near the contacts); one contact gives
+rank 3. The residual is the part of the fingertip velocities no rigid motion explains: slip.
+It tracked true slip (r ~ 0.9) in the prototype, a usable slip alarm.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from inhand.errors import ConfigError
+from inhand.spatial.rotations import skew, so3_exp
+
+__all__ = [
+    "TouchOdometryState",
+    "TwistEstimate",
+    "initial_touch_odometry",
+    "solve_object_twist",
+    "update_touch_odometry",
+]
+
+FloatArray = NDArray[np.float64]
+RCOND = 1e-9
+"""Singular values below RCOND x the largest count as zero (rank deficiency)."""
+
+
+@dataclass(frozen=True)
+class TwistEstimate:
+    """A least-squares object twist.
+
+    Attributes:
+        v_W: velocity of the object point at p_ref, m/s, in W, shape (3,).
+        omega_W: angular velocity, rad/s, in W, shape (3,).
+        residual_rms_m_s: root-mean-square over contacts of |A_i x - v_i| (weighted mean when
+            weights are given), m/s.
+        rank: rank of the 3k x 6 system (6 when the twist is fully observable).
+    """
+
+    v_W: FloatArray
+    omega_W: FloatArray
+    residual_rms_m_s: float
+    rank: int
+
+
+def _points(name: str, a: ArrayLike) -> FloatArray:
+    arr = np.asarray(a, dtype=float)
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise ConfigError(f"{name} must have shape (k, 3), got {arr.shape}")
+    return arr
+
+
+def solve_object_twist(
+    p_W: ArrayLike, v_W: ArrayLike, p_ref_W: ArrayLike, *, weights: ArrayLike | None = None
+) -> TwistEstimate:
+    """The object twist (v_O, omega) that best explains the contact velocities.
+
+    Args:
+        p_W: contact points, m, in W, shape (k, 3), k >= 1.
+        v_W: fingertip material velocities at those points, m/s, in W, shape (k, 3).
+        p_ref_W: reference point on the object the linear velocity refers to, m, shape (3,).
+        weights: per-contact weights >= 0, shape (k,) (e.g. contact force); all 1 when None.
+
+    Returns:
+        The minimum-norm least-squares twist (numpy ``lstsq``, rcond ``RCOND``), its residual
+        and the system's rank.
+
+    Raises:
+        ConfigError: inconsistent shapes, k = 0, non-finite input or bad weights.
+    """
+    P, V = _points("p_W", p_W), _points("v_W", v_W)
+    k = P.shape[0]
+    p_ref = np.asarray(p_ref_W, dtype=float).reshape(-1)
+    if V.shape != P.shape or k == 0 or p_ref.shape != (3,):
+        raise ConfigError(f"need p_W, v_W (k>=1, 3) alike and p_ref (3,): {P.shape} {V.shape}")
+    w = np.ones(k) if weights is None else np.asarray(weights, dtype=float).reshape(-1)
+    if w.shape != (k,) or np.any(w < 0.0) or not np.any(w > 0.0):
+        raise ConfigError(f"weights must be k={k} values >= 0, not all zero, got {weights!r}")
+    if not (np.all(np.isfinite(P)) and np.all(np.isfinite(V)) and np.all(np.isfinite(p_ref))):
+        raise ConfigError("p_W, v_W and p_ref_W must be finite")
+    A = np.zeros((3 * k, 6))  # (3k, 6)
+    for i, r in enumerate(P - p_ref):
+        A[3 * i : 3 * i + 3, :3] = np.eye(3)
+        A[3 * i : 3 * i + 3, 3:] = -skew(r)  # omega x r = -[r]x omega
+    b = V.reshape(-1)
+    sw = np.repeat(np.sqrt(w), 3)
+    x, _, rank, _ = np.linalg.lstsq(A * sw[:, None], b * sw, rcond=RCOND)
+    res = (A @ x - b).reshape(k, 3)
+    rms = float(np.sqrt(np.sum(w * np.sum(res**2, axis=1)) / np.sum(w)))
+    return TwistEstimate(
+        v_W=x[:3].copy(), omega_W=x[3:].copy(), residual_rms_m_s=rms, rank=int(rank)
+    )
+
+
+@dataclass(frozen=True)
+class TouchOdometryState:
+    """Integrated touch odometry.
+
+    Attributes:
+        R_WO: object rotation since the start, in W (R_WO = I at start), 3x3.
+        slip_m: integral of the residual over time, m (a slip alarm).
+        n_contacts: number of valid contacts at the last update.
+        residual_rms_m_s: residual of the last solve, m/s (0 when not solved).
+        t: time integrated, s.
+        updated: whether the last update changed R_WO (False with fewer than 2 contacts).
+        rank: rank of the last solve (0 when not solved).
+        omega_W: angular velocity of the last solve, rad/s, in W (zero when not solved).
+    """
+
+    R_WO: FloatArray = field(default_factory=lambda: np.eye(3))
+    slip_m: float = 0.0
+    n_contacts: int = 0
+    residual_rms_m_s: float = 0.0
+    t: float = 0.0
+    updated: bool = False
+    rank: int = 0
+    omega_W: FloatArray = field(default_factory=lambda: np.zeros(3))
+
+
+def initial_touch_odometry() -> TouchOdometryState:
+    """The state at the start: no rotation, no slip, t = 0."""
+    return TouchOdometryState()
+
+
+def update_touch_odometry(
+    state: TouchOdometryState,
+    p_W: ArrayLike,
+    v_W: ArrayLike,
+    p_ref_W: ArrayLike,
+    dt: float,
+    *,
+    weights: ArrayLike | None = None,
+) -> TouchOdometryState:
+    """One odometry step: solve the twist, then R_WO <- exp([omega dt]x) R_WO (pure).
+
+    Contacts whose point or velocity is not finite are dropped. With fewer than two valid
+    contacts the rotation is not updated (``updated=False``) and no slip is added; time still
+    advances. With two or more, slip_m grows by residual_rms_m_s * dt.
+
+    Args:
+        state: the previous state.
+        p_W: contact points, m, in W, shape (k, 3) (k may be 0).
+        v_W: fingertip material velocities at them, m/s, in W, shape (k, 3).
+        p_ref_W: reference point, m, in W (e.g. the rotation centre or the contacts' centroid).
+        dt: time step, s, > 0.
+        weights: optional per-contact weights, shape (k,).
+
+    Raises:
+        ConfigError: dt <= 0 or inconsistent shapes.
+    """
+    if not (np.isfinite(dt) and dt > 0.0):
+        raise ConfigError(f"dt must be finite and > 0 s, got {dt!r}")
+    P, V = _points("p_W", np.reshape(p_W, (-1, 3))), _points("v_W", np.reshape(v_W, (-1, 3)))
+    if P.shape != V.shape:
+        raise ConfigError(f"p_W and v_W must have the same shape, got {P.shape} and {V.shape}")
+    ok = np.all(np.isfinite(P), axis=1) & np.all(np.isfinite(V), axis=1)
+    w = None if weights is None else np.asarray(weights, dtype=float).reshape(-1)
+    if w is not None:
+        ok &= np.isfinite(w) & (w > 0.0)
+    n = int(np.count_nonzero(ok))
+    t = state.t + dt
+    if n < 2:
+        return TouchOdometryState(R_WO=state.R_WO.copy(), slip_m=state.slip_m, n_contacts=n, t=t)
+    tw = solve_object_twist(P[ok], V[ok], p_ref_W, weights=None if w is None else w[ok])
+    R = so3_exp(tw.omega_W * dt) @ state.R_WO
+    U, _, Vt = np.linalg.svd(R)  # re-orthonormalise against drift over many steps
+    return TouchOdometryState(
+        R_WO=U @ Vt,
+        slip_m=state.slip_m + tw.residual_rms_m_s * dt,
+        n_contacts=n,
+        residual_rms_m_s=tw.residual_rms_m_s,
+        t=t,
+        updated=True,
+        rank=tw.rank,
+        omega_W=tw.omega_W,
+    )

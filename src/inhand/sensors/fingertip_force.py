@@ -1,0 +1,178 @@
+"""A three-axis fingertip force sensor, like the OptoForce OMD-20 domes of s1 (Sec. III).
+
+Pipeline: ideal contact force on the sensor geom, in the site frame S -> :class:`GaussianNoise`
+-> :class:`Quantize` -> :class:`Saturate` -> :class:`SampleAndDelay`.
+
+Sign convention (verified in tests/sensors/test_fingertip_force.py): MuJoCo's contact frame has
+its x axis (``frame[0:3]``) along the normal, pointing from ``geom1`` to ``geom2``, and the force
+``mj_contactForce`` returns in that frame is the force ``geom1`` exerts on ``geom2``. So a
+contact adds ``+R_C f_C`` to the force on the sensor geom when the sensor is ``geom2`` and
+``-R_C f_C`` when it is ``geom1`` (R_C = ``frame.reshape(3, 3).T``, rows are the axes).
+``mj_contactForce`` resolves pyramidal and elliptic cones alike.
+
+The reading uses ``data`` as ``mj_step`` leaves it: contacts, their forces and the site pose
+are those of the step's start (consistent with each other, one step behind ``data.time``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from inhand.errors import ConfigError
+from inhand.sensors.readings import Force3
+from inhand.sensors.stages import (
+    GaussianNoise,
+    Quantize,
+    SampleAndDelay,
+    Saturate,
+    check_rate,
+    unknown_name_error,
+)
+
+__all__ = ["FingertipForceConfig", "FingertipForceSensor", "contact_force_on_geom_W"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, kw_only=True)
+class FingertipForceConfig:
+    """One fingertip force sensor.
+
+    Defaults follow the OptoForce OMD-20-SE-40N (approximate datasheet numbers, from memory of
+    the vendor sheet; s1 names the sensor but no model or figures): 40 N compression along the
+    dome axis, +-10 N shear, 2.5 mN resolution, up to 1 kHz output.
+
+    Attributes:
+        name: sensor name, the key of its reading in an Observation (e.g. ``"index_force"``).
+        geom: name of the colliding geom whose contacts are sensed (e.g. ``"index_tip"``).
+        site: name of the site that is the sensor frame S (z along the dome axis, outward).
+        noise_std_n: per-axis white-noise std, N. Default 0.02 N: our choice, a few times the
+            datasheet resolution, for the mounting, temperature drift and the dome's
+            hysteresis that a real fingertip shows under load.
+        resolution_n: quantisation step, N (datasheet ~2.5 mN).
+        range_n: measuring range per axis of S, |f_x|, |f_y|, |f_z| <= range_n, N
+            (datasheet ~ (10, 10, 40)); beyond it the reading clips and is flagged saturated.
+        rate_hz: output rate, Hz (datasheet up to 1000); must not exceed the physics rate.
+        delay_s: latency from sampling to delivery, s. Default 1 ms: our estimate of the USB
+            DAQ transport.
+    """
+
+    name: str
+    geom: str
+    site: str
+    noise_std_n: float = 0.02
+    resolution_n: float = 0.0025
+    range_n: tuple[float, float, float] = (10.0, 10.0, 40.0)
+    rate_hz: float = 1000.0
+    delay_s: float = 0.001
+
+    def __post_init__(self) -> None:
+        for field_name in ("name", "geom", "site"):
+            if not getattr(self, field_name):
+                raise ConfigError(f"FingertipForceConfig.{field_name} must be a non-empty name")
+        if not (math.isfinite(self.noise_std_n) and self.noise_std_n >= 0.0):
+            raise ConfigError(f"noise_std_n must be finite and >= 0 N, got {self.noise_std_n}")
+        if not (math.isfinite(self.resolution_n) and self.resolution_n > 0.0):
+            raise ConfigError(f"resolution_n must be finite and > 0 N, got {self.resolution_n}")
+        rng_n = tuple(float(r) for r in self.range_n)
+        if len(rng_n) != 3 or not all(math.isfinite(r) and r > 0.0 for r in rng_n):
+            raise ConfigError(f"range_n must be three finite values > 0 N, got {self.range_n!r}")
+        object.__setattr__(self, "range_n", rng_n)
+        SampleAndDelay(self.rate_hz, self.delay_s)  # validates rate_hz > 0 and delay_s >= 0
+
+
+def contact_force_on_geom_W(model: mujoco.MjModel, data: mujoco.MjData, geom_id: int) -> FloatArray:
+    """Total force the environment exerts on geom ``geom_id``, N, in the world frame.
+
+    Sums every active contact (``efc_address >= 0``) that involves the geom; see the module
+    docstring for the sign.
+    """
+    f_W = np.zeros(3)
+    ncon = data.ncon
+    if ncon == 0:
+        return f_W
+    contacts = data.contact
+    g1 = np.asarray(contacts.geom1[:ncon])
+    g2 = np.asarray(contacts.geom2[:ncon])
+    efc = np.asarray(contacts.efc_address[:ncon])
+    buf = np.zeros(6)
+    for i in np.flatnonzero(((g1 == geom_id) | (g2 == geom_id)) & (efc >= 0)):
+        mujoco.mj_contactForce(model, data, int(i), buf)
+        frame = np.asarray(contacts.frame[i]).reshape(3, 3)  # rows: normal, tangent 1, tangent 2
+        f_on_geom2_W = frame.T @ buf[:3]
+        f_W += f_on_geom2_W if g2[i] == geom_id else -f_on_geom2_W
+    return f_W
+
+
+class FingertipForceSensor:
+    """A fingertip force sensor on a compiled model; stateful only through its sample queue.
+
+    Args:
+        config: the sensor's configuration.
+        model: the compiled model; geom and site names are resolved here.
+
+    Raises:
+        SensorError: unknown geom or site (the message lists similar names), or a rate above
+            the physics rate.
+    """
+
+    def __init__(self, config: FingertipForceConfig, model: mujoco.MjModel) -> None:
+        self.config = config
+        self._model = model
+        self.geom_id = _resolve(model, mujoco.mjtObj.mjOBJ_GEOM, config.geom, model.ngeom, "geom")
+        self.site_id = _resolve(model, mujoco.mjtObj.mjOBJ_SITE, config.site, model.nsite, "site")
+        check_rate(config.rate_hz, float(model.opt.timestep), sensor=config.name)
+        r = np.asarray(config.range_n)
+        self._noise = GaussianNoise(config.noise_std_n)
+        self._quantize = Quantize(config.resolution_n)
+        self._saturate = Saturate(-r, r)
+        self._timing: SampleAndDelay[tuple[FloatArray, bool]] = SampleAndDelay(
+            config.rate_hz, config.delay_s
+        )
+
+    @property
+    def name(self) -> str:
+        """The sensor's name (``config.name``), the key of its reading."""
+        return self.config.name
+
+    def reset(self) -> None:
+        """Drop every queued sample (call at the start of an episode)."""
+        self._timing.reset()
+
+    def ideal_force_W(self, data: mujoco.MjData) -> FloatArray:
+        """Ground truth: the force on the sensor geom, N, in the world frame (for Truth)."""
+        return contact_force_on_geom_W(self._model, data, self.geom_id)
+
+    def ideal_force_S(self, data: mujoco.MjData) -> FloatArray:
+        """The noiseless force on the sensor geom, N, in the sensor frame S: R_WS^T f_W."""
+        R_WS = np.asarray(data.site_xmat[self.site_id]).reshape(3, 3)
+        return np.asarray(R_WS.T @ self.ideal_force_W(data), dtype=float)
+
+    def read(self, data: mujoco.MjData, rng: np.random.Generator) -> Force3:
+        """Advance the sensor to ``data.time`` and return its latest delivered reading.
+
+        Call once per physics step. Noise is drawn from ``rng`` only when a sample is taken.
+        Before the first sample is delivered the reading is ``valid=False`` with zero force.
+        """
+        t = float(data.time)
+        if self._timing.due(t):
+            f = self._quantize(self._noise(self.ideal_force_S(data), rng))
+            self._timing.record(t, self._saturate(f))
+        sample = self._timing.output(t)
+        if sample is None:
+            return Force3(t=t, valid=False, force_S=np.zeros(3), frame=self.config.site)
+        f_S, saturated = sample.value
+        return Force3(t=sample.t, force_S=f_S.copy(), frame=self.config.site, saturated=saturated)
+
+
+def _resolve(model: mujoco.MjModel, objtype: mujoco.mjtObj, name: str, n: int, kind: str) -> int:
+    i = int(mujoco.mj_name2id(model, objtype, name))
+    if i < 0:
+        existing = [mujoco.mj_id2name(model, objtype, k) or "" for k in range(n)]
+        raise unknown_name_error(kind, name, [e for e in existing if e])
+    return i

@@ -1,0 +1,122 @@
+"""Joint position encoders (the Allegro's potentiometers, s1 Sec. III).
+
+Pipeline: true joint positions -> :class:`GaussianNoise` -> :class:`Quantize` ->
+:class:`SampleAndDelay`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from inhand.errors import ConfigError, SensorError
+from inhand.sensors.readings import JointState
+from inhand.sensors.stages import (
+    GaussianNoise,
+    Quantize,
+    SampleAndDelay,
+    check_rate,
+    unknown_name_error,
+)
+
+__all__ = ["ALLEGRO_ENCODER_RESOLUTION_RAD", "JointEncoder", "JointEncoderConfig"]
+
+FloatArray = NDArray[np.float64]
+
+ALLEGRO_ENCODER_RESOLUTION_RAD = math.radians(0.002)
+"""Allegro joint potentiometer resolution, 0.002 deg (s1 Sec. III), in rad."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class JointEncoderConfig:
+    """Encoders on a set of hinge joints.
+
+    Attributes:
+        joint_names: MuJoCo hinge joint names, in the order of the reading's ``q``.
+        name: sensor name, for logs.
+        resolution_rad: quantisation step, rad (default 0.002 deg, s1 Sec. III).
+        noise_std_rad: per-joint white-noise std, rad (default 0: s1 reports none).
+        rate_hz: output rate, Hz. Default 333 Hz: the Allegro's CAN position stream (3 ms;
+            FACTS "Field rates", host loop 333-500 Hz); must not exceed the physics rate.
+        delay_s: latency from sampling to delivery, s (default 0).
+    """
+
+    joint_names: tuple[str, ...]
+    name: str = "joints"
+    resolution_rad: float = ALLEGRO_ENCODER_RESOLUTION_RAD
+    noise_std_rad: float = 0.0
+    rate_hz: float = 333.0
+    delay_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        names = tuple(self.joint_names)
+        if not names or len(set(names)) != len(names):
+            raise ConfigError(f"joint_names must be non-empty and unique, got {names!r}")
+        object.__setattr__(self, "joint_names", names)
+        if not (math.isfinite(self.resolution_rad) and self.resolution_rad > 0.0):
+            raise ConfigError(f"resolution_rad must be finite and > 0, got {self.resolution_rad}")
+        if not (math.isfinite(self.noise_std_rad) and self.noise_std_rad >= 0.0):
+            raise ConfigError(f"noise_std_rad must be finite and >= 0, got {self.noise_std_rad}")
+        SampleAndDelay(self.rate_hz, self.delay_s)  # validates rate_hz > 0 and delay_s >= 0
+
+
+class JointEncoder:
+    """Joint encoders on a compiled model; stateful only through its sample queue.
+
+    Args:
+        config: the encoder configuration.
+        model: the compiled model; joint names are resolved here.
+
+    Raises:
+        SensorError: an unknown joint (the message lists the joints that exist), a joint that
+            is not a hinge, or a rate above the physics rate.
+    """
+
+    def __init__(self, config: JointEncoderConfig, model: mujoco.MjModel) -> None:
+        self.config = config
+        existing = [model.joint(j).name for j in range(model.njnt)]
+        adr = []
+        for name in config.joint_names:
+            j = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name))
+            if j < 0:
+                raise unknown_name_error("joint", name, existing)
+            if int(model.jnt_type[j]) != int(mujoco.mjtJoint.mjJNT_HINGE):
+                raise SensorError(f"joint {name!r} is not a hinge; encoders read hinge joints")
+            adr.append(int(model.jnt_qposadr[j]))
+        self.qpos_adr = np.asarray(adr, dtype=int)
+        check_rate(config.rate_hz, float(model.opt.timestep), sensor=config.name)
+        self._noise = GaussianNoise(config.noise_std_rad)
+        self._quantize = Quantize(config.resolution_rad)
+        self._timing: SampleAndDelay[FloatArray] = SampleAndDelay(config.rate_hz, config.delay_s)
+
+    @property
+    def name(self) -> str:
+        """The sensor's name (``config.name``), the key of its reading."""
+        return self.config.name
+
+    def reset(self) -> None:
+        """Drop every queued sample (call at the start of an episode)."""
+        self._timing.reset()
+
+    def ideal_q(self, data: mujoco.MjData) -> FloatArray:
+        """Ground truth joint positions, rad, in the config's order."""
+        return np.asarray(data.qpos[self.qpos_adr], dtype=float)
+
+    def read(self, data: mujoco.MjData, rng: np.random.Generator) -> JointState:
+        """Advance to ``data.time`` and return the latest delivered reading.
+
+        Call once per physics step. Before the first delivery the reading is ``valid=False``
+        with zero positions.
+        """
+        t = float(data.time)
+        if self._timing.due(t):
+            self._timing.record(t, self._quantize(self._noise(self.ideal_q(data), rng)))
+        sample = self._timing.output(t)
+        names = self.config.joint_names
+        if sample is None:
+            return JointState(t=t, valid=False, q=np.zeros(len(names)), names=names)
+        return JointState(t=sample.t, q=sample.value.copy(), names=names)

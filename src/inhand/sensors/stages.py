@@ -1,0 +1,214 @@
+"""Small composable sensor stages: noise, quantisation, saturation, sampling rate and delay.
+
+A sensor is a chain ideal signal -> :class:`GaussianNoise` -> :class:`Quantize` /
+:class:`Saturate` -> :class:`SampleAndDelay` (after dm_control's ``Observable`` with its
+``update_interval``, ``delay`` and ``corruptor``). The value stages are frozen and pure; the random
+generator is passed in on every call, never stored. :class:`SampleAndDelay` is the one stateful
+stage: it holds the samples taken but not yet delivered.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Generic, TypeVar
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from inhand.errors import ConfigError, SensorError
+
+__all__ = [
+    "GaussianNoise",
+    "Quantize",
+    "Sample",
+    "SampleAndDelay",
+    "Saturate",
+    "check_rate",
+    "unknown_name_error",
+]
+
+FloatArray = NDArray[np.float64]
+T = TypeVar("T")
+TIME_EPS_S = 1e-9
+"""Tolerance on time comparisons, s: physics time is a sum of steps and carries rounding."""
+
+
+def _nonneg_array(name: str, value: ArrayLike, *, strict: bool) -> FloatArray:
+    a = np.atleast_1d(np.asarray(value, dtype=float))
+    bad = ~np.isfinite(a) | ((a <= 0.0) if strict else (a < 0.0))
+    if a.ndim != 1 or a.size == 0 or np.any(bad):
+        rule = "> 0" if strict else ">= 0"
+        raise ConfigError(f"{name} must be finite and {rule} (scalar or per axis), got {value!r}")
+    return a
+
+
+@dataclass(frozen=True)
+class GaussianNoise:
+    """Additive zero-mean Gaussian noise, independent per axis.
+
+    Attributes:
+        std: standard deviation, in the signal's unit; a scalar or one value per axis, >= 0.
+    """
+
+    std: FloatArray | float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "std", _nonneg_array("GaussianNoise.std", self.std, strict=False))
+
+    def __call__(self, x: ArrayLike, rng: np.random.Generator) -> FloatArray:
+        """x + n with n ~ N(0, diag(std^2)); no draw is made when every std is zero."""
+        x = np.asarray(x, dtype=float)
+        std = np.broadcast_to(self.std, x.shape)
+        if not np.any(std):
+            return x.copy()
+        return np.asarray(x + std * rng.standard_normal(x.shape), dtype=float)
+
+
+@dataclass(frozen=True)
+class Quantize:
+    """Round to the nearest multiple of the resolution (an ideal mid-tread quantiser).
+
+    Attributes:
+        resolution: quantisation step, in the signal's unit; a scalar or per axis, > 0.
+    """
+
+    resolution: FloatArray | float
+
+    def __post_init__(self) -> None:
+        res = _nonneg_array("Quantize.resolution", self.resolution, strict=True)
+        object.__setattr__(self, "resolution", res)
+
+    def __call__(self, x: ArrayLike) -> FloatArray:
+        """resolution * round(x / resolution), elementwise."""
+        res = np.asarray(self.resolution)
+        return np.asarray(res * np.round(np.asarray(x, dtype=float) / res), dtype=float)
+
+
+@dataclass(frozen=True)
+class Saturate:
+    """Clip to the measuring range and report whether it clipped.
+
+    Attributes:
+        low: lower limit per axis (or scalar), in the signal's unit.
+        high: upper limit per axis (or scalar), > low.
+    """
+
+    low: FloatArray | float
+    high: FloatArray | float
+
+    def __post_init__(self) -> None:
+        low = np.atleast_1d(np.asarray(self.low, dtype=float))
+        high = np.atleast_1d(np.asarray(self.high, dtype=float))
+        if np.any(np.isnan(low)) or np.any(np.isnan(high)) or np.any(low >= high):
+            raise ConfigError(f"Saturate needs low < high, got low={self.low!r} high={self.high!r}")
+        object.__setattr__(self, "low", low)
+        object.__setattr__(self, "high", high)
+
+    def __call__(self, x: ArrayLike) -> tuple[FloatArray, bool]:
+        """(clip(x, low, high), True when any element was outside the range)."""
+        x = np.asarray(x, dtype=float)
+        saturated = bool(np.any(x < self.low) or np.any(x > self.high))
+        return np.asarray(np.clip(x, self.low, self.high), dtype=float), saturated
+
+
+@dataclass(frozen=True)
+class Sample(Generic[T]):
+    """One sample: the time it was taken (s) and its value."""
+
+    t: float
+    value: T
+
+
+@dataclass
+class SampleAndDelay(Generic[T]):
+    """Sample at ``rate_hz`` on the caller's clock and deliver each sample ``delay_s`` later.
+
+    Feed it every physics step. A sample is taken at the first call with t >= t_next, where the
+    sample times t_next = t_0 + k / rate_hz are anchored at the first call's time t_0 (k counts,
+    so there is no drift). When the physics step does not divide the period, each sample is
+    taken at the step after its grid time (jitter < one step). The output at time t is the most
+    recent sample with t_sample + delay_s <= t, or None before the first one is due. Taken but
+    undelivered samples wait in a deque; older delivered ones are dropped. Comparisons allow
+    ``TIME_EPS_S``.
+
+    Attributes:
+        rate_hz: sampling rate, Hz, > 0.
+        delay_s: transport / processing delay, s, >= 0.
+    """
+
+    rate_hz: float
+    delay_s: float = 0.0
+    _t0: float | None = field(default=None, init=False, repr=False)
+    _k: int = field(default=0, init=False, repr=False)
+    _queue: deque[Sample[T]] = field(default_factory=deque, init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.rate_hz) and self.rate_hz > 0.0):
+            raise ConfigError(f"SampleAndDelay.rate_hz must be finite and > 0, got {self.rate_hz}")
+        if not (math.isfinite(self.delay_s) and self.delay_s >= 0.0):
+            raise ConfigError(f"SampleAndDelay.delay_s must be finite and >= 0, got {self.delay_s}")
+
+    @property
+    def period_s(self) -> float:
+        """Sampling period 1 / rate_hz, s."""
+        return 1.0 / self.rate_hz
+
+    def reset(self) -> None:
+        """Forget every sample and the time grid."""
+        self._t0, self._k = None, 0
+        self._queue.clear()
+
+    def due(self, t: float) -> bool:
+        """True when a sample must be taken at time ``t`` (s)."""
+        if self._t0 is None:
+            return True
+        return t + TIME_EPS_S >= self._t0 + self._k * self.period_s
+
+    def record(self, t: float, value: T) -> None:
+        """Store the sample taken at ``t`` and advance the grid past ``t``; call when ``due``."""
+        if self._t0 is None:
+            self._t0 = t
+        while self._t0 + self._k * self.period_s <= t + TIME_EPS_S:
+            self._k += 1
+        self._queue.append(Sample(t, value))
+
+    def output(self, t: float) -> Sample[T] | None:
+        """The most recent sample delivered by time ``t`` (s), or None if none is yet."""
+        q = self._queue
+        while len(q) >= 2 and q[1].t + self.delay_s <= t + TIME_EPS_S:
+            q.popleft()
+        if q and q[0].t + self.delay_s <= t + TIME_EPS_S:
+            return q[0]
+        return None
+
+    def step(self, t: float, value: T) -> Sample[T] | None:
+        """Record ``value`` if a sample is due at ``t``, then return :meth:`output` at ``t``."""
+        if self.due(t):
+            self.record(t, value)
+        return self.output(t)
+
+
+def check_rate(rate_hz: float, physics_dt_s: float, *, sensor: str) -> None:
+    """Check at configuration that a sensor sampled on physics steps can reach ``rate_hz``.
+
+    Raises:
+        SensorError: when rate_hz exceeds the physics rate 1 / physics_dt_s.
+    """
+    physics_hz = 1.0 / physics_dt_s
+    if rate_hz > physics_hz * (1.0 + 1e-9):
+        raise SensorError(
+            f"{sensor}: rate_hz {rate_hz:g} exceeds the physics rate {physics_hz:g} Hz "
+            f"(timestep {physics_dt_s:g} s); samples are taken on physics steps"
+        )
+
+
+def unknown_name_error(kind: str, name: str, existing: Sequence[str]) -> SensorError:
+    """A SensorError for an unknown model element, naming close matches and what exists."""
+    close = difflib.get_close_matches(name, existing, n=5, cutoff=0.5)
+    hint = f"; similar: {', '.join(close)}" if close else ""
+    shown = ", ".join(existing[:40]) + (" ..." if len(existing) > 40 else "")
+    return SensorError(f"no {kind} named {name!r} in the model{hint}; {kind}s: {shown}")
