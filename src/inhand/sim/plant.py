@@ -1,0 +1,283 @@
+"""SimPlant: a MuJoCo world behind the Plant protocol, with its Truth kept apart.
+
+This package is the only one that steps MuJoCo. The plant owns MjModel and MjData; controllers
+receive :class:`~inhand.control.interface.Observation` objects holding plain readings.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from inhand.control.interface import Command, Observation
+from inhand.errors import ConfigError, InHandError, ModelError
+from inhand.sensors.readings import JointState, Reading
+from inhand.sim.truth import Truth
+from inhand.spatial.transforms import invert, make
+
+__all__ = ["SimPlant", "SimPlantConfig", "SimSensor", "SimulationFailure"]
+
+FloatArray = NDArray[np.float64]
+
+_BAD_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADCTRL,
+    mujoco.mjtWarning.mjWARN_CONTACTFULL,
+    mujoco.mjtWarning.mjWARN_CNSTRFULL,
+)
+
+
+class SimulationFailure(InHandError):
+    """The simulation diverged or MuJoCo raised a warning; the trial fails with this reason."""
+
+
+class SimSensor(Protocol):
+    """A sensor model bound to a compiled model: called every physics step."""
+
+    @property
+    def name(self) -> str:
+        """Key of the reading in ``Observation.readings``."""
+        ...
+
+    def read(self, data: mujoco.MjData, rng: np.random.Generator) -> Reading:
+        """The reading the device reports now (after its rate and delay stages)."""
+        ...
+
+
+class JointSensor(Protocol):
+    """The joint encoders."""
+
+    def read(self, data: mujoco.MjData, rng: np.random.Generator) -> JointState:
+        """The encoder reading the device reports now."""
+        ...
+
+
+@dataclass(frozen=True, kw_only=True)
+class SimPlantConfig:
+    """Names that tie a compiled scene to the plant.
+
+    Attributes:
+        actuators: position actuators in the robot's joint-vector order.
+        palm_body: body whose frame is the controller's {W}.
+        object_body: the manipulated object's body.
+        object_geom: the object's collision geom.
+        finger_geoms: per finger, its fingertip sensor geom (for Truth).
+        handover_equality: the weld that holds the object out to the hand, or "" if none.
+        crush_force_n: normal force above which the object breaks, N (None: unbreakable).
+    """
+
+    actuators: tuple[str, ...]
+    palm_body: str
+    object_body: str
+    object_geom: str
+    finger_geoms: Mapping[str, str] = field(default_factory=dict)
+    handover_equality: str = ""
+    crush_force_n: float | None = None
+
+
+def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str, what: str) -> int:
+    i = int(mujoco.mj_name2id(model, kind, name))
+    if i < 0:
+        raise ModelError(f"the scene has no {what} named {name!r}")
+    return i
+
+
+class SimPlant:
+    """MuJoCo world + sensor models behind read / write / step, with Truth apart.
+
+    Args:
+        model: the compiled scene (autoreset is disabled here: a diverged step fails the trial).
+        config: names tying the scene to the plant.
+        joint_sensor: the joint encoders.
+        sensors: the other sensors, read every physics step.
+        rng: the generator every sensor draws its noise from.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        *,
+        config: SimPlantConfig,
+        joint_sensor: JointSensor,
+        sensors: Sequence[SimSensor],
+        rng: np.random.Generator,
+    ) -> None:
+        self.model = model
+        self.config = config
+        model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
+        self.data = mujoco.MjData(model)
+        self._rng = rng
+        self._joint_sensor = joint_sensor
+        self._sensors = tuple(sensors)
+        names = [s.name for s in self._sensors]
+        if len(set(names)) != len(names):
+            raise ConfigError(f"sensor names must be unique, got {names}")
+        act = mujoco.mjtObj.mjOBJ_ACTUATOR
+        self._act_ids = np.array([_id(model, act, a, "actuator") for a in config.actuators])
+        self._palm = _id(model, mujoco.mjtObj.mjOBJ_BODY, config.palm_body, "body")
+        self._obj = _id(model, mujoco.mjtObj.mjOBJ_BODY, config.object_body, "body")
+        self._obj_geom = _id(model, mujoco.mjtObj.mjOBJ_GEOM, config.object_geom, "geom")
+        self._finger_geoms = {
+            f: _id(model, mujoco.mjtObj.mjOBJ_GEOM, g, "geom")
+            for f, g in config.finger_geoms.items()
+        }
+        self._eq = (
+            _id(model, mujoco.mjtObj.mjOBJ_EQUALITY, config.handover_equality, "equality")
+            if config.handover_equality
+            else -1
+        )
+        root = int(model.body_rootid[self._palm])
+        self._hand_bodies = {b for b in range(model.nbody) if int(model.body_rootid[b]) == root}
+        self._broken = False
+        self._latest: dict[str, Reading] = {}
+        self._joints: JointState | None = None
+        self._q_command = np.zeros(len(self._act_ids))
+        self._on_step: list[Callable[[SimPlant], None]] = []
+        mujoco.mj_forward(model, self.data)
+        self._sample()
+
+    # -- Plant protocol ---------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        """Simulation time, s."""
+        return float(self.data.time)
+
+    @property
+    def physics_dt(self) -> float:
+        """Physics time step, s."""
+        return float(self.model.opt.timestep)
+
+    def read(self) -> Observation:
+        """The latest readings as the devices report them."""
+        assert self._joints is not None
+        return Observation(
+            t=self.time,
+            joints=self._joints,
+            q_command=self._q_command.copy(),
+            readings=dict(self._latest),
+        )
+
+    def write(self, command: Command) -> None:
+        """Set the position targets; a non-finite target is refused (it would zero every servo)."""
+        q = np.asarray(command.q_target, dtype=float)
+        if q.shape != self._q_command.shape or not np.all(np.isfinite(q)):
+            raise SimulationFailure(
+                f"refused a malformed command {q!r}; the safety layer must hold"
+            )
+        self.data.ctrl[self._act_ids] = q
+        self._q_command = q.copy()
+
+    def step(self, n_steps: int = 1) -> None:
+        """Advance physics; raise SimulationFailure on divergence or a MuJoCo warning."""
+        m, d = self.model, self.data
+        for _ in range(n_steps):
+            mujoco.mj_step(m, d)
+            self._check_health()
+            self._sample()
+            for hook in self._on_step:
+                hook(self)
+
+    # -- scenario actions (simulation only) ----------------------------------------------------
+    def set_joint_positions(self, q: FloatArray) -> None:
+        """Teleport the robot joints and their targets to ``q`` (trial set-up only)."""
+        q = np.asarray(q, dtype=float)
+        jnt = self.model.actuator_trnid[self._act_ids, 0]
+        self.data.qpos[self.model.jnt_qposadr[jnt]] = q
+        self.data.qvel[self.model.jnt_dofadr[jnt]] = 0.0
+        self.data.ctrl[self._act_ids] = q
+        self._q_command = q.copy()
+        mujoco.mj_forward(self.model, self.data)
+        self._sample()
+
+    def release_object(self) -> None:
+        """Let go of the handover weld (a person letting go of the object)."""
+        if self._eq >= 0:
+            self.data.eq_active[self._eq] = 0
+
+    @property
+    def handover_active(self) -> bool:
+        """Whether the object is still held out by the handover weld."""
+        return bool(self._eq >= 0 and self.data.eq_active[self._eq])
+
+    def add_step_hook(self, hook: Callable[[SimPlant], None]) -> None:
+        """Call ``hook(plant)`` after every physics step (truth-side instrumentation only)."""
+        self._on_step.append(hook)
+
+    # -- truth ------------------------------------------------------------------------------
+    def truth(self) -> Truth:
+        """Ground truth now: object pose in the palm frame, contact forces, slip, breakage."""
+        m, d = self.model, self.data
+        X_WP = make(d.xmat[self._palm].reshape(3, 3), d.xpos[self._palm])
+        X_WO = make(d.xmat[self._obj].reshape(3, 3), d.xpos[self._obj])
+        R_PW = X_WP[:3, :3].T
+        forces = {f: np.zeros(3) for f in self._finger_geoms}
+        slip = dict.fromkeys(self._finger_geoms, 0.0)
+        touching = dict.fromkeys(self._finger_geoms, False)
+        geom_to_finger = {g: f for f, g in self._finger_geoms.items()}
+        normal_total = 0.0
+        hand_bodies = self._hand_bodies
+        c6 = np.zeros(6)
+        for i in range(d.ncon):
+            con = d.contact[i]
+            g1, g2 = int(con.geom1), int(con.geom2)
+            if self._obj_geom not in (g1, g2):
+                continue
+            other = g2 if g1 == self._obj_geom else g1
+            mujoco.mj_contactForce(m, d, i, c6)
+            frame = con.frame.reshape(3, 3)
+            if int(m.geom_bodyid[other]) in hand_bodies:
+                normal_total += float(c6[0])
+            finger = geom_to_finger.get(other)
+            if finger is None:
+                continue
+            f_on_geom2_W = frame.T @ c6[:3]
+            f_on_finger_W = f_on_geom2_W if other == g2 else -f_on_geom2_W
+            forces[finger] = forces[finger] + R_PW @ f_on_finger_W
+            touching[finger] = True
+            v_rel = self._point_velocity(other, con.pos) - self._point_velocity(
+                self._obj_geom, con.pos
+            )
+            n = frame[0]
+            slip[finger] = max(slip[finger], float(np.linalg.norm(v_rel - np.dot(v_rel, n) * n)))
+        if self.config.crush_force_n is not None and normal_total > self.config.crush_force_n:
+            self._broken = True
+        return Truth(
+            t=self.time,
+            X_WP=X_WP,
+            X_PO=invert(X_WP) @ X_WO,
+            finger_force_P=forces,
+            finger_slip_speed=slip,
+            finger_in_contact=touching,
+            hand_object_normal_force=normal_total,
+            object_broken=self._broken,
+        )
+
+    # -- internals --------------------------------------------------------------------------
+    def _point_velocity(self, geom: int, p_W: FloatArray) -> FloatArray:
+        v6 = np.zeros(6)
+        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_GEOM, geom, v6, 0)
+        return np.asarray(v6[3:] + np.cross(v6[:3], p_W - self.data.geom_xpos[geom]))
+
+    def _sample(self) -> None:
+        d, rng = self.data, self._rng
+        self._joints = self._joint_sensor.read(d, rng)
+        for s in self._sensors:
+            self._latest[s.name] = s.read(d, rng)
+
+    def _check_health(self) -> None:
+        d = self.data
+        for w in _BAD_WARNINGS:
+            if d.warning[int(w)].number > 0:
+                raise SimulationFailure(
+                    f"MuJoCo warning {w.name} at t={d.time:.4f} s "
+                    f"(info {d.warning[int(w)].lastinfo}); autoreset is disabled"
+                )
+        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            raise SimulationFailure(f"the state became non-finite at t={d.time:.4f} s")
