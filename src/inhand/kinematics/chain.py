@@ -100,7 +100,9 @@ def forward_kinematics(chain: SerialChain, q: NDArray[np.float64]) -> FloatArray
     return joint_frames(chain, q)[-1]
 
 
-def point_jacobian(chain: SerialChain, q: NDArray[np.float64], p_L: NDArray[np.float64]) -> FloatArray:
+def point_jacobian(
+    chain: SerialChain, q: NDArray[np.float64], p_L: NDArray[np.float64]
+) -> FloatArray:
     """Translational Jacobian (3, dof) of the point p_L fixed in the last link, expressed in B.
 
     v_B = J qdot, with column i = a_i x (p - o_i) for joint axis a_i through origin o_i.

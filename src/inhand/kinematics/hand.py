@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 from inhand.errors import ConfigError, ModelError
 from inhand.kinematics.chain import SerialChain
 
-__all__ = ["FingerKinematics", "FingerKind", "HandKinematics"]
+__all__ = ["FingerKind", "FingerKinematics", "HandKinematics"]
 
 FloatArray = NDArray[np.float64]
 

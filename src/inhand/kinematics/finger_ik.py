@@ -1,0 +1,422 @@
+"""Closed-form inverse kinematics of an Allegro-like finger (s1 Sec. II.D and III, Paul's method).
+
+A FINGER is a plane joint about z (j0), then flexion joints about y with links along z: j0 sets
+the working plane, a planar 3R chain places the point and sets the in-plane angle
+phi = q1 + q2 + q3. A THUMB has one leading joint (abduction) before such a plane joint and two
+flexion joints: it is solved for position with the leading joint held (s1 Sec. III). The point
+p_L is fixed in the distal link frame L; its y offset (along the flexion axes) is absorbed in
+the plane angle.
+
+If the wanted phi (FINGER) or the held q0 (THUMB) has no solution inside the limits, a 1-D
+search takes the nearest value that has one (candidates, then regula falsi to the boundary). A
+target nothing inside the limits reaches gives ``reachable=False`` and the least-error
+configuration (bounded Levenberg-Marquardt from q_current and from the best of a joint grid).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from inhand.errors import ConfigError, ModelError
+from inhand.kinematics.chain import forward_kinematics
+from inhand.kinematics.hand import FingerKind, FingerKinematics
+
+__all__ = ["IkResult", "solve_finger_ik"]
+
+FloatArray = NDArray[np.float64]
+_TOL = 1e-9  # rad a closed-form angle may pass a limit (it is then clipped onto it)
+_COARSE = 128  # search candidates spread over the parameter's range
+_NEAR = np.outer(0.004 * 2.0 ** np.arange(10), [-1.0, 1.0]).ravel()  # rad from the centre
+_TABLE = 4  # grid values per joint of the least-error starts
+
+
+@dataclass(frozen=True)
+class IkResult:
+    """The result of one IK solve.
+
+    Attributes:
+        q: the finger's joint angles, rad, shape (dof,): finite and inside the limits.
+        reachable: True when ``q`` places p_L within ``tol_m`` of the target.
+        position_error_m: distance from the placed point to the target, m.
+        orientation_error_rad: in-plane angle by which L's z axis misses ``z_W_target`` projected
+            into the working plane, rad; 0 without an orientation target.
+    """
+
+    q: FloatArray
+    reachable: bool
+    position_error_m: float
+    orientation_error_rad: float
+
+
+@dataclass(frozen=True)
+class _Structure:
+    """A finger's chain in the reduced form (derived from its SerialChain).
+
+    P is the plane joint's frame at plane angle 0; R_WP = M0 + sin(q0) M1 + (1 - cos(q0)) M2 and
+    p_WP = v0 + sin(q0) v1 + (1 - cos(q0)) v2 (Rodrigues in the THUMB's q0; M1 = M2 = 0 etc. for a
+    FINGER). ``table_R``, ``table_p``: X_WL of a joint grid (starts of the least-error search).
+    """
+
+    lead: int  # joints before the plane joint: 0 (FINGER) or 1 (THUMB)
+    d0: float  # plane-joint origin to the first flexion axis along z, m
+    links: tuple[float, ...]  # flexion axis to the next one along z, m
+    lower: FloatArray
+    upper: FloatArray
+    lo: list[float]
+    hi: list[float]
+    M: FloatArray  # (3, 3, 3)
+    v: FloatArray  # (3, 3)
+    a_W0: FloatArray  # THUMB: the leading joint's axis in {W}
+    p_W0: FloatArray  # THUMB: the leading joint's origin in {W}
+    table: FloatArray  # (n, dof)
+    table_R: FloatArray  # (n, 3, 3)
+    table_p: FloatArray  # (n, 3)
+
+
+_CACHE: dict[int, tuple[FingerKinematics, _Structure]] = {}
+
+
+def _structure(finger: FingerKinematics) -> _Structure:
+    """The reduced form of a finger's chain, memoised per FingerKinematics object."""
+    hit = _CACHE.get(id(finger))
+    if hit is not None and hit[0] is finger:
+        return hit[1]
+    lead, joints = int(finger.kind is FingerKind.THUMB), finger.chain.joints
+    ok = len(joints) == 4 and bool(np.allclose(joints[lead].axis_J, [0.0, 0.0, 1.0]))
+    for j in joints[lead + 1 :]:
+        ok &= bool(np.allclose(j.axis_J, [0, 1, 0]) and np.allclose(j.X_PJ[:3, :3], np.eye(3)))
+        ok &= bool(np.allclose(j.X_PJ[:2, 3], 0.0))
+    if not ok:
+        raise ModelError(f"finger {finger.name}: closed-form IK needs 4 joints: {lead} leading, "
+                         "a plane joint about +z, flexion joints about +y along z")  # fmt: skip
+    X_W0, X_0P = joints[0].X_PJ, joints[1].X_PJ if lead else np.eye(4)
+    u = np.asarray(joints[0].axis_J, dtype=float) * lead
+    K = np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
+    A = [X_W0[:3, :3] @ B for B in (np.eye(3), K, K @ K)]
+    offsets = [float(j.X_PJ[2, 3]) for j in joints[lead + 1 :]]
+    lower, upper = finger.chain.lower, finger.chain.upper
+    grid = np.linspace(lower, upper, _TABLE).T
+    table = np.stack(np.meshgrid(*grid, indexing="ij"), axis=-1).reshape(-1, 4)
+    X = np.stack([forward_kinematics(finger.chain, q) for q in table])
+    st = _Structure(
+        lead=lead, d0=offsets[0], links=tuple(offsets[1:]), lower=lower, upper=upper,
+        lo=lower.tolist(), hi=upper.tolist(),
+        M=np.stack([Ak @ X_0P[:3, :3] for Ak in A]),
+        v=np.stack([Ak @ X_0P[:3, 3] for Ak in A]) + np.outer([1.0, 0.0, 0.0], X_W0[:3, 3]),
+        a_W0=X_W0[:3, :3] @ u, p_W0=X_W0[:3, 3].copy(),
+        table=table, table_R=X[:, :3, :3], table_p=X[:, :3, 3],
+    )  # fmt: skip
+    _CACHE[id(finger)] = (finger, st)
+    return st
+
+
+def _wrap(a: Any) -> Any:
+    """Angles (floats or arrays) wrapped into [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+_SCALAR = SimpleNamespace(
+    sqrt=math.sqrt, arctan2=math.atan2, cos=math.cos, sin=math.sin, arccos=math.acos,
+    maximum=max, abs=abs, clip=lambda x, lo, hi: min(max(x, lo), hi),
+)  # fmt: skip
+"""The closed form's math on floats (the hot path); ``numpy`` runs the same code on arrays."""
+
+
+def _plane_frame(st: _Structure, q0: Any) -> tuple[FloatArray, FloatArray]:
+    """R_WP (3, 3), p_WP (3,) at the leading angle q0; (N, 3, 3), (N, 3) for an array q0."""
+    if not st.lead:
+        return st.M[0], st.v[0]
+    if isinstance(q0, float):
+        s, c1 = math.sin(q0), 1.0 - math.cos(q0)
+        return st.M[0] + s * st.M[1] + c1 * st.M[2], st.v[0] + s * st.v[1] + c1 * st.v[2]
+    w = np.stack([np.ones_like(q0), np.sin(q0), 1.0 - np.cos(q0)], axis=-1)
+    return np.einsum("nk,kij->nij", w, st.M), w @ st.v
+
+
+def _branches(
+    xp: Any, st: _Structure, t_W: FloatArray, p_L: Any, s: Any, only: int | None = None
+) -> list[Any]:
+    """Branches k = 2 side + elbow of the closed form at parameter s (all four, or ``only``).
+
+    ``xp`` is ``_SCALAR`` (s floats) or ``numpy`` (s arrays). ``s`` is (phi on side +, phi on
+    side -) for a FINGER, q0 for a THUMB. Returns per branch (k, angles of the finger, excess):
+    the branch exists where excess <= 0 (out-of-range cos of the elbow, or the plane offset);
+    the limits are not checked.
+    """
+    R, p = _plane_frame(st, s if st.lead else 0.0)
+    t_P = np.einsum("...ji,...j->i...", R, t_W - p)  # the target in P: (3,) or (3, N)
+    px, py, pz = p_L
+    tx, ty, tz = t_P.tolist() if xp is _SCALAR else t_P
+    tz, disc = tz - st.d0, tx * tx + ty * ty - py * py
+    x_abs, l1 = xp.sqrt(xp.maximum(disc, 0.0)), st.links[0]
+    # THUMB: p_L rides on the last link: a 2R chain (l1, |p_L in x-z|) with an angle offset
+    l2, offset = (math.hypot(px, pz), math.atan2(px, pz)) if st.lead else (st.links[1], 0.0)
+    out = []
+    for i in (0, 1) if only is None else (only // 2,):
+        xP = (1.0 - 2.0 * i) * x_abs
+        theta = _wrap(xp.arctan2(ty, tx) - xp.arctan2(py, xP))
+        wx, wz = xP, tz
+        if not st.lead:
+            c, sn = xp.cos(s[i]), xp.sin(s[i])
+            wx, wz = xP - (px * c + pz * sn), tz - (pz * c - px * sn)
+        cos2 = (wx * wx + wz * wz - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+        excess = xp.maximum(xp.abs(cos2) - 1.0, -disc)
+        b_abs = xp.arccos(xp.clip(cos2, -1.0, 1.0))
+        for e in (0, 1) if only is None else (only % 2,):
+            b = (1.0 - 2.0 * e) * b_abs
+            a1 = _wrap(xp.arctan2(wx, wz) - xp.arctan2(l2 * xp.sin(b), l1 + l2 * xp.cos(b)))
+            angles = [s, theta, a1, _wrap(b - offset)] if st.lead else [theta, a1, b]
+            if not st.lead:
+                angles.append(_wrap(s[i] - a1 - b))
+            out.append((2 * i + e, angles, excess))
+    return out
+
+
+def _violation(xp: Any, st: _Structure, angles: Any, excess: Any) -> list[Any]:
+    """Constraints of a branch, feasible where all <= _TOL: 1e3 x the reach excess (the elbow
+    then ends ~1e-6 rad from straight), then max(lower - q, q - upper) per joint, rad."""
+    over = [xp.maximum(lo - x, x - hi) for x, lo, hi in zip(angles, st.lo, st.hi, strict=True)]
+    return [1e3 * excess, *over]
+
+
+def _branch(st: _Structure, t_W: FloatArray, p_L: Any, s: float, k: int) -> Any:
+    """Branch k at the float parameter s: (its constraints, its angles)."""
+    ((_, a, excess),) = _branches(_SCALAR, st, t_W, p_L, s if st.lead else (s, s), k)
+    return _violation(_SCALAR, st, a, excess), a
+
+
+def _in_limits(st: _Structure, t_W: FloatArray, p_L: Any, s: Any) -> list[FloatArray]:
+    """The in-limit solutions (dof,) of all branches at the float parameter s (the hot path:
+    :func:`_violation`'s test, short-circuited)."""
+    out = []
+    for _, a, excess in _branches(_SCALAR, st, t_W, p_L, s):
+        if 1e3 * excess <= _TOL and all(
+            lo - _TOL <= x <= hi + _TOL for x, lo, hi in zip(a, st.lo, st.hi, strict=True)
+        ):
+            out.append(np.clip(a, st.lower, st.upper))
+    return out
+
+
+def _search(st: _Structure, t_W: FloatArray, p_L: Any, centre: Any, window: float) -> Any:
+    """The in-limit solution whose parameter (phi per side for a FINGER, q0 for a THUMB) is
+    nearest ``centre`` within ``window``: candidates spread over the range and at geometric
+    distances from the centre, then, per branch, regula falsi to the feasible boundary.
+
+    Returns (the solution or None, the candidate nearest to feasible, clipped: an LM start).
+    """
+    lo, hi = (st.lo[0], st.hi[0]) if st.lead else (sum(st.lo[1:]), sum(st.hi[1:]))
+    grids = [np.concatenate([np.linspace(lo, hi, _COARSE), c + _NEAR]) for c in centre]
+    n, near_miss, miss, best, score = len(grids[0]), None, np.inf, None, np.inf
+    for k, angles, excess in _branches(np, st, t_W, p_L, grids[0] if st.lead else grids):
+        to_c = _wrap(centre[k // 2] - grids[k // 2])  # branch k is on side k // 2
+        viol = np.broadcast_to(
+            np.max(np.broadcast_arrays(*_violation(np, st, angles, excess)), 0), n
+        )
+        if float(np.min(viol)) < miss:
+            i = int(np.argmin(viol))
+            miss, near_miss = float(viol[i]), [float(np.broadcast_to(x, n)[i]) for x in angles]
+        ok = (viol <= _TOL) & (np.abs(to_c) <= window)
+        if ok.any():
+            i = int(np.argmin(np.where(ok, np.abs(to_c), np.inf)))
+            a = float(grids[k // 2][i])
+            q = [float(np.broadcast_to(x, n)[i]) for x in angles]
+            x, q = _to_boundary(st, t_W, p_L, k, a, a + float(to_c[i]), q)
+            if abs(_wrap(centre[k // 2] - x)) < score:
+                best, score = q, abs(_wrap(centre[k // 2] - x))
+    clip = None if near_miss is None else np.clip(near_miss, st.lower, st.upper)
+    return (None if best is None else np.clip(best, st.lower, st.upper)), clip
+
+
+def _to_boundary(st: _Structure, t_W: Any, p_L: Any, k: int, a: float, b: float, q: Any) -> Any:
+    """Regula falsi (Illinois) on branch k from a feasible a toward an infeasible b: the
+    feasible parameter nearest b found and its angles."""
+    va, vb = _branch(st, t_W, p_L, a, k)[0], _branch(st, t_W, p_L, b, k)[0]
+    j = int(np.argmax(vb))  # the binding constraint
+    fa, fb, last = va[j], vb[j], 0
+    for _ in range(30):
+        x = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)
+        x = x if min(a, b) < x < max(a, b) else 0.5 * (a + b)
+        vx, qx = _branch(st, t_W, p_L, x, k)
+        if max(vx) <= _TOL:
+            a, va, q = x, vx, qx
+            if max(vx) >= -_TOL:
+                break
+            fa, fb, last = vx[j], (fb * 0.5 if last == -1 else fb), -1
+        else:
+            b, j = x, int(np.argmax(vx))
+            fa, fb, last = (va[j] * 0.5 if last == 1 else va[j]), vx[j], 1
+        if abs(b - a) < 1e-12:
+            break
+    return a, q
+
+
+def _slide(st: _Structure, t_W: FloatArray, p_L: Any, q: FloatArray, centre: Any) -> Any:
+    """From an in-limit solution q on a closed-form branch, its branch's solution nearest the
+    centre (by regula falsi toward it); q itself if q is no exact solution."""
+    x = float(q[0]) if st.lead else float(np.sum(q[1:]))
+    for k in range(4):
+        v, a = _branch(st, t_W, p_L, x, k)
+        if max(v) <= _TOL and np.allclose(a, q, atol=1e-6):
+            b = x + _wrap(centre[k // 2] - x)
+            return np.clip(_to_boundary(st, t_W, p_L, k, x, b, a)[1], st.lower, st.upper)
+    return q
+
+
+def _point_jacobian(st: _Structure, q: FloatArray, p_L: Any) -> tuple[FloatArray, FloatArray]:
+    """p_W (3,) of p_L at q and its Jacobian (3, dof) in {W}."""
+    (px, py, pz), ql = p_L, q.tolist()
+    n, x, z, c = len(ql) - st.lead - 1, 0.0, st.d0, 0.0
+    d_cum = np.empty((3, n))  # d(x, y, z) / d(cumulative flexion angle k), before the plane turn
+    for k, a in enumerate(ql[st.lead + 1 :]):
+        c += a
+        cc, sc = math.cos(c), math.sin(c)
+        if k < n - 1:
+            x, z = x + st.links[k] * sc, z + st.links[k] * cc
+            d_cum[:, k] = (st.links[k] * cc, 0.0, -st.links[k] * sc)
+        else:
+            x, z = x + px * cc + pz * sc, z + pz * cc - px * sc
+            d_cum[:, k] = (pz * cc - px * sc, 0.0, -pz * sc - px * cc)
+    ct, stt = math.cos(ql[st.lead]), math.sin(ql[st.lead])
+    Rz = np.array([[ct, -stt, 0.0], [stt, ct, 0.0], [0.0, 0.0, 1.0]])
+    p_P = Rz @ np.array([x, py, z])
+    R, o = _plane_frame(st, ql[0] if st.lead else 0.0)
+    J = np.empty((3, len(ql)))
+    J[:, st.lead] = R @ np.array([-p_P[1], p_P[0], 0.0])
+    J[:, st.lead + 1 :] = R @ Rz @ np.cumsum(d_cum[:, ::-1], axis=1)[:, ::-1]
+    p_W = R @ p_P + o
+    if st.lead:
+        J[:, 0] = np.cross(st.a_W0, p_W - st.p_W0)
+    return p_W, J
+
+
+def _lm(st: _Structure, q: FloatArray, t_W: FloatArray, p_L: Any) -> tuple[FloatArray, float]:
+    """Bounded Levenberg-Marquardt (active set on the limits) from q: (q, error m)."""
+    p, J = _point_jacobian(st, q, p_L)
+    e = t_W - p
+    err, lam = float(np.linalg.norm(e)), 1e-3 * float(np.sum(J * J))
+    for _ in range(25):
+        g = J.T @ e
+        free = ~(((q <= st.lower + 1e-12) & (g < 0)) | ((q >= st.upper - 1e-12) & (g > 0)))
+        if err < 1e-12 or not free.any():
+            break
+        Jf, step = J[:, free], np.zeros_like(q)
+        step[free] = np.linalg.solve(Jf.T @ Jf + lam * np.eye(int(free.sum())), Jf.T @ e)
+        q_new = np.clip(q + step, st.lower, st.upper)
+        p_new, J_new = _point_jacobian(st, q_new, p_L)
+        err_new = float(np.linalg.norm(t_W - p_new))
+        if err_new >= err:
+            lam *= 4.0
+            continue
+        gain = err - err_new
+        q, e, err, J, lam = q_new, t_W - p_new, err_new, J_new, lam * 0.3
+        if gain < 1e-7 and gain < 0.1 * err:  # slow: a residual problem has converged
+            break
+    return q, err
+
+
+def _least_error(st: _Structure, starts: list[Any], t_W: FloatArray, p_L: FloatArray) -> Any:
+    """Least position error inside the limits: LM from every start (q_cur, the search's nearest
+    to feasible candidate), and from the best grid entry if it is nearer than their result."""
+    runs = [_lm(st, s, t_W, p_L) for s in starts if s is not None]
+    q, err = min(runs, key=lambda r: r[1])
+    errs = np.linalg.norm(st.table_R @ p_L + st.table_p - t_W, axis=1)
+    if float(np.min(errs)) < err:
+        q, err = min(
+            (q, err), _lm(st, st.table[int(np.argmin(errs))], t_W, p_L), key=lambda r: r[1]
+        )
+    return q
+
+
+def _phi_of(st: _Structure, z_W: FloatArray, lead: float, theta: float, default: float) -> float:
+    """In-plane angle of the direction z_W in the working plane (default if normal to it)."""
+    z_P = _plane_frame(st, lead)[0].T @ z_W
+    x = math.cos(theta) * z_P[0] + math.sin(theta) * z_P[1]
+    return math.atan2(x, z_P[2]) if math.hypot(x, z_P[2]) > 1e-9 else default
+
+
+def _vector(value: Any, shape: tuple[int, ...], name: str) -> FloatArray:
+    a = np.asarray(value, dtype=float)
+    if a.shape != shape or not math.isfinite(float(a @ a)):
+        raise ConfigError(f"{name} must be a finite array of shape {shape}, got {value!r}")
+    return a
+
+
+def solve_finger_ik(
+    finger: FingerKinematics,
+    p_W_target: ArrayLike,
+    p_L: ArrayLike,
+    q_current: ArrayLike,
+    *,
+    z_W_target: ArrayLike | None = None,
+    tol_m: float = 1e-5,
+    orientation_window_rad: float = math.pi,
+) -> IkResult:
+    """Joint angles placing the point p_L of the distal link at p_W_target (s1 Sec. II.D).
+
+    FINGER: the plane joint from the target's direction, then the planar 3R chain for the
+    position and phi = q1+q2+q3: phi of ``z_W_target`` projected into the working plane, or the
+    current phi without one; if that phi has no in-limit solution, the nearest phi that has one
+    (searched within ``orientation_window_rad``; beyond it the position is solved with phi as it
+    falls). THUMB: q0 held, plane joint + planar 2R for the position; if that fails, the
+    nearest q0 that works; ``z_W_target`` only enters the reported orientation error. Of several
+    solutions the one nearest q_current wins. Cost on one core: ~60 us (FINGER) / ~80 us (THUMB)
+    when the wanted phi / q0 works, 0.15-0.5 ms with the search, ~2-3 ms when out of reach. The
+    search can miss a feasible phi / q0 window narrower than its candidate spacing (~0.04 rad)
+    and then takes a farther one.
+
+    Args:
+        finger: the finger (kind FINGER or THUMB).
+        p_W_target: target of the point in {W}, m, shape (3,).
+        p_L: the point in the distal link frame L, m, shape (3,) (e.g. ``finger.tip_center_L``).
+        q_current: the finger's current joint angles, rad, shape (dof,).
+        z_W_target: wanted direction of L's z axis in {W}, shape (3,), non-zero.
+        tol_m: position error below which the target counts as reached, m.
+        orientation_window_rad: how far the phi search may move from the wanted phi, rad.
+
+    Returns:
+        The IkResult; out of reach: ``reachable=False`` and the least-error in-limit q.
+
+    Raises:
+        ConfigError: malformed input (shapes, non-finite values, zero z_W_target, tol_m <= 0).
+    """
+    st = _structure(finger)
+    t_W, p = _vector(p_W_target, (3,), "p_W_target"), _vector(p_L, (3,), "p_L")
+    q_cur = np.clip(_vector(q_current, (finger.chain.dof,), "q_current"), st.lower, st.upper)
+    z_W = None if z_W_target is None else _vector(z_W_target, (3,), "z_W_target")
+    if z_W is not None and not float(z_W @ z_W) > 1e-24:
+        raise ConfigError(f"z_W_target must be non-zero, got {z_W_target!r}")
+    if not (tol_m > 0 and orientation_window_rad >= 0):
+        raise ConfigError(f"need tol_m > 0 and orientation_window_rad >= 0, got {tol_m!r}, "
+                          f"{orientation_window_rad!r}")  # fmt: skip
+    ql, pl = q_cur.tolist(), p.tolist()
+    phi_cur = sum(ql[st.lead + 1 :])
+    centre = (ql[0], ql[0]) if st.lead else (phi_cur, phi_cur)
+    if z_W is not None and not st.lead:  # the wanted phi depends on the branch's plane side
+        tx, ty, _ = (st.M[0].T @ (t_W - st.v[0])).tolist()
+        x_abs = math.sqrt(max(tx * tx + ty * ty - pl[1] * pl[1], 0.0))
+        plane = [math.atan2(ty, tx) - math.atan2(pl[1], sd * x_abs) for sd in (1.0, -1.0)]
+        centre = (
+            _phi_of(st, z_W, 0.0, plane[0], phi_cur),
+            _phi_of(st, z_W, 0.0, plane[1], phi_cur),
+        )
+    found = _in_limits(st, t_W, pl, centre[0] if st.lead else centre)
+    if found:
+        q = min(found, key=lambda x: float((x - q_cur) @ (x - q_cur)))
+    else:
+        hit, miss = _search(st, t_W, pl, centre, orientation_window_rad)
+        if hit is None:  # least error; if exact, slide to the phi / q0 the candidates missed
+            hit = _slide(st, t_W, pl, _least_error(st, [q_cur, miss], t_W, p), centre)
+        q = hit
+    err = math.dist(_point_jacobian(st, q, pl)[0].tolist(), t_W.tolist())
+    ori = 0.0
+    if z_W is not None:
+        lead, theta = (float(q[0]) if st.lead else 0.0), float(q[st.lead])
+        phi = sum(q.tolist()[st.lead + 1 :])
+        ori = abs(_wrap(phi - _phi_of(st, z_W, lead, theta, phi)))
+    return IkResult(q=q, reachable=err < tol_m, position_error_m=err, orientation_error_rad=ori)
