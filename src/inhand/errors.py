@@ -22,7 +22,10 @@ class InHandError(Exception):
 
 
 class ConfigError(InHandError, ValueError):
-    """A configuration value or user input is invalid; the message names the value and what is allowed."""
+    """A configuration value or user input is invalid.
+
+    The message names the bad value and what is allowed.
+    """
 
 
 class ModelError(InHandError):

@@ -11,5 +11,5 @@ def test_substeps_integer_multiple():
 
 @pytest.mark.parametrize(("physics", "control"), [(0.002, 0.003), (0.002, 0.001), (0.0, 0.01)])
 def test_substeps_rejects_non_multiples(physics, control):
-    with pytest.raises(ConfigError, match="control_dt|> 0"):
+    with pytest.raises(ConfigError, match=r"control_dt|> 0"):
         substeps_per_tick(physics, control)

@@ -2,7 +2,13 @@
 
 from __future__ import annotations
 
-__all__ = ["push_distance"]
+import numpy as np
+from numpy.typing import NDArray
+
+from inhand.kinematics.chain import point_jacobian
+from inhand.kinematics.hand import FingerKinematics, HandKinematics
+
+__all__ = ["fingertip_stiffness", "force_gain", "push_distance"]
 
 
 def push_distance(
@@ -21,3 +27,37 @@ def push_distance(
     e = force_n - f_desired_n
     delta = lambda_m_per_n * abs(e) if e <= 0.0 else -lambda_m_per_n * abs(e)
     return max(-max_push_m, min(max_push_m, delta))
+
+
+def fingertip_stiffness(
+    J_W: NDArray[np.float64],
+    n_W: NDArray[np.float64],
+    servo_stiffness_nm_per_rad: float,
+    tip_compliance_m_per_n: float,
+) -> float:
+    """Stiffness of a position-servoed fingertip along the unit direction n, N/m.
+
+    The servos' joint stiffness K = kp I maps to the Cartesian compliance J K^-1 J^T; along n
+    it is n^T J J^T n / kp, in series with the pad's own compliance. The s1 law's loop gain is
+    lambda times this stiffness, so ``lambda = loop_gain / stiffness`` keeps the loop equally
+    damped in every finger configuration.
+    """
+    Jt_n = J_W.T @ n_W
+    compliance = float(Jt_n @ Jt_n) / servo_stiffness_nm_per_rad + tip_compliance_m_per_n
+    return 1.0 / compliance
+
+
+def force_gain(
+    hand: HandKinematics,
+    finger: FingerKinematics,
+    q_finger: NDArray[np.float64],
+    n_W: NDArray[np.float64],
+    lambda_m_per_n: float,
+    loop_gain: float | None,
+) -> float:
+    """lambda for one finger: fixed, or ``loop_gain / fingertip_stiffness`` along n_W."""
+    if loop_gain is None:
+        return lambda_m_per_n
+    J = point_jacobian(finger.chain, q_finger, finger.tip_center_L)
+    k = fingertip_stiffness(J, n_W, hand.servo_stiffness_nm_per_rad, hand.tip_compliance_m_per_n)
+    return loop_gain / k

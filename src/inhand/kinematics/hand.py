@@ -73,11 +73,16 @@ class HandKinematics:
         name: hand name.
         joint_names: every actuated joint, in the order of the hand's joint vector.
         fingers: the fingers.
+        servo_stiffness_nm_per_rad: proportional gain of the joint position servos, N m/rad
+            (the fingertip's stiffness follows from it through the Jacobian).
+        tip_compliance_m_per_n: compliance of the fingertip pad itself, m/N.
     """
 
     name: str
     joint_names: tuple[str, ...]
     fingers: tuple[FingerKinematics, ...]
+    servo_stiffness_nm_per_rad: float = 10.0
+    tip_compliance_m_per_n: float = 1.3e-4
 
     @property
     def n_joints(self) -> int:

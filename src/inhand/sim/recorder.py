@@ -20,6 +20,9 @@ class Recorder:
     def __len__(self) -> int:
         return len(self._rows)
 
+    def __contains__(self, key: object) -> bool:
+        return any(key in r for r in self._rows)
+
     def record(self, row: Mapping[str, object]) -> None:
         """Append one row (values are copied)."""
         self._rows.append(

@@ -70,6 +70,8 @@ LINK_DENSITY = 800.0
 JOINT_DAMPING = 1.0
 """Joint damping, N m s/rad."""
 KP = 10.0
+TIP_COMPLIANCE_M_PER_N = 1.3e-4
+"""Measured pad compliance of the tip dome: 0.63 mm at 5 N against a fixed surface."""
 """Position-actuator stiffness, N m/rad."""
 FORCE_LIMIT = 0.7
 """Actuator torque limit, N m (the real motors' stall torque)."""
@@ -324,4 +326,6 @@ def allegro_kinematics() -> HandKinematics:
         name="allegro_right",
         joint_names=JOINT_NAMES,
         fingers=tuple(_finger_kinematics(f, i) for i, f in enumerate(FINGER_NAMES)),
+        servo_stiffness_nm_per_rad=KP,
+        tip_compliance_m_per_n=TIP_COMPLIANCE_M_PER_N,
     )

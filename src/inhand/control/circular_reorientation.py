@@ -1,0 +1,443 @@
+"""Reorientation of an unknown object about any axis by circular fingertip paths (paper s1).
+
+Algorithm 1 of s1 per tick and finger: the force error e = f - f_d moves the commanded fingertip
+point p_f along the sensor normal (Sec. II.B, delta = +-lambda |e|); the fingertip frame is
+carried into the rotation-axis frame, T_rf = T_wr^-1 T_wf, rotated, T_rf' = T(z_r, theta) T_rf,
+and brought back, T_wf' = T_wr T_rf' (Sec. II.C); closed-form IK gives the finger's joints and the
+hand moves only if every finger can reach (Sec. II.D).
+
+``FeedbackMode.NONE`` is the paper's orientation loop: open loop in the object's orientation, it
+stops when the commanded angle reaches gamma. ``FeedbackMode.TOUCH`` (the default, beyond the
+paper) closes the loop on touch odometry: it keeps stepping until the estimated rotation reaches
+the goal, steers each step's axis to cancel the estimated off-axis swing, and stops with
+``REACH_LIMIT`` when the fingers can go no further or ``SLIPPING`` when the odometry residual says
+the fingers slide instead of roll.
+
+Three grasp-keeping choices apply to both modes and can each be switched off
+(:class:`ReorientConfig`): the force is adjusted along the fingertip frame's z axis z_f (fixed
+on the sensor, equal to z_c where the contact started) rather than along the force direction,
+which friction tilts; the force targets are balanced so their resultant is small; and the
+fingertips' centroid is held on its commanded circle.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from inhand.control.fingertips import FingertipState, finger_q, read_fingertips
+from inhand.control.force_balance import balanced_forces
+from inhand.control.force_law import force_gain, push_distance
+from inhand.control.interface import Command, ControlStatus, Observation, Status, Task
+from inhand.control.tasks import ReorientTask
+from inhand.errors import ConfigError
+from inhand.estimation.touch_odometry import (
+    TouchOdometryState,
+    initial_touch_odometry,
+    update_touch_odometry,
+)
+from inhand.kinematics.chain import forward_kinematics, point_jacobian
+from inhand.kinematics.finger_ik import IkResult, solve_finger_ik
+from inhand.kinematics.hand import FingerKind, HandKinematics
+from inhand.spatial.rotations import axis_angle_to_matrix, orthonormal_basis, so3_log, swing_twist
+from inhand.spatial.transforms import apply, invert, make, rotz
+
+__all__ = ["CircularReorientation", "FeedbackMode", "PushDirection", "ReorientConfig"]
+
+FloatArray = NDArray[np.float64]
+
+_IK_TOL_M = 1e-4  # a fingertip within 0.1 mm of its target has reached it
+
+
+class FeedbackMode(enum.Enum):
+    """What closes the loop on the object's orientation."""
+
+    NONE = "none"
+    """The paper's method: open loop, stop at the commanded angle."""
+    TOUCH = "touch"
+    """Touch odometry: stop at the estimated angle, steer out the off-axis swing."""
+
+
+class PushDirection(enum.Enum):
+    """Along which axis the force law moves the commanded fingertip point."""
+
+    CONTACT_NORMAL = "contact_normal"
+    """z_c from this tick's force direction (s1 Sec. II.B literally)."""
+    FINGERTIP_FRAME = "fingertip_frame"
+    """z_f of the commanded fingertip frame {F}, fixed on the sensor at the initial contact."""
+    CARRIED_NORMAL = "carried_normal"
+    """The contact normal at the start, rotated by the rotation commanded since: the normal of
+    the object's surface under the finger if the object turns as commanded. Unlike z_f it does
+    not depend on the fingertip orientation a 4-DOF finger cannot follow, and unlike z_c it is
+    not tilted by friction."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class ReorientConfig:
+    """Parameters of the s1 controller.
+
+    Attributes:
+        f_desired_n: desired contact force per finger, N (s1 Sec. III: 5 N).
+        lambda_m_per_n: force-law gain, m/N per tick (s1 Sec. III: 0.001 m). The loop gain is
+            lambda x fingertip stiffness; 0.0001 suits this hand's kp 10 servos (0.0003 already
+            oscillated with the object free in the grasp).
+        loop_gain: when set, lambda is chosen per finger and tick as loop_gain / k with k the
+            fingertip's stiffness along the push axis (servo gain through the Jacobian, in series
+            with the pad): the paper's lambda fits one configuration, a finger near a singular
+            pose is far stiffer and its force loop rings (beyond the paper); None: the fixed
+            ``lambda_m_per_n``.
+        max_push_m: bound on the force-law step per tick, m (beyond the paper).
+        step_deg: rotation step theta per tick, deg (s1 Sec. III: 0.005 deg per iteration; at
+            100 Hz that is 0.5 deg/s, so the default is 10x larger).
+        feedback: what closes the loop on the object's orientation.
+        push: the axis of the force adjustment (see :class:`PushDirection`).
+        balance_forces: per-finger targets from :func:`balanced_forces` instead of f_d for all.
+        f_min_n: lowest balanced target, N.
+        f_max_n: highest balanced target, N.
+        centroid_gain: fraction per tick by which every commanded fingertip moves against the
+            drift of the measured fingertip centroid from its commanded circle (0: off).
+        rolling_compensation: move each dome centre so its contact rolls without sliding when
+            the finger cannot turn its tip as the object turns (see ``_solve``); False: rotate
+            {F} rigidly as the paper states.
+        min_contact_force_n: a fingertip force below this is no contact, N.
+        orientation_weight: 1 to ask the IK for the rotated distal-link orientation as well as
+            the position (s1 Sec. II.D: T_wf' in position and orientation), 0 for position only.
+        reach_patience_ticks: consecutive unreachable ticks before REACH_LIMIT.
+        done_tolerance_deg: TOUCH: the goal counts as reached within this angle, deg.
+        slip_alarm_m: TOUCH: integrated odometry residual that means sliding, m.
+        control_dt: control period, s (the odometry differentiates encoders over it).
+    """
+
+    f_desired_n: float = 5.0
+    lambda_m_per_n: float = 0.0001
+    loop_gain: float | None = 0.05
+    max_push_m: float = 0.001
+    step_deg: float = 0.05
+    feedback: FeedbackMode = FeedbackMode.TOUCH
+    push: PushDirection = PushDirection.CARRIED_NORMAL
+    balance_forces: bool = True
+    f_min_n: float = 2.5
+    f_max_n: float = 8.0
+    centroid_gain: float = 0.05
+    rolling_compensation: bool = True
+    min_contact_force_n: float = 0.5
+    orientation_weight: float = 1.0
+    reach_patience_ticks: int = 25
+    done_tolerance_deg: float = 0.5
+    slip_alarm_m: float = 0.01
+    control_dt: float = 0.01
+
+    def __post_init__(self) -> None:
+        positive = ("f_desired_n", "lambda_m_per_n", "max_push_m", "step_deg", "f_min_n",
+                    "f_max_n", "min_contact_force_n", "done_tolerance_deg", "slip_alarm_m",
+                    "control_dt")  # fmt: skip
+        for name in positive:
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ConfigError(f"ReorientConfig.{name} must be finite and > 0, got {value}")
+        if not self.f_min_n <= self.f_desired_n <= self.f_max_n:
+            raise ConfigError(
+                f"need f_min_n <= f_desired_n <= f_max_n, got {self.f_min_n}, "
+                f"{self.f_desired_n}, {self.f_max_n}"
+            )
+        if not 0 <= self.centroid_gain < 1:
+            raise ConfigError(f"centroid_gain must be in [0, 1), got {self.centroid_gain}")
+        if self.orientation_weight not in (0.0, 1.0):
+            raise ConfigError(f"orientation_weight must be 0 or 1, got {self.orientation_weight}")
+        if self.reach_patience_ticks < 1:
+            raise ConfigError(f"reach_patience_ticks must be >= 1, got {self.reach_patience_ticks}")
+        if not isinstance(self.feedback, FeedbackMode):
+            raise ConfigError(f"feedback must be a FeedbackMode, got {self.feedback!r}")
+        if not isinstance(self.push, PushDirection):
+            raise ConfigError(f"push must be a PushDirection, got {self.push!r}")
+
+
+@dataclass
+class _FingerPlan:
+    """Per-finger state carried between ticks."""
+
+    X_WL: FloatArray
+    """Commanded distal-link pose in {W}, 4x4 (T_wf = X_WL X_LF: the commanded {F})."""
+    X_LF: FloatArray
+    """The fingertip frame {F} in the distal link frame L (fixed on the sensor), 4x4."""
+    normal0_W: FloatArray
+    """The contact normal at the start, {W}."""
+
+
+@dataclass
+class _Progress:
+    commanded_rad: float = 0.0
+    unreachable_ticks: int = 0
+    odometry: TouchOdometryState = field(default_factory=initial_touch_odometry)
+    q_prev: FloatArray | None = None
+    centroid_ref_W: FloatArray = field(default_factory=lambda: np.zeros(3))
+    R_cmd_W: FloatArray = field(default_factory=lambda: np.eye(3))
+    """The rotation commanded so far (product of the steps actually taken)."""
+
+
+class CircularReorientation:
+    """The s1 controller (a :class:`Controller`); see the module docstring."""
+
+    def __init__(self, config: ReorientConfig, hand: HandKinematics) -> None:
+        self.config = config
+        self.hand = hand
+        self._plans: dict[str, _FingerPlan] = {}
+        self._q_cmd = np.zeros(hand.n_joints)
+        self._task: ReorientTask | None = None
+        self._c_W = np.zeros(3)
+        self._progress = _Progress()
+
+    @property
+    def rotation_point_W(self) -> FloatArray:
+        """The point c the rotation axis passes through, in {W}, m."""
+        return self._c_W.copy()
+
+    def reset(self, observation: Observation, task: Task) -> None:
+        """Set up {R} and each finger's {F} from the current grasp (s1 Sec. II.A)."""
+        if not isinstance(task, ReorientTask):
+            raise ConfigError(
+                f"CircularReorientation needs a ReorientTask, got {type(task).__name__}"
+            )
+        self._task = task
+        self._q_cmd = np.asarray(observation.q_command, dtype=float).copy()
+        tips = read_fingertips(self.hand, observation, min_force_n=self.config.min_contact_force_n)
+        touching = [t for t in tips.values() if t.contact.valid]
+        if task.point_W is not None:
+            self._c_W = np.asarray(task.point_W, dtype=float)
+        else:
+            self._c_W = np.mean([t.p_W for t in (touching or tips.values())], axis=0)
+        self._plans = {}
+        for f in self.hand.fingers:
+            tip = tips[f.name]
+            if tip.contact.valid:
+                p_L, z_L = tip.contact.p_L, tip.contact.normal_L
+            else:  # no contact: take the dome's pole as the fingertip point
+                z_L = np.array([0.0, 0.0, 1.0])
+                p_L = f.tip_center_L + f.tip_radius * z_L
+            X_LF = make(_fingertip_rotation(z_L), p_L)
+            self._plans[f.name] = _FingerPlan(
+                X_WL=forward_kinematics(f.chain, finger_q(f, self._q_cmd)),
+                X_LF=X_LF,
+                normal0_W=tip.X_WL[:3, :3] @ z_L,
+            )
+        self._progress = _Progress(
+            q_prev=np.asarray(observation.joints.q, dtype=float).copy(),
+            centroid_ref_W=_tip_centroid(self.hand, tips),
+        )
+
+    def step(self, observation: Observation) -> tuple[Command, ControlStatus]:
+        """One iteration of s1 Algorithm 1 (plus the touch outer loop in TOUCH mode)."""
+        assert self._task is not None, "reset() first"
+        cfg, task, prog = self.config, self._task, self._progress
+        tips = read_fingertips(self.hand, observation, min_force_n=cfg.min_contact_force_n)
+        telemetry: dict[str, float] = {f"{n}_force_n": t.contact.force_n for n, t in tips.items()}
+        lost = [n for n, t in tips.items() if not t.contact.valid]
+
+        self._update_odometry(observation, tips)
+        axis_W, theta, goal_code = self._next_step()
+        twist, swing = swing_twist(prog.odometry.R_WO, task.axis_W)
+        telemetry.update(
+            commanded_angle_rad=prog.commanded_rad,
+            estimated_angle_rad=twist,
+            estimated_off_axis_rad=swing,
+            odometry_slip_m=prog.odometry.slip_m,
+            odometry_residual_m_s=prog.odometry.residual_rms_m_s,
+        )
+        if goal_code is not None:
+            return self._hold(), ControlStatus(code=goal_code, telemetry=telemetry)
+        if cfg.feedback is FeedbackMode.TOUCH and prog.odometry.slip_m > cfg.slip_alarm_m:
+            return self._hold(), ControlStatus(
+                code=Status.SLIPPING,
+                reason=f"odometry residual integrated to {prog.odometry.slip_m * 1e3:.1f} mm",
+                telemetry=telemetry,
+            )
+
+        push_W = self._adjust_forces(tips, telemetry)
+
+        # s1 Sec. II.C-D: rotate every {F} about z_r by theta; move only if all fingers reach.
+        solutions = self._solve(axis_W, theta, push_W)
+        reachable = all(s.reachable for s in solutions.values())
+        if not reachable:
+            solutions = self._solve(axis_W, 0.0, push_W)  # force adjustment alone
+            prog.unreachable_ticks += 1
+            theta = 0.0
+        else:
+            prog.unreachable_ticks = 0
+        if all(s.reachable for s in solutions.values()):
+            self._commit(solutions)
+            T = _rotation_about(axis_W, self._c_W, theta)
+            prog.centroid_ref_W = apply(T, prog.centroid_ref_W)
+            prog.R_cmd_W = T[:3, :3] @ prog.R_cmd_W
+        prog.commanded_rad += theta
+        telemetry["ik_position_error_m"] = max(s.position_error_m for s in solutions.values())
+        if prog.unreachable_ticks >= cfg.reach_patience_ticks:
+            worst = max(solutions, key=lambda n: solutions[n].position_error_m)
+            return self._hold(), ControlStatus(
+                code=Status.REACH_LIMIT,
+                reason=f"{worst} cannot follow its circle (IK miss "
+                f"{solutions[worst].position_error_m * 1e3:.1f} mm) after "
+                f"{np.degrees(prog.commanded_rad):.1f} deg commanded",
+                telemetry=telemetry,
+            )
+        code = Status.OK if reachable else Status.UNREACHABLE
+        reason = f"no contact: {', '.join(lost)}" if lost else ""
+        return Command(q_target=self._q_cmd.copy()), ControlStatus(
+            code=code, reason=reason, telemetry=telemetry
+        )
+
+    # -- pieces of a tick ---------------------------------------------------------------------
+    def _adjust_forces(
+        self, tips: dict[str, FingertipState], telemetry: dict[str, float]
+    ) -> dict[str, FloatArray]:
+        """s1 Sec. II.B: p_f* = p_f + delta z, per finger, plus the centroid hold.
+
+        Returns the push axis of every finger (the fingertip's outward normal model), {W}.
+        """
+        cfg, prog = self.config, self._progress
+        push_W = {}
+        for f in self.hand.fingers:
+            tip = tips[f.name]
+            if cfg.push is PushDirection.CONTACT_NORMAL and tip.contact.valid:
+                push_W[f.name] = tip.normal_W
+            elif cfg.push is PushDirection.CARRIED_NORMAL:
+                push_W[f.name] = prog.R_cmd_W @ self._plans[f.name].normal0_W
+            else:
+                push_W[f.name] = (self._plans[f.name].X_WL @ self._plans[f.name].X_LF)[:3, 2]
+        targets = dict.fromkeys(push_W, cfg.f_desired_n)
+        touching = [n for n, t in tips.items() if t.contact.valid]
+        if cfg.balance_forces and len(touching) >= 2:
+            f_bal = balanced_forces(
+                np.array([push_W[n] for n in touching]), cfg.f_desired_n, cfg.f_min_n, cfg.f_max_n
+            )
+            targets.update(zip(touching, f_bal.tolist(), strict=True))
+        anchor = np.zeros(3)
+        if cfg.centroid_gain > 0 and not any(not t.contact.valid for t in tips.values()):
+            anchor = -cfg.centroid_gain * (_tip_centroid(self.hand, tips) - prog.centroid_ref_W)
+        for f in self.hand.fingers:
+            tip, plan = tips[f.name], self._plans[f.name]
+            telemetry[f"{f.name}_target_n"] = targets[f.name]
+            if tip.contact.valid:
+                lam = force_gain(self.hand, f, finger_q(f, self._q_cmd), push_W[f.name],
+                                 cfg.lambda_m_per_n, cfg.loop_gain)  # fmt: skip
+                delta = push_distance(tip.contact.force_n, targets[f.name], lam, cfg.max_push_m)
+                plan.X_WL[:3, 3] += delta * push_W[f.name] + anchor
+        return push_W
+
+    def _next_step(self) -> tuple[FloatArray, float, Status | None]:
+        """The axis and angle of this tick's rotation step, or a terminal status."""
+        cfg, task, prog = self.config, self._task, self._progress
+        assert task is not None
+        step = np.radians(cfg.step_deg)
+        sign = float(np.sign(task.angle_rad))
+        if cfg.feedback is FeedbackMode.NONE:
+            remaining = abs(task.angle_rad) - abs(prog.commanded_rad)
+            if remaining <= 1e-12:
+                return task.axis_W, 0.0, Status.DONE
+            return task.axis_W, sign * min(step, remaining), None
+        R_goal = axis_angle_to_matrix(task.axis_W, task.angle_rad)
+        e_W = so3_log(R_goal @ prog.odometry.R_WO.T)  # rotation still to go, {W}
+        e = float(np.linalg.norm(e_W))
+        if e <= np.radians(cfg.done_tolerance_deg):
+            return task.axis_W, 0.0, Status.DONE
+        return e_W / e, min(step, e), None
+
+    def _solve(
+        self, axis_W: FloatArray, theta: float, normals_W: dict[str, FloatArray]
+    ) -> dict[str, IkResult]:
+        """T_wf' = T_wr T(z_r, theta) T_wr^-1 T_wf per finger, then closed-form IK (Sec. II.C-D).
+
+        With ``rolling_compensation`` the dome centre moves instead by the contact point's step
+        on its circle minus the rolling of the dome, dphi x (r n), where dphi is the rotation
+        of the distal link the IK could actually give: the rolling-without-slipping condition
+        v_o = omega_obj x (p_c - c) - omega_tip x (r n) for a dome of centre p_o and radius r
+        touching at p_c = p_o + r n. When the IK reproduces the rotated orientation this equals
+        the paper's rigid rotation of {F}; when a 4-DOF finger cannot turn its tip (FACTS:
+        round fingertips roll), it keeps the contact from sliding.
+        """
+        T = _rotation_about(axis_W, self._c_W, theta)
+        out = {}
+        for f in self.hand.fingers:
+            plan = self._plans[f.name]
+            q_f = finger_q(f, self._q_cmd)
+            X_WL_target = T @ plan.X_WL
+            wants_orientation = self.config.orientation_weight > 0 and f.kind is FingerKind.FINGER
+            z_W = X_WL_target[:3, 2] if wants_orientation else None
+            if not self.config.rolling_compensation:
+                p_f_L = plan.X_LF[:3, 3]
+                out[f.name] = solve_finger_ik(
+                    f, apply(X_WL_target, p_f_L), p_f_L, q_f, z_W_target=z_W, tol_m=_IK_TOL_M
+                )
+                continue
+            r_n = f.tip_radius * normals_W[f.name]
+            p_o = apply(plan.X_WL, f.tip_center_L)
+            p_c = p_o + r_n
+            p_o1 = p_o + apply(T, p_c) - p_c
+            first = solve_finger_ik(f, p_o1, f.tip_center_L, q_f, z_W_target=z_W, tol_m=_IK_TOL_M)
+            R_new = forward_kinematics(f.chain, first.q)[:3, :3]
+            dphi = so3_log(R_new @ plan.X_WL[:3, :3].T)
+            out[f.name] = solve_finger_ik(
+                f,
+                p_o1 - np.cross(dphi, r_n),
+                f.tip_center_L,
+                first.q,
+                z_W_target=z_W,
+                tol_m=_IK_TOL_M,
+            )
+        return out
+
+    def _commit(self, solutions: dict[str, IkResult]) -> None:
+        """Send the IK solutions; the commanded {F} becomes what the finger can actually reach."""
+        for f in self.hand.fingers:
+            q_f = solutions[f.name].q
+            self._q_cmd[list(f.joint_indices)] = q_f
+            self._plans[f.name].X_WL = forward_kinematics(f.chain, q_f)
+
+    def _hold(self) -> Command:
+        return Command(q_target=self._q_cmd.copy())
+
+    def _update_odometry(self, observation: Observation, tips: dict[str, FingertipState]) -> None:
+        """Touch odometry: object twist from the fingertips' material velocities at the contacts."""
+        prog, cfg = self._progress, self.config
+        q = np.asarray(observation.joints.q, dtype=float)
+        q_prev = prog.q_prev if prog.q_prev is not None else q
+        prog.q_prev = q.copy()
+        points, velocities = [], []
+        for f in self.hand.fingers:
+            tip = tips[f.name]
+            if not tip.contact.valid:
+                continue
+            dq = finger_q(f, q) - finger_q(f, q_prev)
+            J = point_jacobian(f.chain, finger_q(f, q), tip.contact.p_L)  # (3, dof)
+            points.append(tip.p_W)
+            velocities.append(J @ dq / cfg.control_dt)
+        prog.odometry = update_touch_odometry(
+            prog.odometry,
+            np.array(points).reshape(-1, 3),
+            np.array(velocities).reshape(-1, 3),
+            self._c_W,
+            cfg.control_dt,
+        )
+
+
+def _rotation_about(axis_W: FloatArray, c_W: FloatArray, theta: float) -> FloatArray:
+    """T_wr T(z_r, theta) T_wr^-1 with T_wr the rotation-axis frame {R} (s1 Sec. II.A, C)."""
+    X_WR = make(orthonormal_basis(axis_W), c_W)
+    return X_WR @ rotz(theta) @ invert(X_WR)
+
+
+def _fingertip_rotation(z_L: FloatArray) -> FloatArray:
+    """R_LF of {F}: z the sensor normal, y along the last joint axis (L's y), x = y x z."""
+    z = z_L / np.linalg.norm(z_L)
+    y = np.array([0.0, 1.0, 0.0]) - z[1] * z
+    if np.linalg.norm(y) < 1e-6:  # normal along the joint axis: any y orthogonal to z
+        y = np.cross(z, [1.0, 0.0, 0.0])
+    y /= np.linalg.norm(y)
+    return np.column_stack([np.cross(y, z), y, z])
+
+
+def _tip_centroid(hand: HandKinematics, tips: dict[str, FingertipState]) -> FloatArray:
+    """Centroid of the measured fingertip-dome centres in {W}, m."""
+    return np.mean([apply(tips[f.name].X_WL, f.tip_center_L) for f in hand.fingers], axis=0)

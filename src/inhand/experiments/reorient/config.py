@@ -1,0 +1,116 @@
+"""Configuration of the ``reorient`` experiment (paper s1 on the simulated Allegro hand)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from inhand.control.circular_reorientation import FeedbackMode, ReorientConfig
+from inhand.control.grasp_acquisition import GraspConfig
+from inhand.errors import ConfigError
+from inhand.models.scene import PhysicsOptions
+from inhand.spatial.rotations import normalize_axis
+
+__all__ = ["PAPER_CASES", "ReorientExperimentConfig", "parse_axis"]
+
+#: The paper's three cases (s1 Sec. III): palm-frame axis and total angle gamma, deg.
+PAPER_CASES: dict[str, tuple[tuple[float, float, float], float]] = {
+    "x": ((1.0, 0.0, 0.0), 35.0),
+    "y": ((0.0, 1.0, 0.0), 15.0),
+    "z": ((0.0, 0.0, 1.0), 50.0),
+}
+
+_NAMED_AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+
+
+def parse_axis(text: str) -> tuple[float, float, float]:
+    """``x``, ``y``, ``z`` or ``X,Y,Z`` (palm frame) as a unit axis; ConfigError naming it."""
+    key = text.strip().lower()
+    if key in _NAMED_AXES:
+        return _NAMED_AXES[key]
+    parts = text.split(",")
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        values = []
+    if len(values) != 3:
+        raise ConfigError(f"axis {text!r} is not x, y, z or three numbers X,Y,Z")
+    try:
+        u = normalize_axis(values, name=f"axis {text!r}")
+    except ConfigError as exc:
+        raise ConfigError(f"{exc}; the axis must be a finite, non-zero 3-vector") from None
+    return (float(u[0]), float(u[1]), float(u[2]))
+
+
+@dataclass(frozen=True, kw_only=True)
+class ReorientExperimentConfig:
+    """Everything one reorientation trial needs.
+
+    Attributes:
+        axis_W: rotation axis u in the palm frame {W}.
+        angle_deg: total rotation gamma, deg (0 < |gamma| <= 180).
+        point_W: a point c on the axis in {W}, m; None: centroid of the estimated contacts.
+        object_name: catalog name, or "random" for a seeded random object.
+        seed: seed of every random draw (object, sensor noise).
+        feedback: "touch" (default) or "none" (the paper as stated).
+        control_dt: control period, s.
+        grasp_center_W: where the object is held out to the hand, {W}, m.
+        opening_m: how far beyond the grasp centre the fingertips wait before closing, m.
+        grasp_time_limit_s: time allowed to reach a settled grasp, s.
+        release_settle_s: time the grasp must hold alone after the handover is released, s.
+        release_max_motion_m: the object may move at most this much while settling, m.
+        final_hold_s: time held after the rotation before "dropped" is judged, s.
+        rotation_time_limit_s: None: 3x the nominal time at the step rate plus 2 s.
+        physics: MuJoCo options.
+        controller: the s1 controller's parameters (its ``feedback`` is overridden).
+        grasp: grasp acquisition parameters.
+        force_noise_std_n: fingertip force sensor noise, N.
+        video: write an MP4.
+    """
+
+    axis_W: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    angle_deg: float = 35.0
+    point_W: tuple[float, float, float] | None = None
+    object_name: str = "cube_50"
+    seed: int = 0
+    feedback: FeedbackMode = FeedbackMode.TOUCH
+    control_dt: float = 0.01
+    grasp_center_W: tuple[float, float, float] = (0.08, 0.0, 0.025)
+    opening_m: float = 0.065
+    grasp_time_limit_s: float = 4.0
+    release_settle_s: float = 0.5
+    release_max_motion_m: float = 0.01
+    final_hold_s: float = 0.5
+    rotation_time_limit_s: float | None = None
+    physics: PhysicsOptions = field(default_factory=PhysicsOptions)
+    controller: ReorientConfig = field(default_factory=ReorientConfig)
+    grasp: GraspConfig = field(default_factory=GraspConfig)
+    force_noise_std_n: float = 0.02
+    video: bool = False
+
+    def __post_init__(self) -> None:
+        normalize_axis(self.axis_W, name="axis")
+        a = self.angle_deg
+        if not np.isfinite(a) or a == 0 or abs(a) > 180:
+            raise ConfigError(
+                f"angle {a} deg not allowed: it must be finite, non-zero and at most 180 in "
+                "magnitude"
+            )
+        if self.point_W is not None and (
+            len(self.point_W) != 3 or not np.all(np.isfinite(self.point_W))
+        ):
+            raise ConfigError(f"point {self.point_W!r} must be three finite numbers X,Y,Z (m)")
+        if self.seed < 0:
+            raise ConfigError(f"seed must be >= 0, got {self.seed}")
+        for name in ("grasp_time_limit_s", "release_settle_s", "final_hold_s", "control_dt"):
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
+
+    @property
+    def time_limit_s(self) -> float:
+        """Time allowed for the rotation phase, s."""
+        if self.rotation_time_limit_s is not None:
+            return self.rotation_time_limit_s
+        nominal = abs(self.angle_deg) / self.controller.step_deg * self.control_dt
+        return 3.0 * nominal + 2.0

@@ -1,0 +1,320 @@
+"""One reorientation trial: grasp, hand-over release, s1 rotation, final hold; then metrics."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from inhand.control.circular_reorientation import CircularReorientation
+from inhand.control.grasp_acquisition import GraspAcquisition
+from inhand.control.interface import Controller, Status
+from inhand.control.tasks import ReorientTask
+from inhand.experiments.results import ExperimentResult
+from inhand.sim.loop import PhaseResult, TickRecord, run_phase
+from inhand.sim.recorder import Recorder
+from inhand.sim.safety import SafetyConfig, SafetyFilter
+
+from .config import ReorientExperimentConfig
+from .metrics import ReorientMetrics, force_rms_error, rotation_about_axis, success
+from .world import ReorientWorld, build_world, choose_object, grasp_task
+
+__all__ = ["TrialOutcome", "run_trial"]
+
+EXPERIMENT = "reorient"
+
+
+@dataclass
+class TrialOutcome:
+    """A finished trial: its result document and its recorded rows."""
+
+    result: ExperimentResult
+    recorder: Recorder
+    metrics: ReorientMetrics | None
+    world: ReorientWorld
+    rotate_tick_wall_s: list[float]
+
+
+class _Trial:
+    """Runs the phases of one trial on one world and records every tick."""
+
+    def __init__(
+        self,
+        config: ReorientExperimentConfig,
+        world: ReorientWorld,
+        progress: Callable[[float], None] | None,
+        on_physics: Callable[[], None] | None,
+        on_phase: Callable[[str, ReorientWorld], None] | None = None,
+    ) -> None:
+        self.on_phase = on_phase
+        self.config = config
+        self.world = world
+        self.recorder = Recorder()
+        self.progress = progress
+        self.on_physics = on_physics
+        plant = world.plant
+        self.safety = SafetyFilter(
+            SafetyConfig(q_lower=world.hand.lower, q_upper=world.hand.upper, max_step_rad=0.05),
+            plant.read().q_command,
+        )
+        self.phase = ""
+        self.R_PO_0 = np.eye(3)
+        self.tick_walls: list[float] = []
+
+    def run(
+        self,
+        controller: Controller,
+        task: object,
+        phase: str,
+        duration_s: float,
+        until: Callable[..., bool] | None = None,
+    ) -> PhaseResult:
+        self.phase = phase
+        if self.on_phase is not None:
+            self.on_phase(phase, self.world)
+        obs = self.world.plant.read()
+        controller.reset(obs, task)  # type: ignore[arg-type]
+        result = run_phase(
+            self.world.plant,
+            controller,
+            self.safety,
+            control_dt=self.config.control_dt,
+            duration_s=duration_s,
+            on_tick=self._record,
+            until=until,
+            progress=self.progress,
+        )
+        if phase == "rotate":
+            self.tick_walls.extend(result.tick_wall_s)
+        return result
+
+    def _record(self, tick: TickRecord) -> None:
+        truth = self.world.plant.truth()
+        axis = np.asarray(self.config.axis_W, dtype=float)
+        achieved, off_axis = rotation_about_axis(
+            self.R_PO_0, truth.X_PO[:3, :3], axis / np.linalg.norm(axis)
+        )
+        row: dict[str, object] = {
+            "t": truth.t,
+            "phase": self.phase,
+            "status": tick.status.code.value,
+            "achieved_deg": achieved,
+            "off_axis_deg": off_axis,
+            "object_pos_P": truth.X_PO[:3, 3],
+            "n_contacts": sum(truth.finger_in_contact.values()),
+            "broken": truth.object_broken,
+            "q_command": tick.command.q_target,
+            "q_measured": tick.observation.joints.q,
+        }
+        for name, f in truth.finger_force_P.items():
+            row[f"force_{name}_n"] = float(np.linalg.norm(f))
+            row[f"slip_speed_{name}_m_s"] = truth.finger_slip_speed[name]
+        tel = tick.status.telemetry
+        for key in ("estimated_angle_rad", "commanded_angle_rad", "odometry_slip_m"):
+            if key in tel:
+                row[key] = float(np.asarray(tel[key]))
+        self.recorder.record(row)
+        if self.on_physics is not None:
+            self.on_physics()
+
+
+def run_trial(
+    config: ReorientExperimentConfig,
+    *,
+    progress: Callable[[float], None] | None = None,
+    frame_hook: Callable[[ReorientWorld], Callable[[], None]] | None = None,
+    phase_hook: Callable[[str, ReorientWorld], None] | None = None,
+) -> TrialOutcome:
+    """Run one trial; every failure becomes ``status="failed"`` with a reason, never an exception.
+
+    Args:
+        config: the trial's configuration.
+        progress: called with simulated seconds as they pass (for a progress bar).
+        frame_hook: given the world, returns a callable run every control tick (video capture).
+        phase_hook: called with the phase name and the world as each phase starts, and with
+            "end" after the last (benchmarks).
+    """
+    wall0 = time.perf_counter()
+    object_seq, sensor_seq = np.random.SeedSequence(config.seed).spawn(2)
+    obj = choose_object(config.object_name, np.random.default_rng(object_seq))
+    world = build_world(config, obj, np.random.default_rng(sensor_seq))
+    trial = _Trial(config, world, progress, frame_hook(world) if frame_hook else None, phase_hook)
+    plant, hand = world.plant, world.hand
+    grasp = GraspAcquisition(dataclasses.replace(config.grasp, control_dt=config.control_dt), hand)
+    ctrl_cfg = dataclasses.replace(
+        config.controller, feedback=config.feedback, control_dt=config.control_dt
+    )
+    reorient = CircularReorientation(ctrl_cfg, hand)
+    failure = ""
+    final_status = ""
+    rotate: PhaseResult | None = None
+
+    def fail(reason: str) -> None:
+        nonlocal failure
+        failure = failure or reason
+
+    r = trial.run(
+        grasp,
+        grasp_task(np.asarray(config.grasp_center_W)),
+        "grasp",
+        config.grasp_time_limit_s,
+        until=lambda s: s.code is Status.HOLDING,
+    )
+    if r.failure:
+        fail(f"simulation failed while grasping: {r.failure}")
+    elif r.status.code is not Status.HOLDING:
+        fail(
+            f"no settled grasp within {config.grasp_time_limit_s:g} s "
+            f"({r.status.reason or r.status.code.value})"
+        )
+    if not failure:
+        p_before = plant.truth().X_PO[:3, 3].copy()
+        plant.release_object()
+        r = trial.run(
+            grasp,
+            grasp_task(np.asarray(config.grasp_center_W)),
+            "settle",
+            config.release_settle_s,
+        )
+        moved = float(np.linalg.norm(plant.truth().X_PO[:3, 3] - p_before))
+        if r.failure:
+            fail(f"simulation failed after release: {r.failure}")
+        elif moved > config.release_max_motion_m:
+            fail(f"grasp unstable after release: the object moved {moved * 1e3:.1f} mm")
+    if not failure:
+        trial.R_PO_0 = plant.truth().X_PO[:3, :3].copy()
+        task = ReorientTask(
+            axis_W=np.asarray(config.axis_W),
+            angle_rad=np.radians(config.angle_deg),
+            point_W=None if config.point_W is None else np.asarray(config.point_W),
+        )
+        rotate = trial.run(reorient, task, "rotate", config.time_limit_s)
+        final_status = rotate.status.code.value
+        if rotate.failure:
+            fail(f"simulation failed while rotating: {rotate.failure}")
+        elif rotate.timed_out:
+            fail(f"rotation did not finish within {config.time_limit_s:.1f} s")
+        elif rotate.status.code is not Status.DONE:
+            fail(f"{rotate.status.code.value}: {rotate.status.reason}")
+        r = trial.run(
+            grasp,
+            grasp_task(np.asarray(config.grasp_center_W)),
+            "hold",
+            config.final_hold_s,
+        )
+        if r.failure:
+            fail(f"simulation failed in the final hold: {r.failure}")
+
+    if phase_hook is not None:
+        phase_hook("end", world)
+    metrics = _metrics(config, trial, rotate, final_status, time.perf_counter() - wall0)
+    if metrics is not None and not failure and not metrics.success:
+        fail(
+            f"goal missed: achieved {metrics.achieved_angle_deg:.1f} of {config.angle_deg:g} deg, "
+            f"off-axis {metrics.off_axis_deg:.1f} deg, dropped {metrics.dropped}"
+        )
+    result = ExperimentResult(
+        experiment=EXPERIMENT,
+        status="failed" if failure else "ok",
+        failure_reason=failure,
+        seed=config.seed,
+        config=config,
+        object=obj.describe(),
+        metrics=dataclasses.asdict(metrics) if metrics else {},
+    )
+    return TrialOutcome(
+        result=result,
+        recorder=trial.recorder,
+        metrics=metrics,
+        world=world,
+        rotate_tick_wall_s=trial.tick_walls,
+    )
+
+
+def _metrics(
+    config: ReorientExperimentConfig,
+    trial: _Trial,
+    rotate: PhaseResult | None,
+    final_status: str,
+    wall_s: float,
+) -> ReorientMetrics | None:
+    rec = trial.recorder
+    if rotate is None or len(rec) == 0:
+        return None
+    phase = np.array(rec.strings("phase"))
+    rot = phase == "rotate"
+    fingers = trial.world.hand.finger_names
+    forces = np.column_stack([rec.column(f"force_{f}_n") for f in fingers])
+    slip = np.column_stack([rec.column(f"slip_speed_{f}_m_s") for f in fingers])
+    achieved = rec.column("achieved_deg")
+    off_axis = rec.column("off_axis_deg")
+    t = rec.column("t")
+    last = len(rec) - 1
+    last_rot = int(np.flatnonzero(rot)[-1]) if rot.any() else last
+    est = (
+        rec.column("estimated_angle_rad")
+        if "estimated_angle_rad" in rec
+        else np.full(len(rec), np.nan)
+    )
+    t_rot = t[rot]
+    rotation_time = float(t_rot[-1] - t_rot[0]) if t_rot.size > 1 else 0.0
+    displacement = np.linalg.norm(
+        rec.column("object_pos_P")[last] - rec.column("object_pos_P")[last_rot]
+    )
+    dropped = bool(rec.column("n_contacts")[last] < 2 or displacement > 0.03)
+    achieved_deg = float(achieved[last_rot])
+    off_deg = float(off_axis[last_rot])
+    return ReorientMetrics(
+        commanded_angle_deg=config.angle_deg,
+        achieved_angle_deg=achieved_deg,
+        off_axis_deg=off_deg,
+        dropped=dropped,
+        force_rms_error_n=force_rms_error(forces[rot], config.controller.f_desired_n),
+        estimated_angle_deg=float(np.degrees(est[last_rot])),
+        rotation_rate_deg_s=achieved_deg / rotation_time if rotation_time > 0 else 0.0,
+        peak_force_n=float(np.nanmax(forces)),
+        max_slip_mm=float(np.max(np.sum(slip[rot], axis=0) * config.control_dt) * 1e3)
+        if rot.any()
+        else 0.0,
+        sim_time_s=float(t[last]),
+        wall_time_s=wall_s,
+        rotation_time_s=rotation_time,
+        controller_status=final_status,
+        achieved_fraction=achieved_deg / config.angle_deg,
+        success=success(config.angle_deg, achieved_deg, off_deg, dropped),
+    )
+
+
+def write_outputs(outcome: TrialOutcome, out_dir: Path) -> list[str]:
+    """Write results.json, the recorded rows (.npz) and the plots into ``out_dir``."""
+    from inhand.viz.plots import plot_finger_forces, plot_rotation
+
+    rec = outcome.recorder
+    artifacts = []
+    if len(rec):
+        rec.save_npz(out_dir / "trajectory.npz")
+        artifacts.append("trajectory.npz")
+        t = rec.column("t")
+        phase = rec.strings("phase")
+        starts = [(p, float(t[i])) for i, p in enumerate(phase) if i == 0 or phase[i - 1] != p]
+        cfg = outcome.result.config
+        forces = {f: rec.column(f"force_{f}_n") for f in outcome.world.hand.finger_names}
+        plot_finger_forces(
+            t, forces, cfg.controller.f_desired_n, out_dir / "forces.png", phases=starts
+        )
+        artifacts.append("forces.png")
+        rot = np.array(phase) == "rotate"
+        if rot.any():
+            series = {"achieved (truth)": np.where(rot, rec.column("achieved_deg"), np.nan)}
+            if "estimated_angle_rad" in rec:
+                series["estimated (touch odometry)"] = np.degrees(rec.column("estimated_angle_rad"))
+                series["commanded"] = np.degrees(rec.column("commanded_angle_rad"))
+            plot_rotation(t, series, cfg.angle_deg, out_dir / "rotation.png")
+            artifacts.append("rotation.png")
+    outcome.result.artifacts.extend(artifacts)
+    outcome.result.write(out_dir)
+    return artifacts

@@ -1,0 +1,143 @@
+"""The simulated world of a reorientation trial: Allegro hand, unknown object, sensors, plant."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from inhand.control.tasks import GraspTask
+from inhand.errors import ConfigError
+from inhand.kinematics.finger_ik import solve_finger_ik
+from inhand.kinematics.hand import HandKinematics
+from inhand.models.hands import allegro
+from inhand.models.objects import ObjectSpec, get_object, random_object
+from inhand.models.scene import HANDOVER_EQUALITY, OBJECT_BODY, compose_scene
+from inhand.sensors.fingertip_force import FingertipForceConfig, FingertipForceSensor
+from inhand.sensors.joint_encoder import JointEncoder, JointEncoderConfig
+from inhand.sim.plant import SimPlant, SimPlantConfig
+from inhand.spatial.transforms import apply, from_pos_quat
+
+from .config import ReorientExperimentConfig
+
+__all__ = ["ReorientWorld", "build_world", "choose_object", "grasp_task", "pregrasp_pose"]
+
+
+@dataclass
+class ReorientWorld:
+    """The pieces of one trial: what the controller gets (``hand``) and what it never sees."""
+
+    plant: SimPlant
+    hand: HandKinematics
+    obj: ObjectSpec
+    model: mujoco.MjModel
+
+
+class _NamedSensor:
+    """Gives a fingertip sensor the ``name`` the plant keys its readings by."""
+
+    def __init__(self, sensor: FingertipForceSensor) -> None:
+        self._sensor = sensor
+        self.name = sensor.config.name
+
+    def read(self, data: mujoco.MjData, rng: np.random.Generator) -> object:
+        return self._sensor.read(data, rng)
+
+
+def choose_object(name: str, rng: np.random.Generator) -> ObjectSpec:
+    """A catalog object, or a random one drawn from ``rng`` for ``"random"``."""
+    return random_object(rng) if name == "random" else get_object(name)
+
+
+def build_world(
+    config: ReorientExperimentConfig,
+    obj: ObjectSpec,
+    sensor_rng: np.random.Generator,
+    mount: allegro.HandMount = allegro.HandMount.PALM_UP,
+) -> ReorientWorld:
+    """Compile the scene (hand at ``mount``, object held out at the grasp centre) and its plant."""
+    spec = allegro.build_allegro_hand(mount)
+    X_world_palm = from_pos_quat(mount.pos_W, mount.quat_wxyz)
+    p_obj = apply(X_world_palm, np.asarray(config.grasp_center_W))
+    compose_scene(spec, obj, object_pos_W=p_obj, options=config.physics)
+    model = spec.compile()
+    hand = allegro.allegro_kinematics()
+    sensors = [
+        _NamedSensor(
+            FingertipForceSensor(
+                FingertipForceConfig(
+                    name=f.sensor,
+                    geom=f"{f.name}_tip",
+                    site=f"{f.name}_tip",
+                    noise_std_n=config.force_noise_std_n,
+                    rate_hz=min(1000.0, 1.0 / config.physics.timestep),
+                ),
+                model,
+            )
+        )
+        for f in hand.fingers
+    ]
+    encoder = JointEncoder(
+        JointEncoderConfig(
+            joint_names=allegro.JOINT_NAMES, rate_hz=min(1000.0, 1.0 / config.physics.timestep)
+        ),
+        model,
+    )
+    plant = SimPlant(
+        model,
+        config=SimPlantConfig(
+            actuators=allegro.ACTUATOR_NAMES,
+            palm_body="palm",
+            object_body=OBJECT_BODY,
+            object_geom=f"{OBJECT_BODY}_geom",
+            finger_geoms={f.name: f"{f.name}_tip" for f in hand.fingers},
+            handover_equality=HANDOVER_EQUALITY,
+            crush_force_n=obj.crush_force,
+        ),
+        joint_sensor=encoder,
+        sensors=sensors,  # type: ignore[arg-type]
+        rng=sensor_rng,
+    )
+    plant.set_joint_positions(
+        pregrasp_pose(hand, np.asarray(config.grasp_center_W), config.opening_m)
+    )
+    return ReorientWorld(plant=plant, hand=hand, obj=obj, model=model)
+
+
+#: Lateral offset (m, along the palm's y) of each fingertip from the grasp centre when open, and
+#: the side (+1: beyond the centre along the fingers, -1: the thumb's side) it approaches from.
+_OPEN_LAYOUT = {
+    "index": (0.025, 1.0),
+    "middle": (0.0, 1.0),
+    "ring": (-0.025, 1.0),
+    "thumb": (0.0, -1.0),
+}
+
+
+def grasp_task(center_W: np.ndarray) -> GraspTask:
+    """Close each finger along the palm's z towards the grasp centre (see :func:`pregrasp_pose`)."""
+    return GraspTask(
+        center_W=center_W,
+        approach_W={f: np.array([0.0, 0.0, -side]) for f, (_, side) in _OPEN_LAYOUT.items()},
+    )
+
+
+def pregrasp_pose(hand: HandKinematics, center_W: np.ndarray, opening_m: float) -> np.ndarray:
+    """Joints that open the hand around ``center_W``: fingertips ``opening_m`` beyond it along z.
+
+    The fingers wait on the far side of the grasp centre (along the palm's z), the thumb on the
+    near side, so each closes roughly along z, opposing the others. Robot knowledge only.
+    """
+    q = allegro.PREGRASP_POSE.copy()
+    for f in hand.fingers:
+        dy, side = _OPEN_LAYOUT[f.name]
+        target = center_W + np.array([0.0, dy, side * opening_m])
+        ik = solve_finger_ik(f, target, f.tip_center_L, q[list(f.joint_indices)])
+        if not ik.reachable:
+            raise ConfigError(
+                f"the {f.name} cannot open to {opening_m * 1e3:.0f} mm around the grasp centre "
+                f"{np.round(center_W, 3).tolist()} (IK miss {ik.position_error_m * 1e3:.1f} mm)"
+            )
+        q[list(f.joint_indices)] = ik.q
+    return q

@@ -1,0 +1,92 @@
+"""Plots of a trial (matplotlib, headless Agg backend)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["plot_commanded_vs_achieved", "plot_finger_forces", "plot_rotation"]
+
+FloatArray = NDArray[np.float64]
+
+
+def plot_finger_forces(
+    t_s: FloatArray,
+    forces_n: Mapping[str, FloatArray],
+    f_desired_n: float,
+    path: Path,
+    *,
+    phases: Sequence[tuple[str, float]] = (),
+) -> Path:
+    """Per-finger contact force magnitude vs time with the desired force f_d."""
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for name, f in forces_n.items():
+        ax.plot(t_s, f, label=name, lw=1.2)
+    ax.axhline(f_desired_n, color="k", ls="--", lw=1, label=f"f_d = {f_desired_n:g} N")
+    for label, t0 in phases:
+        ax.axvline(t0, color="0.6", lw=0.8)
+        ax.text(t0, ax.get_ylim()[1], f" {label}", va="top", fontsize=8, color="0.4")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("fingertip normal force [N]")
+    ax.set_title("Fingertip forces (simulator truth)")
+    ax.legend(loc="best", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_rotation(
+    t_s: FloatArray,
+    series_deg: Mapping[str, FloatArray],
+    goal_deg: float,
+    path: Path,
+) -> Path:
+    """Object rotation about the task axis vs time: truth, estimate, command."""
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for name, y in series_deg.items():
+        ax.plot(t_s, y, label=name, lw=1.4)
+    ax.axhline(goal_deg, color="k", ls="--", lw=1, label=f"goal {goal_deg:g} deg")
+    ax.axhspan(0.9 * goal_deg, 1.1 * goal_deg, color="g", alpha=0.08, label="goal +-10 %")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("rotation about u [deg]")
+    ax.set_title("Object rotation about the commanded axis")
+    ax.legend(loc="best", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_commanded_vs_achieved(
+    labels: Sequence[str],
+    commanded_deg: Sequence[float],
+    achieved_deg: Sequence[float],
+    estimated_deg: Sequence[float],
+    path: Path,
+) -> Path:
+    """Bars of commanded, achieved (truth) and estimated rotation per case."""
+    x = np.arange(len(labels))
+    fig, ax = plt.subplots(figsize=(max(4.0, 1.6 * len(labels) + 2), 4))
+    w = 0.27
+    ax.bar(x - w, commanded_deg, w, label="commanded")
+    ax.bar(x, achieved_deg, w, label="achieved (truth)")
+    ax.bar(x + w, estimated_deg, w, label="estimated (touch)")
+    ax.set_xticks(x, labels)
+    ax.set_ylabel("rotation [deg]")
+    ax.set_title("Commanded vs achieved rotation")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, axis="y")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

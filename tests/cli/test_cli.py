@@ -1,0 +1,47 @@
+"""The CLI as a user drives it: listing, bad inputs (exit 2 with a message naming the value)."""
+
+import pytest
+
+from inhand.cli.main import main
+
+
+def test_list_shows_experiments_hands_and_objects(capsys):
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out
+    for word in ("reorient", "reorient-suite", "allegro", "cube_50", "egg"):
+        assert word in out
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["run", "reorient", "--axis", "0,0,0"], "0,0,0"),
+        (["run", "reorient", "--axis", "nan,0,1"], "nan,0,1"),
+        (["run", "reorient", "--axis", "w"], "'w'"),
+        (["run", "reorient", "--object", "teapot"], "teapot"),
+        (["run", "reorient", "--angle", "0"], "angle 0"),
+        (["run", "reorient", "--angle", "200"], "angle 200"),
+        (["run", "reorient", "--angle", "nan"], "angle nan"),
+        (["run", "reorient", "--point", "1,2"], "1,2"),
+        (["run", "nosuch"], "nosuch"),
+        (["run", "reorient-suite", "--trials", "0"], "trials"),
+    ],
+)
+def test_bad_input_exits_2_naming_the_value(argv, needle, capsys, tmp_path):
+    assert main([*argv, "--out", str(tmp_path)] if argv[1] != "nosuch" else argv) == 2
+    err = capsys.readouterr().err
+    assert needle in err
+
+
+def test_unwritable_out_dir_exits_2(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["run", "reorient", "--out", str(blocker / "x")]) == 2
+    assert "not writable" in capsys.readouterr().err
+
+
+def test_unknown_option_exits_2(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["run", "reorient", "--frobnicate"])
+    assert exc.value.code == 2
+    assert "frobnicate" in capsys.readouterr().err
