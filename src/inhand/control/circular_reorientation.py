@@ -103,11 +103,18 @@ class ReorientConfig:
             the finger cannot turn its tip as the object turns (see ``_solve``); False: rotate
             {F} rigidly as the paper states.
         min_contact_force_n: a fingertip force below this is no contact, N.
-        orientation_weight: 1 to ask the IK for the rotated distal-link orientation as well as
-            the position (s1 Sec. II.D: T_wf' in position and orientation), 0 for position only.
+        orientation_weight: kappa in [0, 1]: the IK is asked to turn the distal link by
+            kappa x theta with each step (1: the paper's full T_wf' in position and orientation,
+            s1 Sec. II.D; 0: position only, the finger keeps its in-plane angle). The thumb is
+            always position only (s1 Sec. III).
+        max_joint_step_rad: when a step would move any joint target by more, theta is scaled
+            down for that tick, rad (beyond the paper: the position servos lag by ~0.1 s, and
+            near an awkward posture a small turn of the tip needs a large joint motion).
         reach_patience_ticks: consecutive unreachable ticks before REACH_LIMIT.
         done_tolerance_deg: TOUCH: the goal counts as reached within this angle, deg.
-        slip_alarm_m: TOUCH: integrated odometry residual that means sliding, m.
+        slip_alarm_m_s: TOUCH: the odometry residual (RMS contact-velocity misfit), low-pass
+            filtered over ``slip_window_s``, above which the fingers slide rather than roll, m/s.
+        slip_window_s: time constant of that filter, s.
         control_dt: control period, s (the odometry differentiates encoders over it).
     """
 
@@ -125,15 +132,17 @@ class ReorientConfig:
     rolling_compensation: bool = True
     min_contact_force_n: float = 0.5
     orientation_weight: float = 1.0
+    max_joint_step_rad: float = 0.002
     reach_patience_ticks: int = 25
     done_tolerance_deg: float = 0.5
-    slip_alarm_m: float = 0.01
+    slip_alarm_m_s: float = 0.005
+    slip_window_s: float = 0.5
     control_dt: float = 0.01
 
     def __post_init__(self) -> None:
         positive = ("f_desired_n", "lambda_m_per_n", "max_push_m", "step_deg", "f_min_n",
-                    "f_max_n", "min_contact_force_n", "done_tolerance_deg", "slip_alarm_m",
-                    "control_dt")  # fmt: skip
+                    "f_max_n", "min_contact_force_n", "done_tolerance_deg", "slip_alarm_m_s",
+                    "slip_window_s", "control_dt", "max_joint_step_rad")  # fmt: skip
         for name in positive:
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
@@ -145,8 +154,10 @@ class ReorientConfig:
             )
         if not 0 <= self.centroid_gain < 1:
             raise ConfigError(f"centroid_gain must be in [0, 1), got {self.centroid_gain}")
-        if self.orientation_weight not in (0.0, 1.0):
-            raise ConfigError(f"orientation_weight must be 0 or 1, got {self.orientation_weight}")
+        if not 0.0 <= self.orientation_weight <= 1.0:
+            raise ConfigError(
+                f"orientation_weight must be in [0, 1], got {self.orientation_weight}"
+            )
         if self.reach_patience_ticks < 1:
             raise ConfigError(f"reach_patience_ticks must be >= 1, got {self.reach_patience_ticks}")
         if not isinstance(self.feedback, FeedbackMode):
@@ -174,6 +185,8 @@ class _Progress:
     odometry: TouchOdometryState = field(default_factory=initial_touch_odometry)
     q_prev: FloatArray | None = None
     centroid_ref_W: FloatArray = field(default_factory=lambda: np.zeros(3))
+    residual_lp_m_s: float = 0.0
+    ticks: int = 0
     R_cmd_W: FloatArray = field(default_factory=lambda: np.eye(3))
     """The rotation commanded so far (product of the steps actually taken)."""
 
@@ -237,6 +250,10 @@ class CircularReorientation:
         lost = [n for n, t in tips.items() if not t.contact.valid]
 
         self._update_odometry(observation, tips)
+        alpha = min(1.0, cfg.control_dt / cfg.slip_window_s)
+        prog.residual_lp_m_s += alpha * (prog.odometry.residual_rms_m_s - prog.residual_lp_m_s)
+        prog.ticks += 1
+        telemetry["odometry_residual_lp_m_s"] = prog.residual_lp_m_s
         axis_W, theta, goal_code = self._next_step()
         twist, swing = swing_twist(prog.odometry.R_WO, task.axis_W)
         telemetry.update(
@@ -248,10 +265,16 @@ class CircularReorientation:
         )
         if goal_code is not None:
             return self._hold(), ControlStatus(code=goal_code, telemetry=telemetry)
-        if cfg.feedback is FeedbackMode.TOUCH and prog.odometry.slip_m > cfg.slip_alarm_m:
+        settled = prog.ticks * cfg.control_dt >= cfg.slip_window_s
+        if (
+            cfg.feedback is FeedbackMode.TOUCH
+            and settled
+            and prog.residual_lp_m_s > cfg.slip_alarm_m_s
+        ):
             return self._hold(), ControlStatus(
                 code=Status.SLIPPING,
-                reason=f"odometry residual integrated to {prog.odometry.slip_m * 1e3:.1f} mm",
+                reason=f"odometry residual {prog.residual_lp_m_s * 1e3:.1f} mm/s over "
+                f"{cfg.slip_window_s:g} s (alarm {cfg.slip_alarm_m_s * 1e3:.1f} mm/s)",
                 telemetry=telemetry,
             )
 
@@ -260,6 +283,12 @@ class CircularReorientation:
         # s1 Sec. II.C-D: rotate every {F} about z_r by theta; move only if all fingers reach.
         solutions = self._solve(axis_W, theta, push_W)
         reachable = all(s.reachable for s in solutions.values())
+        joint_step = self._largest_joint_step(solutions)
+        if reachable and joint_step > cfg.max_joint_step_rad:  # slow down: servos lag
+            theta *= cfg.max_joint_step_rad / joint_step
+            solutions = self._solve(axis_W, theta, push_W)
+            reachable = all(s.reachable for s in solutions.values())
+        tried = solutions
         if not reachable:
             solutions = self._solve(axis_W, 0.0, push_W)  # force adjustment alone
             prog.unreachable_ticks += 1
@@ -272,13 +301,13 @@ class CircularReorientation:
             prog.centroid_ref_W = apply(T, prog.centroid_ref_W)
             prog.R_cmd_W = T[:3, :3] @ prog.R_cmd_W
         prog.commanded_rad += theta
-        telemetry["ik_position_error_m"] = max(s.position_error_m for s in solutions.values())
+        telemetry["ik_position_error_m"] = max(s.position_error_m for s in tried.values())
         if prog.unreachable_ticks >= cfg.reach_patience_ticks:
-            worst = max(solutions, key=lambda n: solutions[n].position_error_m)
+            worst = max(tried, key=lambda n: tried[n].position_error_m)
             return self._hold(), ControlStatus(
                 code=Status.REACH_LIMIT,
                 reason=f"{worst} cannot follow its circle (IK miss "
-                f"{solutions[worst].position_error_m * 1e3:.1f} mm) after "
+                f"{tried[worst].position_error_m * 1e3:.2f} mm) after "
                 f"{np.degrees(prog.commanded_rad):.1f} deg commanded",
                 telemetry=telemetry,
             )
@@ -363,8 +392,11 @@ class CircularReorientation:
             plan = self._plans[f.name]
             q_f = finger_q(f, self._q_cmd)
             X_WL_target = T @ plan.X_WL
-            wants_orientation = self.config.orientation_weight > 0 and f.kind is FingerKind.FINGER
-            z_W = X_WL_target[:3, 2] if wants_orientation else None
+            kappa = self.config.orientation_weight
+            wants_orientation = kappa > 0 and f.kind is FingerKind.FINGER
+            z_W = None
+            if wants_orientation:  # turn the tip by kappa * theta about the step's axis
+                z_W = axis_angle_to_matrix(axis_W, kappa * theta) @ plan.X_WL[:3, 2]
             if not self.config.rolling_compensation:
                 p_f_L = plan.X_LF[:3, 3]
                 out[f.name] = solve_finger_ik(
@@ -387,6 +419,13 @@ class CircularReorientation:
                 tol_m=_IK_TOL_M,
             )
         return out
+
+    def _largest_joint_step(self, solutions: dict[str, IkResult]) -> float:
+        """Largest change of any joint target the solutions ask for, rad."""
+        return max(
+            float(np.max(np.abs(solutions[f.name].q - finger_q(f, self._q_cmd))))
+            for f in self.hand.fingers
+        )
 
     def _commit(self, solutions: dict[str, IkResult]) -> None:
         """Send the IK solutions; the commanded {F} becomes what the finger can actually reach."""

@@ -10,6 +10,7 @@ switch branches.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,7 +97,7 @@ class GraspAcquisition:
         self._center = np.zeros(3)
         self._approach_W: dict[str, FloatArray] = {}
         self._centroid_ref: FloatArray | None = None
-        self._settled_s = 0.0
+        self._settled_ticks = 0
 
     def reset(self, observation: Observation, task: Task) -> None:
         """Start closing from the current command towards ``task.center_W``."""
@@ -109,7 +110,7 @@ class GraspAcquisition:
         for f in self.hand.fingers:
             X_WL = forward_kinematics(f.chain, finger_q(f, self._q_cmd))
             self._p_cmd[f.name] = X_WL[:3, :3] @ f.tip_center_L + X_WL[:3, 3]
-        self._settled_s = 0.0
+        self._settled_ticks = 0
         self._centroid_ref = None
 
     def step(self, observation: Observation) -> tuple[Command, ControlStatus]:
@@ -146,8 +147,9 @@ class GraspAcquisition:
             X_WL = forward_kinematics(f.chain, q_f)
             self._p_cmd[f.name] = X_WL[:3, :3] @ f.tip_center_L + X_WL[:3, 3]
         self._q_cmd = q_new
-        self._settled_s = self._settled_s + cfg.control_dt if all_settled else 0.0
-        code = Status.HOLDING if self._settled_s >= cfg.settle_time_s else Status.OK
+        self._settled_ticks = self._settled_ticks + 1 if all_settled else 0
+        needed = math.ceil(cfg.settle_time_s / cfg.control_dt - 1e-9)
+        code = Status.HOLDING if self._settled_ticks >= needed else Status.OK
         return Command(q_target=q_new.copy()), ControlStatus(code=code, telemetry=telemetry)
 
     def _anchor(self, tips: dict[str, FingertipState]) -> FloatArray:

@@ -114,7 +114,13 @@ class _Trial:
             row[f"force_{name}_n"] = float(np.linalg.norm(f))
             row[f"slip_speed_{name}_m_s"] = truth.finger_slip_speed[name]
         tel = tick.status.telemetry
-        for key in ("estimated_angle_rad", "commanded_angle_rad", "odometry_slip_m"):
+        for key in (
+            "estimated_angle_rad",
+            "commanded_angle_rad",
+            "odometry_slip_m",
+            "odometry_residual_m_s",
+            "estimated_off_axis_rad",
+        ):
             if key in tel:
                 row[key] = float(np.asarray(tel[key]))
         self.recorder.record(row)
