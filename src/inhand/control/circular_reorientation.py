@@ -176,6 +176,8 @@ class _FingerPlan:
     """The fingertip frame {F} in the distal link frame L (fixed on the sensor), 4x4."""
     normal0_W: FloatArray
     """The contact normal at the start, {W}."""
+    tip_turn_W: FloatArray
+    """Rotation vector of the distal link per radian of the last step, {W} (rolling model)."""
 
 
 @dataclass
@@ -235,6 +237,7 @@ class CircularReorientation:
                 X_WL=forward_kinematics(f.chain, finger_q(f, self._q_cmd)),
                 X_LF=X_LF,
                 normal0_W=tip.X_WL[:3, :3] @ z_L,
+                tip_turn_W=self._initial_tip_turn(f.kind, task.axis_W),
             )
         self._progress = _Progress(
             q_prev=np.asarray(observation.joints.q, dtype=float).copy(),
@@ -296,7 +299,7 @@ class CircularReorientation:
         else:
             prog.unreachable_ticks = 0
         if all(s.reachable for s in solutions.values()):
-            self._commit(solutions)
+            self._commit(solutions, axis_W, theta)
             T = _rotation_about(axis_W, self._c_W, theta)
             prog.centroid_ref_W = apply(T, prog.centroid_ref_W)
             prog.R_cmd_W = T[:3, :3] @ prog.R_cmd_W
@@ -379,12 +382,12 @@ class CircularReorientation:
         """T_wf' = T_wr T(z_r, theta) T_wr^-1 T_wf per finger, then closed-form IK (Sec. II.C-D).
 
         With ``rolling_compensation`` the dome centre moves instead by the contact point's step
-        on its circle minus the rolling of the dome, dphi x (r n), where dphi is the rotation
-        of the distal link the IK could actually give: the rolling-without-slipping condition
-        v_o = omega_obj x (p_c - c) - omega_tip x (r n) for a dome of centre p_o and radius r
-        touching at p_c = p_o + r n. When the IK reproduces the rotated orientation this equals
-        the paper's rigid rotation of {F}; when a 4-DOF finger cannot turn its tip (FACTS:
-        round fingertips roll), it keeps the contact from sliding.
+        on its circle minus the rolling of the dome, dphi x (r n), with dphi the distal link's
+        turn per radian in the last step times theta. This is the rolling-without-slipping
+        condition v_o = omega_obj x (p_c - c) - omega_tip x (r n) for a dome of centre p_o and
+        radius r touching at p_c = p_o + r n. When the IK reproduces the rotated orientation
+        this equals the paper's rigid rotation of {F}; when a 4-DOF finger cannot turn its tip
+        (FACTS: round fingertips roll), it keeps the contact from sliding.
         """
         T = _rotation_about(axis_W, self._c_W, theta)
         out = {}
@@ -406,19 +409,18 @@ class CircularReorientation:
             r_n = f.tip_radius * normals_W[f.name]
             p_o = apply(plan.X_WL, f.tip_center_L)
             p_c = p_o + r_n
-            p_o1 = p_o + apply(T, p_c) - p_c
-            first = solve_finger_ik(f, p_o1, f.tip_center_L, q_f, z_W_target=z_W, tol_m=_IK_TOL_M)
-            R_new = forward_kinematics(f.chain, first.q)[:3, :3]
-            dphi = so3_log(R_new @ plan.X_WL[:3, :3].T)
+            dphi = theta * plan.tip_turn_W  # the dome's turn, predicted from the last step
+            target = p_o + apply(T, p_c) - p_c - np.cross(dphi, r_n)
             out[f.name] = solve_finger_ik(
-                f,
-                p_o1 - np.cross(dphi, r_n),
-                f.tip_center_L,
-                first.q,
-                z_W_target=z_W,
-                tol_m=_IK_TOL_M,
+                f, target, f.tip_center_L, q_f, z_W_target=z_W, tol_m=_IK_TOL_M
             )
         return out
+
+    def _initial_tip_turn(self, kind: FingerKind, axis_W: FloatArray) -> FloatArray:
+        """Before any step: a finger turns kappa per radian about the axis, a thumb not at all."""
+        if kind is FingerKind.FINGER:
+            return self.config.orientation_weight * np.asarray(axis_W, dtype=float)
+        return np.zeros(3)
 
     def _largest_joint_step(self, solutions: dict[str, IkResult]) -> float:
         """Largest change of any joint target the solutions ask for, rad."""
@@ -427,12 +429,20 @@ class CircularReorientation:
             for f in self.hand.fingers
         )
 
-    def _commit(self, solutions: dict[str, IkResult]) -> None:
-        """Send the IK solutions; the commanded {F} becomes what the finger can actually reach."""
+    def _commit(self, solutions: dict[str, IkResult], axis_W: FloatArray, theta: float) -> None:
+        """Send the IK solutions; the commanded {F} becomes what the finger can actually reach.
+
+        Also keeps, per finger, how far its distal link turned per radian of this step (about
+        ``axis_W``), which predicts the dome's rolling in the next step.
+        """
         for f in self.hand.fingers:
             q_f = solutions[f.name].q
             self._q_cmd[list(f.joint_indices)] = q_f
-            self._plans[f.name].X_WL = forward_kinematics(f.chain, q_f)
+            plan = self._plans[f.name]
+            X_new = forward_kinematics(f.chain, q_f)
+            if abs(theta) > 1e-9:
+                plan.tip_turn_W = so3_log(X_new[:3, :3] @ plan.X_WL[:3, :3].T) / theta
+            plan.X_WL = X_new
 
     def _hold(self) -> Command:
         return Command(q_target=self._q_cmd.copy())

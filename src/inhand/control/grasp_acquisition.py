@@ -24,7 +24,7 @@ from inhand.control.tasks import GraspTask
 from inhand.errors import ConfigError
 from inhand.kinematics.chain import forward_kinematics
 from inhand.kinematics.dls import dls_step
-from inhand.kinematics.hand import HandKinematics
+from inhand.kinematics.hand import FingerKind, HandKinematics
 
 __all__ = ["GraspAcquisition", "GraspConfig"]
 
@@ -141,7 +141,9 @@ class GraspAcquisition:
                 settled = False
             all_settled &= settled
             telemetry[f"{f.name}_force_n"] = tip.contact.force_n
-            q_f = dls_step(f.chain, finger_q(f, self._q_cmd), f.tip_center_L, p)
+            # the thumb's abduction stays where it is, as in the closed-form IK (s1 Sec. III)
+            held = (0,) if f.kind is FingerKind.THUMB else ()
+            q_f = dls_step(f.chain, finger_q(f, self._q_cmd), f.tip_center_L, p, held=held)
             q_new[list(f.joint_indices)] = q_f
             # carry over the commanded point the finger can actually reach
             X_WL = forward_kinematics(f.chain, q_f)

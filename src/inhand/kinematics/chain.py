@@ -6,18 +6,19 @@ Pinocchio's ``forward_kinematics(model, data, q)``).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from inhand.errors import ConfigError
-from inhand.spatial.rotations import axis_angle_to_matrix
-from inhand.spatial.transforms import make
+from inhand.spatial.rotations import normalize_axis, skew
 
 __all__ = ["RevoluteJoint", "SerialChain", "forward_kinematics", "joint_frames", "point_jacobian"]
 
 FloatArray = NDArray[np.float64]
+_EYE3 = np.eye(3)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -41,6 +42,17 @@ class RevoluteJoint:
     def __post_init__(self) -> None:
         if not self.lower < self.upper:
             raise ConfigError(f"joint {self.name}: lower limit {self.lower} >= upper {self.upper}")
+        a = normalize_axis(self.axis_J, name=f"joint {self.name} axis")
+        K = skew(a)
+        object.__setattr__(self, "axis_J", a)
+        object.__setattr__(self, "X_PJ", np.asarray(self.X_PJ, dtype=float))
+        object.__setattr__(self, "_K", K)
+        object.__setattr__(self, "_K2", K @ K)
+
+    def rotation(self, q: float) -> FloatArray:
+        """R_J(q) = I + sin q K + (1 - cos q) K^2 (Rodrigues, K = [axis]x precomputed)."""
+        K, K2 = self._K, self._K2  # type: ignore[attr-defined]
+        return np.asarray(_EYE3 + math.sin(q) * K + (1.0 - math.cos(q)) * K2)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -87,8 +99,10 @@ def joint_frames(chain: SerialChain, q: NDArray[np.float64]) -> list[FloatArray]
     q = _check_q(chain, q)
     X = np.eye(4)
     frames = []
-    for joint, qi in zip(chain.joints, q, strict=True):
-        X = X @ joint.X_PJ @ make(axis_angle_to_matrix(joint.axis_J, float(qi)))
+    for joint, qi in zip(chain.joints, q.tolist(), strict=True):
+        T = joint.X_PJ.copy()
+        T[:3, :3] = joint.X_PJ[:3, :3] @ joint.rotation(qi)
+        X = X @ T
         frames.append(X)
     return frames
 
@@ -112,6 +126,9 @@ def point_jacobian(
     p_B = X_BL[:3, :3] @ np.asarray(p_L, dtype=float) + X_BL[:3, 3]
     J = np.empty((3, chain.dof))
     for i, (joint, X) in enumerate(zip(chain.joints, frames, strict=True)):
-        a_B = X[:3, :3] @ joint.axis_J
-        J[:, i] = np.cross(a_B, p_B - X[:3, 3])
+        ax, ay, az = (X[:3, :3] @ joint.axis_J).tolist()
+        rx, ry, rz = (p_B - X[:3, 3]).tolist()
+        J[0, i] = ay * rz - az * ry
+        J[1, i] = az * rx - ax * rz
+        J[2, i] = ax * ry - ay * rx
     return J

@@ -20,11 +20,13 @@ def dls_step(
     *,
     damping_m: float = 0.01,
     iterations: int = 2,
+    held: tuple[int, ...] = (),
 ) -> FloatArray:
     """Joint angles moving the link point p_L towards p_B_target, clipped to the joint limits.
 
     dq = J^T (J J^T + mu^2 I)^-1 (p_target - p(q)) (Levenberg-Marquardt damping ``mu`` in m,
     Wampler 1986), iterated a few times; continuous in the target, so a finger never jumps.
+    Joints listed in ``held`` keep their value (their Jacobian columns are dropped).
     """
     q = np.asarray(q, dtype=float).copy()
     lo, hi = chain.lower, chain.upper
@@ -33,6 +35,7 @@ def dls_step(
         X = forward_kinematics(chain, q)
         err = np.asarray(p_B_target, dtype=float) - (X[:3, :3] @ p_L + X[:3, 3])
         J = point_jacobian(chain, q, p_L)
+        J[:, list(held)] = 0.0
         dq = J.T @ np.linalg.solve(J @ J.T + damping_m**2 * np.eye(3), err)
         q = np.clip(q + dq, lo, hi)
     return q

@@ -6,6 +6,8 @@ Quaternions are wxyz (MuJoCo's order) everywhere in inhand; conversions to scipy
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
@@ -64,8 +66,20 @@ def so3_exp(omega: ArrayLike) -> FloatArray:
 
 
 def so3_log(R: ArrayLike) -> FloatArray:
-    """Rotation vector (rad) of a rotation matrix; the inverse of :func:`so3_exp`."""
-    return np.asarray(Rotation.from_matrix(np.asarray(R, dtype=float)).as_rotvec(), dtype=float)
+    """Rotation vector (rad) of a rotation matrix; the inverse of :func:`so3_exp`.
+
+    theta / (2 sin theta) vee(R - R^T), with its series near 0; scipy's quaternion route near pi.
+    """
+    M = np.asarray(R, dtype=float)
+    v = 0.5 * np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
+    s = float(np.linalg.norm(v))
+    c = 0.5 * (float(M[0, 0] + M[1, 1] + M[2, 2]) - 1.0)
+    theta = math.atan2(s, c)
+    if theta < 1e-6:
+        return np.asarray(v * (1.0 + theta * theta / 6.0))
+    if theta > math.pi - 1e-3:
+        return np.asarray(Rotation.from_matrix(M).as_rotvec(), dtype=float)
+    return np.asarray(v * (theta / s))
 
 
 def axis_angle_to_matrix(axis: ArrayLike, angle: float) -> FloatArray:

@@ -66,6 +66,8 @@ class ReorientExperimentConfig:
         controller: the s1 controller's parameters (its ``feedback`` is overridden).
         grasp: grasp acquisition parameters.
         force_noise_std_n: fingertip force sensor noise, N.
+        force_rate_hz: fingertip force sensor output rate, Hz (OptoForce OMD: up to 1 kHz; the
+            s1 controller runs at 100 Hz; it must divide the physics rate).
         video: write an MP4.
     """
 
@@ -87,6 +89,7 @@ class ReorientExperimentConfig:
     controller: ReorientConfig = field(default_factory=ReorientConfig)
     grasp: GraspConfig = field(default_factory=GraspConfig)
     force_noise_std_n: float = 0.02
+    force_rate_hz: float = 250.0
     video: bool = False
 
     def __post_init__(self) -> None:

@@ -39,13 +39,39 @@ def rotation_about_axis(
 
 @dataclass(frozen=True, kw_only=True)
 class ReorientMetrics:
-    """The figures of one trial (units in the names)."""
+    """The figures of one trial (units in the names; angles from simulator truth unless said).
+
+    Attributes:
+        commanded_angle_deg: gamma.
+        achieved_angle_deg: the object's rotation about u (palm frame) from the start of the
+            rotation phase to its end, the twist of a swing-twist split.
+        off_axis_deg: the swing of that split: rotation about axes other than u.
+        dropped: fewer than two fingertips touch the object at the end of the final hold, or it
+            moved more than 30 mm during that hold.
+        force_rms_error_n: per finger, the RMS of (|f| - target) while rotating, where the
+            target is that finger's f_d (the balanced target when balancing is on); then RMS
+            over fingers.
+        force_rms_error_nominal_n: the same about the nominal f_d (s1: 5 N) for every finger.
+        estimated_angle_deg: what touch odometry believed at the end of the rotation.
+        rotation_rate_deg_s: achieved angle over the rotation phase's duration.
+        peak_force_n: largest fingertip force magnitude of the whole trial.
+        max_slip_mm: the largest, over fingers, tangential sliding speed between fingertip and
+            object integrated over the rotation (sampled at the control rate, so vibration
+            inflates it).
+        sim_time_s: simulated time of the whole trial.
+        wall_time_s: wall-clock time of the whole trial.
+        rotation_time_s: simulated time of the rotation phase.
+        controller_status: the controller's last status in the rotation phase.
+        achieved_fraction: achieved / commanded.
+        success: 80-120 % of gamma, off-axis <= 10 deg, not dropped (the suite's criterion).
+    """
 
     commanded_angle_deg: float
     achieved_angle_deg: float
     off_axis_deg: float
     dropped: bool
     force_rms_error_n: float
+    force_rms_error_nominal_n: float
     estimated_angle_deg: float
     rotation_rate_deg_s: float
     peak_force_n: float
@@ -58,8 +84,12 @@ class ReorientMetrics:
     success: bool
 
 
-def force_rms_error(forces_n: FloatArray, f_desired_n: float) -> float:
-    """RMS over fingers of each finger's RMS force error about f_d; forces (ticks, fingers)."""
+def force_rms_error(forces_n: FloatArray, f_desired_n: FloatArray | float) -> float:
+    """RMS over fingers of each finger's RMS force error about its f_d; forces (ticks, fingers).
+
+    ``f_desired_n`` is one nominal force or, with balanced targets, each tick's per-finger
+    target (ticks, fingers).
+    """
     if forces_n.size == 0:
         return float("nan")
     per_finger = np.sqrt(np.nanmean((forces_n - f_desired_n) ** 2, axis=0))

@@ -120,9 +120,13 @@ class _Trial:
             "odometry_slip_m",
             "odometry_residual_m_s",
             "estimated_off_axis_rad",
+            "odometry_residual_lp_m_s",
         ):
             if key in tel:
                 row[key] = float(np.asarray(tel[key]))
+        for name in truth.finger_force_P:
+            if f"{name}_target_n" in tel:
+                row[f"target_{name}_n"] = float(np.asarray(tel[f"{name}_target_n"]))
         self.recorder.record(row)
         if self.on_physics is not None:
             self.on_physics()
@@ -255,6 +259,12 @@ def _metrics(
     rot = phase == "rotate"
     fingers = trial.world.hand.finger_names
     forces = np.column_stack([rec.column(f"force_{f}_n") for f in fingers])
+    targets = np.column_stack(
+        [
+            rec.column(f"target_{f}_n") if f"target_{f}_n" in rec else np.full(len(rec), np.nan)
+            for f in fingers
+        ]
+    )
     slip = np.column_stack([rec.column(f"slip_speed_{f}_m_s") for f in fingers])
     achieved = rec.column("achieved_deg")
     off_axis = rec.column("off_axis_deg")
@@ -279,7 +289,8 @@ def _metrics(
         achieved_angle_deg=achieved_deg,
         off_axis_deg=off_deg,
         dropped=dropped,
-        force_rms_error_n=force_rms_error(forces[rot], config.controller.f_desired_n),
+        force_rms_error_n=force_rms_error(forces[rot], targets[rot]),
+        force_rms_error_nominal_n=force_rms_error(forces[rot], config.controller.f_desired_n),
         estimated_angle_deg=float(np.degrees(est[last_rot])),
         rotation_rate_deg_s=achieved_deg / rotation_time if rotation_time > 0 else 0.0,
         peak_force_n=float(np.nanmax(forces)),

@@ -71,7 +71,7 @@ def build_world(
                     geom=f"{f.name}_tip",
                     site=f"{f.name}_tip",
                     noise_std_n=config.force_noise_std_n,
-                    rate_hz=min(1000.0, 1.0 / config.physics.timestep),
+                    rate_hz=config.force_rate_hz,
                 ),
                 model,
             )
