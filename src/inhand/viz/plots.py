@@ -24,18 +24,21 @@ def plot_finger_forces(
     path: Path,
     *,
     phases: Sequence[tuple[str, float]] = (),
+    targets_n: Mapping[str, FloatArray] | None = None,
 ) -> Path:
-    """Per-finger contact force magnitude vs time with the desired force f_d."""
+    """Per-finger contact force magnitude vs time with f_d and each finger's own target."""
     fig, ax = plt.subplots(figsize=(8, 4))
     for name, f in forces_n.items():
-        ax.plot(t_s, f, label=name, lw=1.2)
+        (line,) = ax.plot(t_s, f, label=name, lw=1.2)
+        if targets_n is not None and name in targets_n:
+            ax.plot(t_s, targets_n[name], color=line.get_color(), lw=0.8, ls=":")
     ax.axhline(f_desired_n, color="k", ls="--", lw=1, label=f"f_d = {f_desired_n:g} N")
     for label, t0 in phases:
         ax.axvline(t0, color="0.6", lw=0.8)
         ax.text(t0, ax.get_ylim()[1], f" {label}", va="top", fontsize=8, color="0.4")
     ax.set_xlabel("time [s]")
-    ax.set_ylabel("fingertip normal force [N]")
-    ax.set_title("Fingertip forces (simulator truth)")
+    ax.set_ylabel("fingertip force magnitude [N]")
+    ax.set_title("Fingertip forces (simulator truth; dotted: each finger's target)")
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
@@ -49,18 +52,29 @@ def plot_rotation(
     series_deg: Mapping[str, FloatArray],
     goal_deg: float,
     path: Path,
+    *,
+    off_axis_deg: Mapping[str, FloatArray] | None = None,
 ) -> Path:
-    """Object rotation about the task axis vs time: truth, estimate, command."""
-    fig, ax = plt.subplots(figsize=(8, 4))
+    """Object rotation about the task axis vs time (truth, estimate, command) and off-axis."""
+    rows = 2 if off_axis_deg else 1
+    fig, axes = plt.subplots(rows, 1, figsize=(8, 4 + 2.2 * (rows - 1)), sharex=True, squeeze=False)
+    ax = axes[0, 0]
     for name, y in series_deg.items():
         ax.plot(t_s, y, label=name, lw=1.4)
     ax.axhline(goal_deg, color="k", ls="--", lw=1, label=f"goal {goal_deg:g} deg")
     ax.axhspan(0.9 * goal_deg, 1.1 * goal_deg, color="g", alpha=0.08, label="goal +-10 %")
-    ax.set_xlabel("time [s]")
     ax.set_ylabel("rotation about u [deg]")
     ax.set_title("Object rotation about the commanded axis")
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
+    if off_axis_deg:
+        ax2 = axes[1, 0]
+        for name, y in off_axis_deg.items():
+            ax2.plot(t_s, y, label=name, lw=1.2)
+        ax2.set_ylabel("off-axis [deg]")
+        ax2.legend(loc="best", fontsize=8)
+        ax2.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("time [s]")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

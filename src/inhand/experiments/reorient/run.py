@@ -319,9 +319,16 @@ def write_outputs(outcome: TrialOutcome, out_dir: Path) -> list[str]:
         phase = rec.strings("phase")
         starts = [(p, float(t[i])) for i, p in enumerate(phase) if i == 0 or phase[i - 1] != p]
         cfg = outcome.result.config
-        forces = {f: rec.column(f"force_{f}_n") for f in outcome.world.hand.finger_names}
+        names = outcome.world.hand.finger_names
+        forces = {f: rec.column(f"force_{f}_n") for f in names}
+        targets = {f: rec.column(f"target_{f}_n") for f in names if f"target_{f}_n" in rec}
         plot_finger_forces(
-            t, forces, cfg.controller.f_desired_n, out_dir / "forces.png", phases=starts
+            t,
+            forces,
+            cfg.controller.f_desired_n,
+            out_dir / "forces.png",
+            phases=starts,
+            targets_n=targets,
         )
         artifacts.append("forces.png")
         rot = np.array(phase) == "rotate"
@@ -330,7 +337,10 @@ def write_outputs(outcome: TrialOutcome, out_dir: Path) -> list[str]:
             if "estimated_angle_rad" in rec:
                 series["estimated (touch odometry)"] = np.degrees(rec.column("estimated_angle_rad"))
                 series["commanded"] = np.degrees(rec.column("commanded_angle_rad"))
-            plot_rotation(t, series, cfg.angle_deg, out_dir / "rotation.png")
+            off_axis = {"off-axis (truth)": np.where(rot, rec.column("off_axis_deg"), np.nan)}
+            if "estimated_off_axis_rad" in rec:
+                off_axis["off-axis (estimated)"] = np.degrees(rec.column("estimated_off_axis_rad"))
+            plot_rotation(t, series, cfg.angle_deg, out_dir / "rotation.png", off_axis_deg=off_axis)
             artifacts.append("rotation.png")
     outcome.result.artifacts.extend(artifacts)
     outcome.result.write(out_dir)
