@@ -8,7 +8,7 @@ from inhand.cli.main import main
 def test_list_shows_experiments_hands_and_objects(capsys):
     assert main(["list"]) == 0
     out = capsys.readouterr().out
-    for word in ("reorient", "reorient-suite", "allegro", "cube_50", "egg"):
+    for word in ("reorient", "reorient-suite", "reorient-paper", "allegro", "cube_50", "egg"):
         assert word in out
 
 
@@ -25,6 +25,7 @@ def test_list_shows_experiments_hands_and_objects(capsys):
         (["run", "reorient", "--point", "1,2"], "1,2"),
         (["run", "nosuch"], "nosuch"),
         (["run", "reorient-suite", "--trials", "0"], "trials"),
+        (["run", "reorient-paper", "--object", "teapot"], "teapot"),
     ],
 )
 def test_bad_input_exits_2_naming_the_value(argv, needle, capsys, tmp_path):

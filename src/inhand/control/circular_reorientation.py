@@ -42,8 +42,8 @@ from inhand.estimation.touch_odometry import (
 from inhand.kinematics.chain import forward_kinematics, point_jacobian
 from inhand.kinematics.finger_ik import IkResult, solve_finger_ik
 from inhand.kinematics.hand import FingerKind, HandKinematics
-from inhand.spatial.rotations import axis_angle_to_matrix, orthonormal_basis, so3_log, swing_twist
-from inhand.spatial.transforms import apply, invert, make, rotz
+from inhand.spatial.rotations import axis_angle_to_matrix, so3_log, swing_twist
+from inhand.spatial.transforms import apply, make, rotation_about_line
 
 __all__ = ["CircularReorientation", "FeedbackMode", "PushDirection", "ReorientConfig"]
 
@@ -472,9 +472,12 @@ class CircularReorientation:
 
 
 def _rotation_about(axis_W: FloatArray, c_W: FloatArray, theta: float) -> FloatArray:
-    """T_wr T(z_r, theta) T_wr^-1 with T_wr the rotation-axis frame {R} (s1 Sec. II.A, C)."""
-    X_WR = make(orthonormal_basis(axis_W), c_W)
-    return X_WR @ rotz(theta) @ invert(X_WR)
+    """T_wr T(z_r, theta) T_wr^-1 with T_wr the rotation-axis frame {R} (s1 Sec. II.A, C).
+
+    The product does not depend on which x, y axes {R} has; it is the rotation by theta about
+    the line through c along u (``spatial.transforms.rotation_about_line``).
+    """
+    return rotation_about_line(axis_W, c_W, theta)
 
 
 def _fingertip_rotation(z_L: FloatArray) -> FloatArray:

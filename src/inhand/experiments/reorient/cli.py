@@ -15,7 +15,7 @@ from inhand.experiments.results import ExperimentResult
 from inhand.experiments.table import format_table
 from inhand.models.objects import CATALOG
 
-from . import suite
+from . import paper, suite
 from .config import ReorientExperimentConfig, parse_axis
 from .run import ReorientWorld, run_trial, write_outputs
 
@@ -145,6 +145,32 @@ register(
         from_args=_from_args,
         run=run_single,
         default_config=ReorientExperimentConfig,
+    )
+)
+
+
+def _paper_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--object", default="cube_50", help="catalog object name")
+    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
+    p.add_argument("--out", default="out/reorient-paper", help="output folder")
+
+
+def _paper_from_args(args: argparse.Namespace) -> paper.PaperConfig:
+    if args.object not in CATALOG:
+        raise ConfigError(
+            f"unknown object {args.object!r}; use one of {', '.join(sorted(CATALOG))}"
+        )
+    return paper.PaperConfig(object_name=args.object, seed=args.seed)
+
+
+register(
+    ExperimentEntry(
+        name="reorient-paper",
+        summary="s1 Sec. III cases (x 35, y 15, z 50 deg) in both feedback modes, side by side",
+        add_arguments=_paper_arguments,
+        from_args=_paper_from_args,
+        run=paper.run_paper_cases,
+        default_config=paper.PaperConfig,
     )
 )
 
