@@ -22,8 +22,9 @@ __all__ = ["bench_reorient", "run_bench"]
 def bench_reorient(config: ReorientExperimentConfig | None = None) -> dict[str, float]:
     """Bare physics step vs the full closed loop on the same reorientation world.
 
-    The trial runs as usual; when its rotation phase starts the world's state is copied, and after
-    the trial the copy is stepped bare (no sensors, estimation, controller or safety layer).
+    The trial runs as usual, but without the recorder in its rotation phase; when that phase
+    starts the world's state is copied, and after the trial the copy is stepped bare (no sensors,
+    estimation, controller or safety layer). Both are timed in this one process.
     """
     config = config or ReorientExperimentConfig()
     marks: dict[str, float] = {}
@@ -37,7 +38,7 @@ def bench_reorient(config: ReorientExperimentConfig | None = None) -> dict[str, 
             mujoco.mj_copyData(d, world.model, world.plant.data)
             snapshot["data"] = d
 
-    outcome = run_trial(config, phase_hook=on_phase)
+    outcome = run_trial(config, phase_hook=on_phase, record_rotation=False)
     if "rotate" not in marks or "hold" not in marks:
         raise ConfigError(f"the benchmark trial never rotated: {outcome.result.failure_reason}")
     world = outcome.world

@@ -51,6 +51,7 @@ class _Trial:
         on_phase: Callable[[str, ReorientWorld], None] | None = None,
     ) -> None:
         self.on_phase = on_phase
+        self.record = True
         self.config = config
         self.world = world
         self.recorder = Recorder()
@@ -93,6 +94,10 @@ class _Trial:
         return result
 
     def _record(self, tick: TickRecord) -> None:
+        if not self.record:
+            if self.on_physics is not None:
+                self.on_physics()
+            return
         truth = self.world.plant.truth()
         axis = np.asarray(self.config.axis_W, dtype=float)
         achieved, off_axis = rotation_about_axis(
@@ -138,6 +143,7 @@ def run_trial(
     progress: Callable[[float], None] | None = None,
     frame_hook: Callable[[ReorientWorld], Callable[[], None]] | None = None,
     phase_hook: Callable[[str, ReorientWorld], None] | None = None,
+    record_rotation: bool = True,
 ) -> TrialOutcome:
     """Run one trial; every failure becomes ``status="failed"`` with a reason, never an exception.
 
@@ -147,6 +153,8 @@ def run_trial(
         frame_hook: given the world, returns a callable run every control tick (video capture).
         phase_hook: called with the phase name and the world as each phase starts, and with
             "end" after the last (benchmarks).
+        record_rotation: False skips the per-tick truth rows of the rotation phase (benchmarks
+            time the closed loop without the recorder; the metrics are then missing).
     """
     wall0 = time.perf_counter()
     object_seq, sensor_seq = np.random.SeedSequence(config.seed).spawn(2)
@@ -154,7 +162,12 @@ def run_trial(
     world = build_world(config, obj, np.random.default_rng(sensor_seq))
     trial = _Trial(config, world, progress, frame_hook(world) if frame_hook else None, phase_hook)
     plant, hand = world.plant, world.hand
-    grasp = GraspAcquisition(dataclasses.replace(config.grasp, control_dt=config.control_dt), hand)
+    hold = GraspAcquisition(dataclasses.replace(config.grasp, control_dt=config.control_dt), hand)
+    # while the hand-over weld still holds the object its position is not the hand's to keep:
+    # the centroid hold would fight the force law against the weld
+    grasp = GraspAcquisition(
+        dataclasses.replace(config.grasp, control_dt=config.control_dt, centroid_gain=0.0), hand
+    )
     ctrl_cfg = dataclasses.replace(
         config.controller, feedback=config.feedback, control_dt=config.control_dt
     )
@@ -185,7 +198,7 @@ def run_trial(
         p_before = plant.truth().X_PO[:3, 3].copy()
         plant.release_object()
         r = trial.run(
-            grasp,
+            hold,
             grasp_task(np.asarray(config.grasp_center_W)),
             "settle",
             config.release_settle_s,
@@ -202,7 +215,9 @@ def run_trial(
             angle_rad=np.radians(config.angle_deg),
             point_W=None if config.point_W is None else np.asarray(config.point_W),
         )
+        trial.record = record_rotation
         rotate = trial.run(reorient, task, "rotate", config.time_limit_s)
+        trial.record = True
         final_status = rotate.status.code.value
         if rotate.failure:
             fail(f"simulation failed while rotating: {rotate.failure}")
@@ -211,7 +226,7 @@ def run_trial(
         elif rotate.status.code is not Status.DONE:
             fail(f"{rotate.status.code.value}: {rotate.status.reason}")
         r = trial.run(
-            grasp,
+            hold,
             grasp_task(np.asarray(config.grasp_center_W)),
             "hold",
             config.final_hold_s,
@@ -257,6 +272,8 @@ def _metrics(
         return None
     phase = np.array(rec.strings("phase"))
     rot = phase == "rotate"
+    if not rot.any():
+        return None
     fingers = trial.world.hand.finger_names
     forces = np.column_stack([rec.column(f"force_{f}_n") for f in fingers])
     targets = np.column_stack(
