@@ -307,8 +307,7 @@ def recorded_trial() -> RecordedTrial:
 
 def test_the_trial_ran_both_controllers_through_every_phase(recorded_trial: RecordedTrial) -> None:
     names = sorted(type(c).__name__ for c in recorded_trial.controllers)
-    # one grasp controller closes on the handed-over object, another holds it after release
-    assert names == ["CircularReorientation", "GraspAcquisition", "GraspAcquisition"]
+    assert names == ["CircularReorientation", "GraspAcquisition"]
     assert {"grasp", "settle", "rotate", "hold"} <= recorded_trial.phases
     steps = {i: sum(e[0] == "step" for e in ev) for i, ev in recorded_trial.events.items()}
     assert all(n >= 25 for n in steps.values()), steps  # 0.3 s of rotation is 30 ticks

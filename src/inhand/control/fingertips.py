@@ -50,7 +50,6 @@ def read_fingertips(
     """Contact point, normal and force of every finger from its force reading and the encoders."""
     q = observation.joints.q
     out: dict[str, FingertipState] = {}
-    X_LS = make(p=np.zeros(3))
     for finger in hand.fingers:
         reading = observation.readings.get(finger.sensor)
         X_WL = forward_kinematics(finger.chain, finger_q(finger, q))

@@ -6,7 +6,7 @@ receive :class:`~inhand.control.interface.Observation` objects holding plain rea
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -139,7 +139,6 @@ class SimPlant:
         self._latest: dict[str, Reading] = {}
         self._joints: JointState | None = None
         self._q_command = np.zeros(len(self._act_ids))
-        self._on_step: list[Callable[[SimPlant], None]] = []
         mujoco.mj_forward(model, self.data)
         self._sample()
 
@@ -181,8 +180,6 @@ class SimPlant:
             mujoco.mj_step(m, d)
             self._check_health()
             self._sample()
-            for hook in self._on_step:
-                hook(self)
 
     # -- scenario actions (simulation only) ----------------------------------------------------
     def set_joint_positions(self, q: FloatArray) -> None:
@@ -200,15 +197,6 @@ class SimPlant:
         """Let go of the handover weld (a person letting go of the object)."""
         if self._eq >= 0:
             self.data.eq_active[self._eq] = 0
-
-    @property
-    def handover_active(self) -> bool:
-        """Whether the object is still held out by the handover weld."""
-        return bool(self._eq >= 0 and self.data.eq_active[self._eq])
-
-    def add_step_hook(self, hook: Callable[[SimPlant], None]) -> None:
-        """Call ``hook(plant)`` after every physics step (truth-side instrumentation only)."""
-        self._on_step.append(hook)
 
     # -- truth ------------------------------------------------------------------------------
     def truth(self) -> Truth:

@@ -162,12 +162,10 @@ def run_trial(
     world = build_world(config, obj, np.random.default_rng(sensor_seq))
     trial = _Trial(config, world, progress, frame_hook(world) if frame_hook else None, phase_hook)
     plant, hand = world.plant, world.hand
-    hold = GraspAcquisition(dataclasses.replace(config.grasp, control_dt=config.control_dt), hand)
-    # while the hand-over weld still holds the object its position is not the hand's to keep:
-    # the centroid hold would fight the force law against the weld
-    grasp = GraspAcquisition(
-        dataclasses.replace(config.grasp, control_dt=config.control_dt, centroid_gain=0.0), hand
-    )
+    grasp = GraspAcquisition(dataclasses.replace(config.grasp, control_dt=config.control_dt), hand)
+    # (a grasp without the centroid hold while the hand-over weld still holds the object settles
+    # the 4 random hulls of the suite that otherwise never settle, but it lost 7 of the 17
+    # suite successes with touch feedback and won none: reorient-suite --trials 30 --seed 0)
     ctrl_cfg = dataclasses.replace(
         config.controller, feedback=config.feedback, control_dt=config.control_dt
     )
@@ -198,7 +196,7 @@ def run_trial(
         p_before = plant.truth().X_PO[:3, 3].copy()
         plant.release_object()
         r = trial.run(
-            hold,
+            grasp,
             grasp_task(np.asarray(config.grasp_center_W)),
             "settle",
             config.release_settle_s,
@@ -226,7 +224,7 @@ def run_trial(
         elif rotate.status.code is not Status.DONE:
             fail(f"{rotate.status.code.value}: {rotate.status.reason}")
         r = trial.run(
-            hold,
+            grasp,
             grasp_task(np.asarray(config.grasp_center_W)),
             "hold",
             config.final_hold_s,
