@@ -88,7 +88,8 @@ class ReorientConfig:
             fingertip's stiffness along the push axis (servo gain through the Jacobian, in series
             with the pad): the paper's lambda fits one configuration, a finger near a singular
             pose is far stiffer and its force loop rings (beyond the paper); None: the fixed
-            ``lambda_m_per_n``.
+            ``lambda_m_per_n``. 0.01 while rotating (0.05 in the grasp): a softer loop shook the
+            object less (median object angular speed 4.5 vs 5.5 deg/s about x).
         max_push_m: bound on the force-law step per tick, m (beyond the paper).
         step_deg: rotation step theta per tick, deg (s1 Sec. III: 0.005 deg per iteration; at
             100 Hz that is 0.5 deg/s, so the default is 10x larger).
@@ -120,7 +121,7 @@ class ReorientConfig:
 
     f_desired_n: float = 5.0
     lambda_m_per_n: float = 0.0001
-    loop_gain: float | None = 0.05
+    loop_gain: float | None = 0.01
     max_push_m: float = 0.001
     step_deg: float = 0.05
     feedback: FeedbackMode = FeedbackMode.TOUCH
@@ -131,11 +132,11 @@ class ReorientConfig:
     centroid_gain: float = 0.05
     rolling_compensation: bool = True
     min_contact_force_n: float = 0.5
-    orientation_weight: float = 1.0
+    orientation_weight: float = 0.5
     max_joint_step_rad: float = 0.002
     reach_patience_ticks: int = 25
     done_tolerance_deg: float = 0.5
-    slip_alarm_m_s: float = 0.005
+    slip_alarm_m_s: float = 0.004
     slip_window_s: float = 0.5
     control_dt: float = 0.01
 

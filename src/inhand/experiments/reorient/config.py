@@ -78,7 +78,7 @@ class ReorientExperimentConfig:
     seed: int = 0
     feedback: FeedbackMode = FeedbackMode.TOUCH
     control_dt: float = 0.01
-    grasp_center_W: tuple[float, float, float] = (0.08, 0.0, 0.025)
+    grasp_center_W: tuple[float, float, float] = (0.08, 0.01, 0.025)
     opening_m: float = 0.065
     grasp_time_limit_s: float = 4.0
     release_settle_s: float = 0.5
