@@ -10,7 +10,7 @@ contact adds ``+R_C f_C`` to the force on the sensor geom when the sensor is ``g
 ``-R_C f_C`` when it is ``geom1`` (R_C = ``frame.reshape(3, 3).T``, rows are the axes).
 ``mj_contactForce`` resolves pyramidal and elliptic cones alike.
 
-The reading uses ``data`` as ``mj_step`` leaves it: contacts, their forces and the site pose
+The reading uses ``data`` as the physics step leaves it: contacts, their forces and the site pose
 are those of the step's start (consistent with each other, one step behind ``data.time``).
 """
 
