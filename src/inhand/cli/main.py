@@ -16,7 +16,7 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from inhand.errors import ConfigError
+from inhand.errors import ConfigError, SensorError
 
 __all__ = ["main"]
 
@@ -47,7 +47,7 @@ def _cmd_list(_: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+def _cmd_run(args: argparse.Namespace) -> int:
     from inhand.experiments.registry import get_experiment
     from inhand.experiments.results import ExperimentResult, ensure_out_dir
 
@@ -59,7 +59,7 @@ def _cmd_run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     out_dir = ensure_out_dir(opts.out)
     try:
         entry.run(config, out_dir, sys.stderr.isatty())
-    except ConfigError:
+    except (ConfigError, SensorError):
         raise
     except Exception as exc:  # an internal error: keep what we know, then exit 1
         log = out_dir / "error.log"
@@ -109,9 +109,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "list":
             return _cmd_list(args)
         if args.command == "run":
-            return _cmd_run(args, parser)
+            return _cmd_run(args)
         return _cmd_bench(args)
-    except ConfigError as exc:
+    except (ConfigError, SensorError) as exc:  # bad input: the message names the value
         print(f"inhand: error: {exc}", file=sys.stderr)
         return 2
 

@@ -112,6 +112,8 @@ class ReorientConfig:
             down for that tick, rad (beyond the paper: the position servos lag by ~0.1 s, and
             near an awkward posture a small turn of the tip needs a large joint motion).
         reach_patience_ticks: consecutive unreachable ticks before REACH_LIMIT.
+        contact_patience_ticks: consecutive ticks with some finger out of contact before
+            LOST_CONTACT.
         done_tolerance_deg: TOUCH: the goal counts as reached within this angle, deg.
         slip_alarm_m_s: TOUCH: the odometry residual (RMS contact-velocity misfit), low-pass
             filtered over ``slip_window_s``, above which the fingers slide rather than roll, m/s.
@@ -135,6 +137,7 @@ class ReorientConfig:
     orientation_weight: float = 0.5
     max_joint_step_rad: float = 0.002
     reach_patience_ticks: int = 25
+    contact_patience_ticks: int = 50
     done_tolerance_deg: float = 0.5
     slip_alarm_m_s: float = 0.004
     slip_window_s: float = 0.5
@@ -159,8 +162,11 @@ class ReorientConfig:
             raise ConfigError(
                 f"orientation_weight must be in [0, 1], got {self.orientation_weight}"
             )
-        if self.reach_patience_ticks < 1:
-            raise ConfigError(f"reach_patience_ticks must be >= 1, got {self.reach_patience_ticks}")
+        for name in ("reach_patience_ticks", "contact_patience_ticks"):
+            if getattr(self, name) < 1:
+                raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.loop_gain is not None and not (np.isfinite(self.loop_gain) and self.loop_gain > 0):
+            raise ConfigError(f"loop_gain must be None or finite and > 0, got {self.loop_gain}")
         if not isinstance(self.feedback, FeedbackMode):
             raise ConfigError(f"feedback must be a FeedbackMode, got {self.feedback!r}")
         if not isinstance(self.push, PushDirection):
@@ -185,6 +191,7 @@ class _FingerPlan:
 class _Progress:
     commanded_rad: float = 0.0
     unreachable_ticks: int = 0
+    lost_ticks: int = 0
     odometry: TouchOdometryState = field(default_factory=initial_touch_odometry)
     q_prev: FloatArray | None = None
     centroid_ref_W: FloatArray = field(default_factory=lambda: np.zeros(3))
@@ -304,6 +311,9 @@ class CircularReorientation:
             T = _rotation_about(axis_W, self._c_W, theta)
             prog.centroid_ref_W = apply(T, prog.centroid_ref_W)
             prog.R_cmd_W = T[:3, :3] @ prog.R_cmd_W
+        else:  # nothing moves: drop this tick's force adjustment rather than let it pile up
+            for f in self.hand.fingers:
+                self._plans[f.name].X_WL = forward_kinematics(f.chain, finger_q(f, self._q_cmd))
         prog.commanded_rad += theta
         telemetry["ik_position_error_m"] = max(s.position_error_m for s in tried.values())
         if prog.unreachable_ticks >= cfg.reach_patience_ticks:
@@ -313,6 +323,13 @@ class CircularReorientation:
                 reason=f"{worst} cannot follow its circle (IK miss "
                 f"{tried[worst].position_error_m * 1e3:.2f} mm) after "
                 f"{np.degrees(prog.commanded_rad):.1f} deg commanded",
+                telemetry=telemetry,
+            )
+        prog.lost_ticks = prog.lost_ticks + 1 if lost else 0
+        if prog.lost_ticks >= cfg.contact_patience_ticks:
+            return self._hold(), ControlStatus(
+                code=Status.LOST_CONTACT,
+                reason=f"no contact for {prog.lost_ticks} ticks: {', '.join(lost)}",
                 telemetry=telemetry,
             )
         code = Status.OK if reachable else Status.UNREACHABLE

@@ -52,6 +52,10 @@ class GraspConfig:
             opposing the fingers pushes harder) instead of f_d for all (s1).
         f_min_n: lowest balanced target, N.
         f_max_n: highest balanced target, N.
+        centroid_gain: once every finger touches, the fraction per tick by which every
+            commanded fingertip moves back against the drift of the measured fingertip centroid
+            from where it was at first full contact (beyond s1: force control alone leaves the
+            object's position unregulated). 0 disables it.
         settle_time_s: every finger settled this long -> HOLDING, s.
         control_dt: control period, s.
     """
@@ -80,10 +84,21 @@ class GraspConfig:
             "force_tolerance_n",
             "settle_time_s",
             "control_dt",
+            "f_min_n",
+            "f_max_n",
         ):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise ConfigError(f"GraspConfig.{name} must be finite and > 0, got {value}")
+        if not self.f_min_n <= self.f_desired_n <= self.f_max_n:
+            raise ConfigError(
+                f"need f_min_n <= f_desired_n <= f_max_n, got {self.f_min_n}, "
+                f"{self.f_desired_n}, {self.f_max_n}"
+            )
+        if not 0 <= self.centroid_gain < 1:
+            raise ConfigError(f"centroid_gain must be in [0, 1), got {self.centroid_gain}")
+        if self.loop_gain is not None and not (np.isfinite(self.loop_gain) and self.loop_gain > 0):
+            raise ConfigError(f"loop_gain must be None or finite and > 0, got {self.loop_gain}")
 
 
 class GraspAcquisition:

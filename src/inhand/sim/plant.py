@@ -70,7 +70,8 @@ class SimPlantConfig:
         object_geom: the object's collision geom.
         finger_geoms: per finger, its fingertip sensor geom (for Truth).
         handover_equality: the weld that holds the object out to the hand, or "" if none.
-        crush_force_n: normal force above which the object breaks, N (None: unbreakable).
+        crush_force_n: total normal force of the hand on the object above which it breaks, N,
+            checked after every physics step (None: unbreakable).
     """
 
     actuators: tuple[str, ...]
@@ -179,6 +180,7 @@ class SimPlant:
         for _ in range(n_steps):
             mujoco.mj_step(m, d)
             self._check_health()
+            self._check_crush()
             self._sample()
 
     # -- scenario actions (simulation only) ----------------------------------------------------
@@ -234,8 +236,6 @@ class SimPlant:
             )
             n = frame[0]
             slip[finger] = max(slip[finger], float(np.linalg.norm(v_rel - np.dot(v_rel, n) * n)))
-        if self.config.crush_force_n is not None and normal_total > self.config.crush_force_n:
-            self._broken = True
         return Truth(
             t=self.time,
             X_WP=X_WP,
@@ -258,6 +258,25 @@ class SimPlant:
         self._joints = self._joint_sensor.read(d, rng)
         for s in self._sensors:
             self._latest[s.name] = s.read(d, rng)
+
+    def _check_crush(self) -> None:
+        """Mark the object broken once the hand's total normal force on it exceeds its limit."""
+        limit = self.config.crush_force_n
+        if limit is None or self._broken:
+            return
+        m, d = self.model, self.data
+        total = 0.0
+        c6 = np.zeros(6)
+        for i in range(d.ncon):
+            con = d.contact[i]
+            g1, g2 = int(con.geom1), int(con.geom2)
+            if self._obj_geom not in (g1, g2):
+                continue
+            other = g2 if g1 == self._obj_geom else g1
+            if int(m.geom_bodyid[other]) in self._hand_bodies:
+                mujoco.mj_contactForce(m, d, i, c6)
+                total += float(c6[0])
+        self._broken = total > limit
 
     def _check_health(self) -> None:
         d = self.data

@@ -14,6 +14,7 @@ from inhand.experiments.registry import ExperimentEntry, register
 from inhand.experiments.results import ExperimentResult
 from inhand.experiments.table import format_table
 from inhand.models.objects import CATALOG
+from inhand.models.scene import OBJECT_BODY
 
 from . import paper, suite
 from .config import ReorientExperimentConfig, parse_axis
@@ -83,7 +84,7 @@ def _video_hook(out_dir: Path) -> tuple[Callable[[ReorientWorld], Callable[[], N
     writers: list[VideoWriter] = []
 
     def hook(world: ReorientWorld) -> Callable[[], None]:
-        lookat = world.plant.data.xpos[world.model.body("object").id].copy()
+        lookat = world.plant.data.xpos[world.model.body(OBJECT_BODY).id].copy()
         writer = VideoWriter(
             world.model, out_dir / "reorient.mp4", lookat=tuple(lookat), distance=0.28
         )
@@ -115,12 +116,9 @@ def run_single(
         outcome = run_trial(config, progress=bar.update, frame_hook=hook)
     finally:
         bar.close()
-    artifacts = write_outputs(outcome, out_dir)
-    for w in writers:
-        path = w.close()
-        if path is not None:
-            outcome.result.artifacts.append(path.name)
-            outcome.result.write(out_dir)
+        videos = [p.name for p in (w.close() for w in writers) if p is not None]
+    outcome.result.artifacts.extend(videos)
+    artifacts = write_outputs(outcome, out_dir) + videos
     m = outcome.result.metrics
     print(
         f"reorient: {config.object_name} about {config.axis_W} by {config.angle_deg:g} deg, "
@@ -134,6 +132,8 @@ def run_single(
         + (f" ({outcome.result.failure_reason})" if outcome.result.failure_reason else "")
     )
     print(f"wrote {out_dir / 'results.json'} and {', '.join(artifacts)}")
+    if outcome.error is not None:  # written what it had; now report the internal error
+        raise outcome.error
     return outcome.result
 
 

@@ -53,7 +53,7 @@ class ReorientExperimentConfig:
         point_W: a point c on the axis in {W}, m; None: centroid of the estimated contacts.
         object_name: catalog name, or "random" for a seeded random object.
         seed: seed of every random draw (object, sensor noise).
-        feedback: "touch" (default) or "none" (the paper as stated).
+        feedback: TOUCH (default) or NONE (the paper's orientation loop).
         control_dt: control period, s.
         grasp_center_W: where the object is held out to the hand, {W}, m.
         opening_m: how far beyond the grasp centre the fingertips wait before closing, m.
@@ -67,7 +67,8 @@ class ReorientExperimentConfig:
         grasp: grasp acquisition parameters.
         force_noise_std_n: fingertip force sensor noise, N.
         force_rate_hz: fingertip force sensor output rate, Hz (OptoForce OMD: up to 1 kHz; the
-            s1 controller runs at 100 Hz; it must divide the physics rate).
+            s1 controller runs at 100 Hz). At most the physics rate; samples are taken on physics
+            steps, so a rate that does not divide it jitters by up to one step.
         video: write an MP4.
     """
 
@@ -106,9 +107,17 @@ class ReorientExperimentConfig:
             raise ConfigError(f"point {self.point_W!r} must be three finite numbers X,Y,Z (m)")
         if self.seed < 0:
             raise ConfigError(f"seed must be >= 0, got {self.seed}")
-        for name in ("grasp_time_limit_s", "release_settle_s", "final_hold_s", "control_dt"):
-            if not getattr(self, name) > 0:
-                raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
+        positive = ("grasp_time_limit_s", "release_settle_s", "final_hold_s", "control_dt",
+                    "opening_m", "release_max_motion_m", "force_rate_hz")  # fmt: skip
+        for name in positive:
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ConfigError(f"{name} must be finite and > 0, got {value}")
+        if not (np.isfinite(self.force_noise_std_n) and self.force_noise_std_n >= 0):
+            raise ConfigError(f"force_noise_std_n must be >= 0, got {self.force_noise_std_n}")
+        limit = self.rotation_time_limit_s
+        if limit is not None and not (np.isfinite(limit) and limit > 0):
+            raise ConfigError(f"rotation_time_limit_s must be None or > 0, got {limit}")
 
     @property
     def time_limit_s(self) -> float:

@@ -48,6 +48,8 @@ class ReorientMetrics:
         off_axis_deg: the swing of that split: rotation about axes other than u.
         dropped: fewer than two fingertips touch the object at the end of the final hold, or it
             moved more than 30 mm during that hold.
+        broken: the hand's total normal force on the object exceeded its crush force at some
+            physics step (fragile objects only).
         force_rms_error_n: per finger, the RMS of (|f| - target) while rotating, where the
             target is that finger's f_d (the balanced target when balancing is on); then RMS
             over fingers.
@@ -63,13 +65,15 @@ class ReorientMetrics:
         rotation_time_s: simulated time of the rotation phase.
         controller_status: the controller's last status in the rotation phase.
         achieved_fraction: achieved / commanded.
-        success: 80-120 % of gamma, off-axis <= 10 deg, not dropped (the suite's criterion).
+        success: 80-120 % of gamma, off-axis <= 10 deg, not dropped, not broken (the suite's
+            criterion).
     """
 
     commanded_angle_deg: float
     achieved_angle_deg: float
     off_axis_deg: float
     dropped: bool
+    broken: bool
     force_rms_error_n: float
     force_rms_error_nominal_n: float
     estimated_angle_deg: float
@@ -96,8 +100,15 @@ def force_rms_error(forces_n: FloatArray, f_desired_n: FloatArray | float) -> fl
     return float(np.sqrt(np.mean(per_finger**2)))
 
 
-def success(commanded_deg: float, achieved_deg: float, off_axis_deg: float, dropped: bool) -> bool:
+def success(
+    commanded_deg: float,
+    achieved_deg: float,
+    off_axis_deg: float,
+    dropped: bool,
+    broken: bool = False,
+) -> bool:
     """The suite's success criterion (see SUCCESS_BAND, SUCCESS_OFF_AXIS_DEG)."""
     frac = achieved_deg / commanded_deg
     lo, hi = SUCCESS_BAND
-    return bool(lo <= frac <= hi and off_axis_deg <= SUCCESS_OFF_AXIS_DEG and not dropped)
+    ok = lo <= frac <= hi and off_axis_deg <= SUCCESS_OFF_AXIS_DEG
+    return bool(ok and not dropped and not broken)

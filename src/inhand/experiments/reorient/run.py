@@ -37,6 +37,8 @@ class TrialOutcome:
     metrics: ReorientMetrics | None
     world: ReorientWorld
     rotate_tick_wall_s: list[float]
+    error: Exception | None = None
+    """An unexpected exception inside the trial (its rows and result are kept)."""
 
 
 class _Trial:
@@ -145,7 +147,11 @@ def run_trial(
     phase_hook: Callable[[str, ReorientWorld], None] | None = None,
     record_rotation: bool = True,
 ) -> TrialOutcome:
-    """Run one trial; every failure becomes ``status="failed"`` with a reason, never an exception.
+    """Run one trial; every failure becomes ``status="failed"`` with a reason.
+
+    An unexpected exception after the world is built is caught too: the result says
+    "internal error", the rows recorded so far are kept, and the exception is in
+    ``TrialOutcome.error`` for the caller to re-raise after writing its files.
 
     Args:
         config: the trial's configuration.
@@ -157,19 +163,25 @@ def run_trial(
             time the closed loop without the recorder; the metrics are then missing).
     """
     wall0 = time.perf_counter()
+    # the configuration actually used, echoed as such: the experiment's feedback and control
+    # period override the sub-configs'
+    config = dataclasses.replace(
+        config,
+        controller=dataclasses.replace(
+            config.controller, feedback=config.feedback, control_dt=config.control_dt
+        ),
+        grasp=dataclasses.replace(config.grasp, control_dt=config.control_dt),
+    )
     object_seq, sensor_seq = np.random.SeedSequence(config.seed).spawn(2)
     obj = choose_object(config.object_name, np.random.default_rng(object_seq))
     world = build_world(config, obj, np.random.default_rng(sensor_seq))
     trial = _Trial(config, world, progress, frame_hook(world) if frame_hook else None, phase_hook)
     plant, hand = world.plant, world.hand
-    grasp = GraspAcquisition(dataclasses.replace(config.grasp, control_dt=config.control_dt), hand)
+    grasp = GraspAcquisition(config.grasp, hand)
     # (a grasp without the centroid hold while the hand-over weld still holds the object settles
     # the 4 random hulls of the suite that otherwise never settle, but it lost 7 of the 17
     # suite successes with touch feedback and won none: reorient-suite --trials 30 --seed 0)
-    ctrl_cfg = dataclasses.replace(
-        config.controller, feedback=config.feedback, control_dt=config.control_dt
-    )
-    reorient = CircularReorientation(ctrl_cfg, hand)
+    reorient = CircularReorientation(config.controller, hand)
     failure = ""
     final_status = ""
     rotate: PhaseResult | None = None
@@ -178,59 +190,64 @@ def run_trial(
         nonlocal failure
         failure = failure or reason
 
-    r = trial.run(
-        grasp,
-        grasp_task(np.asarray(config.grasp_center_W)),
-        "grasp",
-        config.grasp_time_limit_s,
-        until=lambda s: s.code is Status.HOLDING,
-    )
-    if r.failure:
-        fail(f"simulation failed while grasping: {r.failure}")
-    elif r.status.code is not Status.HOLDING:
-        fail(
-            f"no settled grasp within {config.grasp_time_limit_s:g} s "
-            f"({r.status.reason or r.status.code.value})"
-        )
-    if not failure:
-        p_before = plant.truth().X_PO[:3, 3].copy()
-        plant.release_object()
+    error: Exception | None = None
+    try:
         r = trial.run(
             grasp,
             grasp_task(np.asarray(config.grasp_center_W)),
-            "settle",
-            config.release_settle_s,
-        )
-        moved = float(np.linalg.norm(plant.truth().X_PO[:3, 3] - p_before))
-        if r.failure:
-            fail(f"simulation failed after release: {r.failure}")
-        elif moved > config.release_max_motion_m:
-            fail(f"grasp unstable after release: the object moved {moved * 1e3:.1f} mm")
-    if not failure:
-        trial.R_PO_0 = plant.truth().X_PO[:3, :3].copy()
-        task = ReorientTask(
-            axis_W=np.asarray(config.axis_W),
-            angle_rad=np.radians(config.angle_deg),
-            point_W=None if config.point_W is None else np.asarray(config.point_W),
-        )
-        trial.record = record_rotation
-        rotate = trial.run(reorient, task, "rotate", config.time_limit_s)
-        trial.record = True
-        final_status = rotate.status.code.value
-        if rotate.failure:
-            fail(f"simulation failed while rotating: {rotate.failure}")
-        elif rotate.timed_out:
-            fail(f"rotation did not finish within {config.time_limit_s:.1f} s")
-        elif rotate.status.code is not Status.DONE:
-            fail(f"{rotate.status.code.value}: {rotate.status.reason}")
-        r = trial.run(
-            grasp,
-            grasp_task(np.asarray(config.grasp_center_W)),
-            "hold",
-            config.final_hold_s,
+            "grasp",
+            config.grasp_time_limit_s,
+            until=lambda s: s.code is Status.HOLDING,
         )
         if r.failure:
-            fail(f"simulation failed in the final hold: {r.failure}")
+            fail(f"simulation failed while grasping: {r.failure}")
+        elif r.status.code is not Status.HOLDING:
+            fail(
+                f"no settled grasp within {config.grasp_time_limit_s:g} s "
+                f"({r.status.reason or r.status.code.value})"
+            )
+        if not failure:
+            p_before = plant.truth().X_PO[:3, 3].copy()
+            plant.release_object()
+            r = trial.run(
+                grasp,
+                grasp_task(np.asarray(config.grasp_center_W)),
+                "settle",
+                config.release_settle_s,
+            )
+            moved = float(np.linalg.norm(plant.truth().X_PO[:3, 3] - p_before))
+            if r.failure:
+                fail(f"simulation failed after release: {r.failure}")
+            elif moved > config.release_max_motion_m:
+                fail(f"grasp unstable after release: the object moved {moved * 1e3:.1f} mm")
+        if not failure:
+            trial.R_PO_0 = plant.truth().X_PO[:3, :3].copy()
+            task = ReorientTask(
+                axis_W=np.asarray(config.axis_W),
+                angle_rad=np.radians(config.angle_deg),
+                point_W=None if config.point_W is None else np.asarray(config.point_W),
+            )
+            trial.record = record_rotation
+            rotate = trial.run(reorient, task, "rotate", config.time_limit_s)
+            trial.record = True
+            final_status = rotate.status.code.value
+            if rotate.failure:
+                fail(f"simulation failed while rotating: {rotate.failure}")
+            elif rotate.timed_out:
+                fail(f"rotation did not finish within {config.time_limit_s:.1f} s")
+            elif rotate.status.code is not Status.DONE:
+                fail(f"{rotate.status.code.value}: {rotate.status.reason}")
+            r = trial.run(
+                grasp,
+                grasp_task(np.asarray(config.grasp_center_W)),
+                "hold",
+                config.final_hold_s,
+            )
+            if r.failure:
+                fail(f"simulation failed in the final hold: {r.failure}")
+    except Exception as exc:  # keep what was recorded; the caller decides how to report it
+        error = exc
+        fail(f"internal error: {type(exc).__name__}: {exc}")
 
     if phase_hook is not None:
         phase_hook("end", world)
@@ -255,6 +272,7 @@ def run_trial(
         metrics=metrics,
         world=world,
         rotate_tick_wall_s=trial.tick_walls,
+        error=error,
     )
 
 
@@ -296,6 +314,7 @@ def _metrics(
     displacement = np.linalg.norm(
         rec.column("object_pos_P")[last] - rec.column("object_pos_P")[last_rot]
     )
+    broken = bool(np.any(rec.column("broken") > 0))
     dropped = bool(rec.column("n_contacts")[last] < 2 or displacement > 0.03)
     achieved_deg = float(achieved[last_rot])
     off_deg = float(off_axis[last_rot])
@@ -304,6 +323,7 @@ def _metrics(
         achieved_angle_deg=achieved_deg,
         off_axis_deg=off_deg,
         dropped=dropped,
+        broken=broken,
         force_rms_error_n=force_rms_error(forces[rot], targets[rot]),
         force_rms_error_nominal_n=force_rms_error(forces[rot], config.controller.f_desired_n),
         estimated_angle_deg=float(np.degrees(est[last_rot])),
@@ -317,7 +337,7 @@ def _metrics(
         rotation_time_s=rotation_time,
         controller_status=final_status,
         achieved_fraction=achieved_deg / config.angle_deg,
-        success=success(config.angle_deg, achieved_deg, off_deg, dropped),
+        success=success(config.angle_deg, achieved_deg, off_deg, dropped, broken),
     )
 
 

@@ -30,7 +30,8 @@ class SuiteConfig:
     Attributes:
         trials: number of (object, axis) draws; each runs once per feedback mode.
         angle_deg: rotation per trial, deg.
-        seed: seed of the draws (trial i uses seed*1000 + i for its object and noise).
+        seed: seed of the draws (trial i uses seed*1000 + i for its object and noise, so
+            suites with different seeds share no trial).
         modes: feedback modes compared side by side.
     """
 
@@ -40,8 +41,8 @@ class SuiteConfig:
     modes: tuple[FeedbackMode, ...] = (FeedbackMode.TOUCH, FeedbackMode.NONE)
 
     def __post_init__(self) -> None:
-        if self.trials < 1:
-            raise ConfigError(f"trials must be >= 1, got {self.trials}")
+        if not 1 <= self.trials <= 1000:
+            raise ConfigError(f"trials must be between 1 and 1000, got {self.trials}")
         if self.seed < 0:
             raise ConfigError(f"seed must be >= 0, got {self.seed}")
         ReorientExperimentConfig(angle_deg=self.angle_deg)  # validates the angle
@@ -90,7 +91,8 @@ def run_suite(config: SuiteConfig, out_dir: Path, show_progress: bool) -> Experi
                         "achieved_angle_deg": m.get("achieved_angle_deg", float("nan")),
                         "off_axis_deg": m.get("off_axis_deg", float("nan")),
                         "estimated_angle_deg": m.get("estimated_angle_deg", float("nan")),
-                        "dropped": m.get("dropped", True),
+                        "dropped": m.get("dropped"),  # None: never grasped
+                        "broken": m.get("broken"),
                         "force_rms_error_n": m.get("force_rms_error_n", float("nan")),
                         "controller_status": m.get("controller_status", ""),
                     }
@@ -111,7 +113,8 @@ def run_suite(config: SuiteConfig, out_dir: Path, show_progress: bool) -> Experi
             "success_rate": k / len(mine) if mine else 0.0,
             "wilson95_low": lo,
             "wilson95_high": hi,
-            "dropped": sum(bool(r["dropped"]) for r in mine),
+            "dropped": sum(r["dropped"] is True for r in mine),
+            "not_grasped": sum(r["dropped"] is None for r in mine),
             "median_achieved_fraction": float(
                 np.nanmedian([r["achieved_angle_deg"] / config.angle_deg for r in mine])
             )
@@ -124,6 +127,7 @@ def run_suite(config: SuiteConfig, out_dir: Path, show_progress: bool) -> Experi
                 f"{k}/{len(mine)}",
                 k / max(1, len(mine)),
                 f"[{lo:.2f}, {hi:.2f}]",
+                metrics[mode.value]["not_grasped"],
                 metrics[mode.value]["dropped"],
                 metrics[mode.value]["median_achieved_fraction"],
             ]
@@ -131,7 +135,15 @@ def run_suite(config: SuiteConfig, out_dir: Path, show_progress: bool) -> Experi
     (out_dir / "trials.json").write_text(json.dumps(rows, indent=1, default=str) + "\n")
     print(
         format_table(
-            ["feedback", "successes", "rate", "wilson 95 %", "dropped", "median achieved/cmd"],
+            [
+                "feedback",
+                "successes",
+                "rate",
+                "wilson 95 %",
+                "not grasped",
+                "dropped",
+                "median achieved/cmd",
+            ],
             table,
         )
     )

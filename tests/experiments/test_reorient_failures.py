@@ -1,0 +1,42 @@
+"""An internal error inside a trial keeps what was recorded and still exits 1 from the CLI."""
+
+import json
+
+import pytest
+
+import inhand.experiments.reorient.run as reorient_run
+from inhand.cli.main import main
+from inhand.control.circular_reorientation import CircularReorientation
+from inhand.experiments.reorient.config import ReorientExperimentConfig
+
+
+class _Boom(CircularReorientation):
+    def step(self, observation):  # type: ignore[no-untyped-def]
+        raise RuntimeError("controller exploded")
+
+
+def test_an_exception_in_the_rotation_keeps_the_rows_and_the_reason(monkeypatch):
+    monkeypatch.setattr(reorient_run, "CircularReorientation", _Boom)
+    outcome = reorient_run.run_trial(ReorientExperimentConfig(angle_deg=5))
+    assert isinstance(outcome.error, RuntimeError)
+    assert outcome.result.status == "failed"
+    assert "internal error: RuntimeError: controller exploded" in outcome.result.failure_reason
+    phases = set(outcome.recorder.strings("phase"))
+    assert {"grasp", "settle"} <= phases  # the grasp that happened is kept
+
+
+def test_the_cli_writes_what_it_had_then_exits_1(monkeypatch, tmp_path, capsys):
+    monkeypatch.setattr(reorient_run, "CircularReorientation", _Boom)
+    assert main(["run", "reorient", "--angle", "5", "--out", str(tmp_path)]) == 1
+    data = json.loads((tmp_path / "results.json").read_text())
+    assert data["status"] == "failed"
+    assert "controller exploded" in data["failure_reason"]
+    assert (tmp_path / "trajectory.npz").exists()
+    assert "RuntimeError" in (tmp_path / "error.log").read_text()
+    assert "internal error" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("field", ["opening_m", "force_rate_hz", "release_max_motion_m"])
+def test_experiment_config_rejects_non_positive_fields(field):
+    with pytest.raises(ValueError, match=field):
+        ReorientExperimentConfig(**{field: 0.0})

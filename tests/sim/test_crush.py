@@ -1,0 +1,29 @@
+"""The plant marks a fragile object broken when the hand's total normal force exceeds its limit."""
+
+import numpy as np
+import pytest
+
+from inhand.control.grasp_acquisition import GraspAcquisition, GraspConfig
+from inhand.experiments.reorient.config import ReorientExperimentConfig
+from inhand.experiments.reorient.world import build_world, grasp_task
+from inhand.models.objects import ObjectSpec
+from inhand.sim.loop import run_phase
+from inhand.sim.safety import SafetyConfig, SafetyFilter
+
+
+@pytest.mark.parametrize(("crush_n", "broken"), [(3.0, True), (200.0, False)])
+def test_grasping_a_fragile_object_breaks_it_only_above_its_crush_force(crush_n, broken):
+    obj = ObjectSpec(name="fragile", shape="box", size=(0.025, 0.025, 0.025), mass=0.1,
+                     friction=1.0, crush_force=crush_n)  # fmt: skip
+    cfg = ReorientExperimentConfig()
+    world = build_world(cfg, obj, np.random.default_rng(0))
+    grasp = GraspAcquisition(GraspConfig(), world.hand)
+    grasp.reset(world.plant.read(), grasp_task(np.asarray(cfg.grasp_center_W)))
+    safety = SafetyFilter(
+        SafetyConfig(q_lower=world.hand.lower, q_upper=world.hand.upper),
+        world.plant.read().q_command,
+    )
+    run_phase(world.plant, grasp, safety, control_dt=0.01, duration_s=2.0)
+    truth = world.plant.truth()
+    assert truth.hand_object_normal_force > 5.0  # the hand really squeezes (about 15 N)
+    assert truth.object_broken is broken
