@@ -6,7 +6,7 @@ limit, and a watchdog on stale observations (safe hold). It returns a verdict, i
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -60,7 +60,6 @@ class SafetyVerdict:
     command: Command
     fault: str = ""
     clamped: bool = False
-    notes: tuple[str, ...] = field(default=())
 
 
 class SafetyFilter:

@@ -18,6 +18,7 @@ from inhand.experiments.results import ExperimentResult
 from inhand.sim.loop import PhaseResult, TickRecord, run_phase
 from inhand.sim.recorder import Recorder
 from inhand.sim.safety import SafetyConfig, SafetyFilter
+from inhand.spatial.rotations import normalize_axis
 
 from .config import ReorientExperimentConfig
 from .metrics import ReorientMetrics, force_rms_error, rotation_about_axis, success
@@ -54,6 +55,7 @@ class _Trial:
     ) -> None:
         self.on_phase = on_phase
         self.record = True
+        self.axis_W = normalize_axis(config.axis_W)
         self.config = config
         self.world = world
         self.recorder = Recorder()
@@ -101,10 +103,7 @@ class _Trial:
                 self.on_physics()
             return
         truth = self.world.plant.truth()
-        axis = np.asarray(self.config.axis_W, dtype=float)
-        achieved, off_axis = rotation_about_axis(
-            self.R_PO_0, truth.X_PO[:3, :3], axis / np.linalg.norm(axis)
-        )
+        achieved, off_axis = rotation_about_axis(self.R_PO_0, truth.X_PO[:3, :3], self.axis_W)
         row: dict[str, object] = {
             "t": truth.t,
             "phase": self.phase,
@@ -303,7 +302,7 @@ def _metrics(
     off_axis = rec.column("off_axis_deg")
     t = rec.column("t")
     last = len(rec) - 1
-    last_rot = int(np.flatnonzero(rot)[-1]) if rot.any() else last
+    last_rot = int(np.flatnonzero(rot)[-1])
     est = (
         rec.column("estimated_angle_rad")
         if "estimated_angle_rad" in rec
@@ -329,9 +328,7 @@ def _metrics(
         estimated_angle_deg=float(np.degrees(est[last_rot])),
         rotation_rate_deg_s=achieved_deg / rotation_time if rotation_time > 0 else 0.0,
         peak_force_n=float(np.nanmax(forces)),
-        max_slip_mm=float(np.max(np.sum(slip[rot], axis=0) * config.control_dt) * 1e3)
-        if rot.any()
-        else 0.0,
+        max_slip_mm=float(np.max(np.sum(slip[rot], axis=0) * config.control_dt) * 1e3),
         sim_time_s=float(t[last]),
         wall_time_s=wall_s,
         rotation_time_s=rotation_time,
