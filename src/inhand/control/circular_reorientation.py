@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inhand.control.fingertips import FingertipState, finger_q, read_fingertips
-from inhand.control.force_balance import balanced_forces
+from inhand.control.force_balance import balanced_forces, check_force_settings
 from inhand.control.force_law import force_gain, push_distance
 from inhand.control.interface import Command, ControlStatus, Observation, Status, Task
 from inhand.control.tasks import ReorientTask
@@ -151,13 +151,14 @@ class ReorientConfig:
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise ConfigError(f"ReorientConfig.{name} must be finite and > 0, got {value}")
-        if not self.f_min_n <= self.f_desired_n <= self.f_max_n:
-            raise ConfigError(
-                f"need f_min_n <= f_desired_n <= f_max_n, got {self.f_min_n}, "
-                f"{self.f_desired_n}, {self.f_max_n}"
-            )
-        if not 0 <= self.centroid_gain < 1:
-            raise ConfigError(f"centroid_gain must be in [0, 1), got {self.centroid_gain}")
+        check_force_settings(
+            type(self).__name__,
+            f_min_n=self.f_min_n,
+            f_desired_n=self.f_desired_n,
+            f_max_n=self.f_max_n,
+            centroid_gain=self.centroid_gain,
+            loop_gain=self.loop_gain,
+        )
         if not 0.0 <= self.orientation_weight <= 1.0:
             raise ConfigError(
                 f"orientation_weight must be in [0, 1], got {self.orientation_weight}"
@@ -165,8 +166,6 @@ class ReorientConfig:
         for name in ("reach_patience_ticks", "contact_patience_ticks"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)}")
-        if self.loop_gain is not None and not (np.isfinite(self.loop_gain) and self.loop_gain > 0):
-            raise ConfigError(f"loop_gain must be None or finite and > 0, got {self.loop_gain}")
         if not isinstance(self.feedback, FeedbackMode):
             raise ConfigError(f"feedback must be a FeedbackMode, got {self.feedback!r}")
         if not isinstance(self.push, PushDirection):

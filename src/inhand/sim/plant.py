@@ -6,9 +6,9 @@ receive :class:`~inhand.control.interface.Observation` objects holding plain rea
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import mujoco
 import numpy as np
@@ -214,12 +214,7 @@ class SimPlant:
         normal_total = 0.0
         hand_bodies = self._hand_bodies
         c6 = np.zeros(6)
-        for i in range(d.ncon):
-            con = d.contact[i]
-            g1, g2 = int(con.geom1), int(con.geom2)
-            if self._obj_geom not in (g1, g2):
-                continue
-            other = g2 if g1 == self._obj_geom else g1
+        for i, con, other in self._object_contacts():
             mujoco.mj_contactForce(m, d, i, c6)
             frame = con.frame.reshape(3, 3)
             if int(m.geom_bodyid[other]) in hand_bodies:
@@ -228,7 +223,7 @@ class SimPlant:
             if finger is None:
                 continue
             f_on_geom2_W = frame.T @ c6[:3]
-            f_on_finger_W = f_on_geom2_W if other == g2 else -f_on_geom2_W
+            f_on_finger_W = f_on_geom2_W if other == int(con.geom2) else -f_on_geom2_W
             forces[finger] = forces[finger] + R_PW @ f_on_finger_W
             touching[finger] = True
             v_rel = self._point_velocity(other, con.pos) - self._point_velocity(
@@ -259,6 +254,15 @@ class SimPlant:
         for s in self._sensors:
             self._latest[s.name] = s.read(d, rng)
 
+    def _object_contacts(self) -> Iterator[tuple[int, Any, int]]:
+        """(index, contact, the other geom) for every active contact touching the object."""
+        d = self.data
+        for i in range(d.ncon):
+            con = d.contact[i]
+            g1, g2 = int(con.geom1), int(con.geom2)
+            if self._obj_geom in (g1, g2):
+                yield i, con, (g2 if g1 == self._obj_geom else g1)
+
     def _check_crush(self) -> None:
         """Mark the object broken once the hand's total normal force on it exceeds its limit."""
         limit = self.config.crush_force_n
@@ -267,12 +271,7 @@ class SimPlant:
         m, d = self.model, self.data
         total = 0.0
         c6 = np.zeros(6)
-        for i in range(d.ncon):
-            con = d.contact[i]
-            g1, g2 = int(con.geom1), int(con.geom2)
-            if self._obj_geom not in (g1, g2):
-                continue
-            other = g2 if g1 == self._obj_geom else g1
+        for i, _, other in self._object_contacts():
             if int(m.geom_bodyid[other]) in self._hand_bodies:
                 mujoco.mj_contactForce(m, d, i, c6)
                 total += float(c6[0])
