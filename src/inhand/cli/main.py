@@ -85,6 +85,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The top-level parser."""
+    from inhand.experiments.registry import BENCHMARKS
+
     parser = _Parser(
         prog="inhand", description="Touch-driven in-hand manipulation of unknown objects."
     )
@@ -96,7 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("name", help="experiment name (see inhand list)")
     run.add_argument("rest", nargs=argparse.REMAINDER)
     bench = subs.add_parser("bench", help="benchmarks: ratios measured side by side in one run")
-    bench.add_argument("name", choices=["reorient"], help="what to benchmark")
+    bench.add_argument("name", help="what to benchmark: " + ", ".join(sorted(BENCHMARKS)))
     bench.add_argument("--json", default=None, help="also write the figures to this JSON file")
     return parser
 

@@ -10,6 +10,7 @@ import mujoco
 import numpy as np
 
 from inhand.errors import ConfigError
+from inhand.experiments.registry import get_benchmark
 from inhand.experiments.reorient.config import ReorientExperimentConfig
 from inhand.experiments.reorient.run import run_trial
 from inhand.experiments.reorient.world import ReorientWorld
@@ -63,9 +64,7 @@ def bench_reorient(config: ReorientExperimentConfig | None = None) -> dict[str, 
 
 def run_bench(name: str, *, json_path: Path | None = None) -> int:
     """Run a named benchmark, print its figures, optionally write them as JSON."""
-    if name != "reorient":
-        raise ConfigError(f"unknown benchmark {name!r}; available: reorient")
-    figures = bench_reorient()
+    figures = get_benchmark(name)()
     print(format_table(["figure", "value"], [[k, v] for k, v in figures.items()]))
     if json_path is not None:
         json_path.parent.mkdir(parents=True, exist_ok=True)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -11,7 +12,14 @@ from typing import Any
 from inhand.errors import ConfigError
 from inhand.experiments.results import ExperimentResult
 
-__all__ = ["REGISTRY", "ExperimentEntry", "get_experiment", "register"]
+__all__ = [
+    "BENCHMARKS",
+    "REGISTRY",
+    "ExperimentEntry",
+    "get_benchmark",
+    "get_experiment",
+    "register",
+]
 
 
 @dataclass(frozen=True)
@@ -55,6 +63,26 @@ def get_experiment(name: str) -> ExperimentEntry:
     return REGISTRY[name]
 
 
+BUILTIN_MODULES: tuple[str, ...] = ("inhand.experiments.reorient.cli",)
+"""Modules that register the built-in experiments when imported (one line per experiment family)."""
+
+
 def _load_builtin() -> None:
     """Import the built-in experiments (each registers itself on import)."""
-    from inhand.experiments.reorient import cli as _reorient_cli  # noqa: F401
+    for module in BUILTIN_MODULES:
+        importlib.import_module(module)
+
+
+BENCHMARKS: dict[str, str] = {
+    "reorient": "inhand.experiments.bench:bench_reorient",
+}
+"""Benchmark name -> ``module:function`` returning its figures; imported only when run."""
+
+
+def get_benchmark(name: str) -> Callable[[], dict[str, float]]:
+    """The benchmark function called ``name``; ConfigError listing those that exist."""
+    if name not in BENCHMARKS:
+        raise ConfigError(f"unknown benchmark {name!r}; available: {', '.join(sorted(BENCHMARKS))}")
+    module_name, func_name = BENCHMARKS[name].split(":")
+    func: Callable[[], dict[str, float]] = getattr(importlib.import_module(module_name), func_name)
+    return func

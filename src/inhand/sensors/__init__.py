@@ -7,16 +7,26 @@ importing a reading type does not pull in the simulator. The simulated sensors l
 
 from __future__ import annotations
 
-from inhand.sensors.readings import Force3, JointState, Reading
+from inhand.sensors.readings import (
+    Force3,
+    JointState,
+    PoseMeasurement,
+    Reading,
+    TactileImage,
+    Wrench,
+)
 from inhand.sensors.stages import GaussianNoise, Quantize, Sample, SampleAndDelay, Saturate
 
 __all__ = [
     "Force3",
     "GaussianNoise",
     "JointState",
+    "PoseMeasurement",
     "Quantize",
     "Reading",
     "Sample",
     "SampleAndDelay",
     "Saturate",
+    "TactileImage",
+    "Wrench",
 ]

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Force3", "JointState", "Reading"]
+__all__ = ["Force3", "JointState", "PoseMeasurement", "Reading", "TactileImage", "Wrench"]
 
 FloatArray = NDArray[np.float64]
 
@@ -59,3 +59,57 @@ class Force3(Reading):
     force_S: FloatArray
     frame: str = ""
     saturated: bool = False
+
+
+@dataclass(frozen=True, kw_only=True)
+class Wrench(Reading):
+    """A six-axis force/torque sensor sample (e.g. an ATI Mini40 at a wrist).
+
+    Attributes:
+        force_S: force the environment exerts on the sensor's tool side, N, in the sensor
+            frame S, shape (3,).
+        torque_S: torque about the origin of S, N m, in S, shape (3,).
+        frame: name of the sensor frame S.
+        saturated: True when an axis was clipped at its measuring range.
+    """
+
+    force_S: FloatArray
+    torque_S: FloatArray
+    frame: str = ""
+    saturated: bool = False
+
+
+@dataclass(frozen=True, kw_only=True)
+class TactileImage(Reading):
+    """A tactile array sample: one normal force per taxel.
+
+    Attributes:
+        force_n: per-taxel normal force, N, shape (rows, cols); row i, column j sits at
+            ``((j - (cols - 1) / 2) * pitch_m, (i - (rows - 1) / 2) * pitch_m, 0)`` in the pad
+            frame P (x along columns, y along rows, z out of the sensing face).
+        pitch_m: taxel spacing, m.
+        frame: name of the pad frame P.
+        saturated: True when any taxel was clipped at its range.
+    """
+
+    force_n: FloatArray
+    pitch_m: float
+    frame: str = ""
+    saturated: bool = False
+
+
+@dataclass(frozen=True, kw_only=True)
+class PoseMeasurement(Reading):
+    """A measured 6D pose of a frame B in a reference frame A (e.g. a fiducial seen by a camera).
+
+    Attributes:
+        p_AB: position of B in A, m, shape (3,).
+        quat_AB: orientation of B in A, unit quaternion wxyz, shape (4,).
+        frame: name of the measured frame B.
+        reference: name of the reference frame A.
+    """
+
+    p_AB: FloatArray
+    quat_AB: FloatArray
+    frame: str = ""
+    reference: str = ""
