@@ -3,6 +3,20 @@
 from __future__ import annotations
 
 from inhand.estimation.fingertip_contact import FingertipContact, estimate_fingertip_contact
+from inhand.estimation.gaussian_fusion import (
+    chi2_interval,
+    fuse_gaussians,
+    fuse_hand_estimates,
+    nees,
+)
+from inhand.estimation.haptic_tracking import (
+    HandPoseEstimate,
+    HapticTrackInit,
+    estimate_object_pose,
+    init_haptic_track,
+    track_object_pose,
+    tracking_jacobian,
+)
 from inhand.estimation.touch_odometry import (
     TouchOdometryState,
     TwistEstimate,
@@ -10,13 +24,31 @@ from inhand.estimation.touch_odometry import (
     solve_object_twist,
     update_touch_odometry,
 )
+from inhand.estimation.wrench_contact import (
+    CircularContact,
+    estimate_circular_contact,
+    object_orientation_from_tangent,
+)
 
 __all__ = [
+    "CircularContact",
     "FingertipContact",
+    "HandPoseEstimate",
+    "HapticTrackInit",
     "TouchOdometryState",
     "TwistEstimate",
+    "chi2_interval",
+    "estimate_circular_contact",
     "estimate_fingertip_contact",
+    "estimate_object_pose",
+    "fuse_gaussians",
+    "fuse_hand_estimates",
+    "init_haptic_track",
     "initial_touch_odometry",
+    "nees",
+    "object_orientation_from_tangent",
     "solve_object_twist",
+    "track_object_pose",
+    "tracking_jacobian",
     "update_touch_odometry",
 ]

@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 from inhand.errors import ConfigError, SensorError
 
 __all__ = [
+    "CorrelatedGaussianNoise",
     "GaussianNoise",
     "Quantize",
     "Sample",
@@ -212,3 +213,61 @@ def unknown_name_error(kind: str, name: str, existing: Sequence[str]) -> SensorE
     hint = f"; similar: {', '.join(close)}" if close else ""
     shown = ", ".join(existing[:40]) + (" ..." if len(existing) > 40 else "")
     return SensorError(f"no {kind} named {name!r} in the model{hint}; {kind}s: {shown}")
+
+
+@dataclass(frozen=True)
+class CorrelatedGaussianNoise:
+    """Additive zero-mean Gaussian noise with a full covariance (axes correlated).
+
+    The draw is ``x + L z`` with ``z ~ N(0, I)`` and ``L L^T = covariance``; L is the Cholesky
+    factor, or for a singular (positive semi-definite) covariance ``V sqrt(diag(w))`` from its
+    eigen-decomposition ``V diag(w) V^T``.
+
+    Attributes:
+        covariance: (n, n) symmetric positive semi-definite covariance, in the signal's unit
+            squared (a wrench sensor: N^2, N^2 m, N^2 m^2 blocks).
+    """
+
+    covariance: FloatArray
+    _factor: FloatArray = field(init=False, repr=False, compare=False)
+    _is_zero: bool = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        cov = np.array(self.covariance, dtype=float)
+        if cov.ndim != 2 or cov.shape[0] != cov.shape[1] or cov.size == 0:
+            raise ConfigError(
+                f"CorrelatedGaussianNoise.covariance must be a square (n, n) matrix, "
+                f"got shape {cov.shape}"
+            )
+        if not np.all(np.isfinite(cov)):
+            raise ConfigError("CorrelatedGaussianNoise.covariance must be finite, got NaN/inf")
+        scale = max(float(np.max(np.abs(cov))), 1e-300)
+        if not np.allclose(cov, cov.T, rtol=1e-9, atol=1e-12 * scale):
+            raise ConfigError("CorrelatedGaussianNoise.covariance must be symmetric")
+        eigval, eigvec = np.linalg.eigh(cov)
+        if eigval[0] < -1e-12 * scale:
+            raise ConfigError(
+                "CorrelatedGaussianNoise.covariance must be positive semi-definite, "
+                f"smallest eigenvalue {eigval[0]:.3g}"
+            )
+        try:
+            factor = np.linalg.cholesky(cov)
+        except np.linalg.LinAlgError:
+            factor = eigvec * np.sqrt(np.clip(eigval, 0.0, None))
+        cov.setflags(write=False)
+        factor.setflags(write=False)
+        object.__setattr__(self, "covariance", cov)
+        object.__setattr__(self, "_factor", factor)
+        object.__setattr__(self, "_is_zero", not bool(np.any(factor)))
+
+    def __call__(self, x: ArrayLike, rng: np.random.Generator) -> FloatArray:
+        """x + L z, z ~ N(0, I) of shape (n,); no draw is made when the covariance is zero."""
+        x = np.asarray(x, dtype=float)
+        n = self._factor.shape[0]
+        if x.shape != (n,):
+            raise SensorError(
+                f"CorrelatedGaussianNoise expects a signal of shape ({n},), got {x.shape}"
+            )
+        if self._is_zero:
+            return x.copy()
+        return np.asarray(x + self._factor @ rng.standard_normal(n), dtype=float)

@@ -143,6 +143,11 @@ class SimPlant:
         mujoco.mj_forward(model, self.data)
         self._sample()
 
+    @property
+    def sensors(self) -> tuple[SimSensor, ...]:
+        """The sensors read every physics step (besides the encoders), in their given order."""
+        return self._sensors
+
     # -- Plant protocol ---------------------------------------------------------------------
     @property
     def time(self) -> float:
@@ -199,6 +204,14 @@ class SimPlant:
         """Let go of the handover weld (a person letting go of the object)."""
         if self._eq >= 0:
             self.data.eq_active[self._eq] = 0
+
+    def apply_object_wrench(self, wrench_W: FloatArray) -> None:
+        """Push the object with an external wrench [f N, tau N m] (world axes, at its centre of
+        mass) from now until changed; zeros remove it (a disturbance such as a shove)."""
+        w = np.asarray(wrench_W, dtype=float)
+        if w.shape != (6,) or not np.all(np.isfinite(w)):
+            raise ConfigError(f"wrench_W must be 6 finite numbers [f, tau], got {wrench_W!r}")
+        self.data.xfrc_applied[self._obj] = w
 
     # -- truth ------------------------------------------------------------------------------
     def truth(self) -> Truth:

@@ -2,6 +2,6 @@
 
 from __future__ import annotations
 
-from inhand.spatial import rotations, transforms
+from inhand.spatial import rotations, se2, transforms, wrench
 
-__all__ = ["rotations", "transforms"]
+__all__ = ["rotations", "se2", "transforms", "wrench"]

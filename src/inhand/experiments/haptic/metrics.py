@@ -1,0 +1,72 @@
+"""Metrics of the haptic trials: RMS pose errors and NEES consistency against Truth."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from inhand.estimation.gaussian_fusion import chi2_interval, nees
+from inhand.spatial.se2 import wrap_angle
+
+__all__ = ["orientation_metrics", "pose_errors", "tracking_metrics"]
+
+FloatArray = NDArray[np.float64]
+
+
+def pose_errors(est: FloatArray, truth: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Per sample, position error norm (m) and wrapped orientation error (rad) of est - truth."""
+    est, truth = np.atleast_2d(est), np.atleast_2d(truth)
+    pos = np.linalg.norm(est[:, :2] - truth[:, :2], axis=1)
+    ang = np.asarray(wrap_angle(est[:, 2] - truth[:, 2]))
+    return pos, ang
+
+
+def _rms(x: FloatArray) -> float:
+    return float(np.sqrt(np.mean(np.square(x)))) if x.size else float("nan")
+
+
+def orientation_metrics(theta_est: FloatArray, theta_truth: FloatArray) -> dict[str, float]:
+    """RMS and max orientation error (deg) over the given samples."""
+    err = np.degrees(np.asarray(wrap_angle(np.asarray(theta_est) - np.asarray(theta_truth))))
+    return {
+        "orientation_rms_error_deg": _rms(err),
+        "orientation_max_error_deg": float(np.max(np.abs(err))) if err.size else float("nan"),
+        "n_samples": int(err.size),
+    }
+
+
+def tracking_metrics(
+    est: FloatArray, cov: FloatArray, valid: NDArray[np.bool_], truth: FloatArray
+) -> dict[str, float]:
+    """Errors and NEES of pose estimates (n, 3) with covariances (n, 3, 3) against truth (n, 3).
+
+    ``nees_in_interval_fraction``: fraction of the valid samples whose 3-dof NEES lies inside
+    the two-sided 95 % chi-square interval; ``nees_below_upper_fraction`` the fraction below its
+    upper end only; ``valid_fraction`` the fraction of samples with a valid estimate.
+    """
+    n = len(valid)
+    ok = np.asarray(valid, dtype=bool)
+    e, S, tr = est[ok], cov[ok], truth[ok]
+    pos, ang = pose_errors(e, tr) if ok.any() else (np.zeros(0), np.zeros(0))
+    lo, hi = chi2_interval(3, 0.95)
+    values = []
+    for k in range(len(e)):
+        err = np.array([*(e[k, :2] - tr[k, :2]), ang[k]])
+        try:
+            values.append(nees(err, S[k]))
+        except Exception:  # a singular covariance: NEES undefined, counted outside
+            values.append(float("inf"))
+    v = np.asarray(values)
+    return {
+        "position_rms_error_mm": _rms(pos) * 1e3,
+        "position_max_error_mm": float(np.max(pos)) * 1e3 if pos.size else float("nan"),
+        "orientation_rms_error_deg": float(np.degrees(_rms(ang))),
+        "orientation_max_error_deg": float(np.degrees(np.max(np.abs(ang))))
+        if ang.size
+        else float("nan"),
+        "nees_in_interval_fraction": float(np.mean((v >= lo) & (v <= hi))) if v.size else 0.0,
+        "nees_below_upper_fraction": float(np.mean(v <= hi)) if v.size else 0.0,
+        "nees_median": float(np.median(v)) if v.size else float("nan"),
+        "valid_fraction": float(ok.mean()) if n else 0.0,
+        "n_samples": int(ok.sum()),
+    }

@@ -1,0 +1,1 @@
+"""inhand.models.arms."""

@@ -1,0 +1,1 @@
+"""inhand.models.rigs: test and calibration fixtures built with MjSpec."""

@@ -1,0 +1,89 @@
+"""Plots of the haptic experiments of s5 (Figs. 2 and 7): truth vs haptic estimates over time."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["plot_dual_tracking", "plot_rolling_orientation"]
+
+FloatArray = NDArray[np.float64]
+
+
+def _shade_false(ax: plt.Axes, t: FloatArray, mask: NDArray[np.bool_], label: str) -> None:
+    """Shade the time spans where ``mask`` is False."""
+    first = True
+    edges = np.flatnonzero(np.diff(np.concatenate([[1], mask.astype(int), [1]])))
+    for a, b in zip(edges[::2], edges[1::2], strict=False):
+        t_end = t[min(b, len(t) - 1)]
+        ax.axvspan(t[a], t_end, color="0.85", label=label if first else None, lw=0)
+        first = False
+
+
+def plot_rolling_orientation(
+    t_s: FloatArray,
+    theta_truth_rad: FloatArray,
+    theta_haptic_rad: FloatArray,
+    in_contact: NDArray[np.bool_],
+    path: Path,
+    *,
+    slip_at_s: float | None = None,
+) -> Path:
+    """Object orientation, truth vs haptic (Eqs. 4, 6), no-contact phases shaded (Fig. 2d)."""
+    fig, ax = plt.subplots(figsize=(8, 4))
+    _shade_false(ax, t_s, np.asarray(in_contact, dtype=bool), "no contact")
+    ax.plot(t_s, np.degrees(theta_truth_rad), "k-", lw=1.5, label="truth")
+    ax.plot(t_s, np.degrees(theta_haptic_rad), "C1-", lw=1.0, label="haptic (hand 1, Eqs. 4, 6)")
+    if slip_at_s is not None:
+        ax.axvline(slip_at_s, color="C3", ls="--", lw=1, label="injected slip")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("object orientation theta [deg]")
+    ax.legend(loc="best", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_dual_tracking(
+    t_s: FloatArray,
+    truth: FloatArray,
+    estimates: Mapping[str, tuple[FloatArray, FloatArray]],
+    path: Path,
+    *,
+    t0_s: float | None = None,
+    slip_at_s: float | None = None,
+) -> Path:
+    """x, y, theta over time: truth, each estimate (pose (n, 3), std (n, 3)) with 3-sigma bands
+    (Fig. 7). NaN rows of an estimate are gaps."""
+    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    scale = (1e3, 1e3, np.degrees(1.0))
+    labels = ("x [mm]", "y [mm]", "theta [deg]")
+    for j, ax in enumerate(axes):
+        ax.plot(t_s, truth[:, j] * scale[j], "k-", lw=1.6, label="truth")
+        for k, (name, (pose, std)) in enumerate(estimates.items()):
+            m = pose[:, j] * scale[j]
+            s = 3.0 * std[:, j] * scale[j]
+            color = f"C{k}"
+            ax.plot(t_s, m, color=color, lw=0.9, label=name)
+            ax.fill_between(t_s, m - s, m + s, color=color, alpha=0.2, lw=0)
+        if t0_s is not None:
+            ax.axvline(t0_s, color="0.5", ls=":", lw=1)
+        if slip_at_s is not None:
+            ax.axvline(slip_at_s, color="C3", ls="--", lw=1)
+        ax.set_ylabel(labels[j])
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="best", fontsize=8, ncol=4, title="bands: 3 sigma", title_fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

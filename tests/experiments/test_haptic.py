@@ -1,0 +1,99 @@
+"""The s5 haptic experiments, smoke-run short: tracking accuracy, slip reporting, CLI inputs."""
+
+import json
+
+import numpy as np
+import pytest
+
+from inhand.cli.main import main
+from inhand.errors import ConfigError
+from inhand.experiments.haptic.config import HapticConfig
+from inhand.experiments.haptic.run import build_task, run_trial, write_outputs
+
+SHORT = {"close_s": 0.4, "settle_s": 0.3, "leg_s": 0.3, "roll_s": 0.4}
+
+
+@pytest.fixture(scope="module")
+def dual_outcome():
+    return run_trial(HapticConfig(mode="dual", seed=3, **SHORT))
+
+
+def test_dual_tracks_the_object_within_the_paper_figures(dual_outcome, tmp_path):
+    res = dual_outcome.result
+    m = res.metrics
+    # the short script moves faster than the default: judge accuracy, not the NEES criterion
+    assert not res.failure_reason or res.failure_reason.startswith("goal missed: fused nees")
+    assert m["object_motion"]["theta_range_deg"] > 10  # the object really rolled
+    fused, h1, h2 = m["fused"], m["hand1"], m["hand2"]
+    assert fused["position_rms_error_mm"] < 1.0
+    assert fused["orientation_rms_error_deg"] < 0.5
+    assert fused["valid_fraction"] == 1.0
+    # hand 2's sensor is ~5x noisier (Eq. A8 vs A7): its orientation error is the larger one
+    assert h2["orientation_rms_error_deg"] > h1["orientation_rms_error_deg"]
+    artifacts = write_outputs(dual_outcome, tmp_path)
+    doc = json.loads((tmp_path / "results.json").read_text())
+    assert doc["experiment"] == "haptic-dual" and doc["seed"] == 3
+    assert set(doc["metrics"]) >= {"hand1", "hand2", "fused"}
+    assert "pose_tracking.png" in artifacts and (tmp_path / "pose_tracking.png").stat().st_size > 0
+
+
+def test_rolling_orientation_from_one_hand_follows_truth(tmp_path):
+    out = run_trial(HapticConfig(mode="rolling", seed=1, **SHORT))
+    m = out.result.metrics
+    assert out.result.status == "ok", out.result.failure_reason
+    assert m["rolled_range_deg"] > 20  # rolled through both signs
+    assert m["orientation_rms_error_deg"] <= 0.5
+    write_outputs(out, tmp_path)
+    assert (tmp_path / "orientation.png").exists()
+
+
+def test_an_injected_slip_breaks_the_tracking_and_is_reported_apart():
+    cfg = HapticConfig(mode="dual", seed=3, slip_at_s=1.2, shove_n=15.0, **SHORT)
+    m = run_trial(cfg).result.metrics
+    before, after = (
+        m["fused"]["position_rms_error_mm"],
+        m["fused"]["position_rms_error_mm_after_slip"],
+    )
+    assert after > 3 * before
+    assert m["max_slip_speed_mm_s"] > 10
+
+
+def test_script_starts_open_and_squeezes_at_t0():
+    cfg = HapticConfig(mode="dual")
+    task = build_task(cfg)
+    start, t0 = task.at(0.0), task.at(cfg.t0_s)
+    assert start.squeeze_n == 0.0 and t0.squeeze_n == cfg.squeeze_n
+    assert start.separation_m == pytest.approx(cfg.object_width_m + 0.1 + 2 * cfg.open_gap_m)
+    assert task.duration_s == pytest.approx(cfg.duration_s)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "needle"),
+    [
+        ({"noise": "loud"}, "loud"),
+        ({"slip_at_s": 99.0}, "99"),
+        ({"control_dt": 0.0015}, "0.0015"),
+        ({"init_window_s": 1.0}, "init_window_s"),
+    ],
+)
+def test_bad_configs_name_the_value(kwargs, needle):
+    with pytest.raises(ConfigError, match=needle):
+        HapticConfig(**kwargs)
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [(["--noise", "x3"], "x3"), (["--slip-at", "-1"], "-1"), (["--squeeze", "0"], "squeeze")],
+)
+def test_cli_bad_input_exits_2_naming_the_value(argv, needle, capsys, tmp_path):
+    assert main(["run", "haptic-dual", *argv, "--out", str(tmp_path)]) == 2
+    assert needle in capsys.readouterr().err
+
+
+def test_noise_modes_change_only_the_sensors(dual_outcome):
+    cov = [np.asarray(c.covariance_matrix) for c in dual_outcome.world.ft_configs]
+    assert cov[1][0, 0] > 20 * cov[0][0, 0]  # paper: A8 on arm 2, A7 on arm 1
+    world10 = run_trial.__globals__["build_world"](
+        HapticConfig(noise="x10"), np.random.default_rng(0)
+    )
+    np.testing.assert_allclose(world10.ft_configs[0].covariance_matrix, 100 * cov[0])
