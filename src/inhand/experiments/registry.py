@@ -63,7 +63,14 @@ def get_experiment(name: str) -> ExperimentEntry:
     return REGISTRY[name]
 
 
-BUILTIN_MODULES: tuple[str, ...] = ("inhand.experiments.reorient.cli",)
+BUILTIN_MODULES: tuple[str, ...] = (
+    "inhand.experiments.reorient.cli",
+    "inhand.experiments.sensing.pose_filter",
+    "inhand.experiments.sensing.dome_probe",
+    "inhand.experiments.sensing.tactile_probe",
+    "inhand.experiments.haptic.cli",
+    "inhand.experiments.haptic.ft_calibration",
+)
 """Modules that register the built-in experiments when imported (one line per experiment family)."""
 
 
@@ -75,6 +82,8 @@ def _load_builtin() -> None:
 
 BENCHMARKS: dict[str, str] = {
     "reorient": "inhand.experiments.bench:bench_reorient",
+    "haptic": "inhand.experiments.haptic.bench:bench_haptic",
+    "sensors": "inhand.experiments.sensing.bench:bench_sensors",
 }
 """Benchmark name -> ``module:function`` returning its figures; imported only when run."""
 

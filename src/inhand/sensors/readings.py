@@ -13,7 +13,15 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Force3", "JointState", "PoseMeasurement", "Reading", "TactileImage", "Wrench"]
+__all__ = [
+    "Force3",
+    "JointState",
+    "OpticalDomeReading",
+    "PoseMeasurement",
+    "Reading",
+    "TactileImage",
+    "Wrench",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -90,12 +98,18 @@ class TactileImage(Reading):
         pitch_m: taxel spacing, m.
         frame: name of the pad frame P.
         saturated: True when any taxel was clipped at its range.
+        taxel_p_P: optional per-taxel positions in P, m, shape (rows, cols, 3), for a curved
+            array (a dome); None: the flat grid above.
+        taxel_n_P: optional per-taxel outward unit normals in P, shape (rows, cols, 3); None:
+            every normal is P's z.
     """
 
     force_n: FloatArray
     pitch_m: float
     frame: str = ""
     saturated: bool = False
+    taxel_p_P: FloatArray | None = None
+    taxel_n_P: FloatArray | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -113,3 +127,35 @@ class PoseMeasurement(Reading):
     quat_AB: FloatArray
     frame: str = ""
     reference: str = ""
+
+
+@dataclass(frozen=True, kw_only=True)
+class OpticalDomeReading(Reading):
+    """One camera frame of an optical three-axis tactile dome (s4 Sec. III), per element.
+
+    Element k sits at ``layout.p_S[k]`` of the dome's
+    :class:`~inhand.sensors.dome_layout.DomeLayout`, with its own frame K_k (z_K the outward
+    normal, x_K / y_K tangent).
+
+    Attributes:
+        element_force_S: force the environment exerts on each element, N, in the sensor frame S,
+            shape (n, 3) (pressing gives a component along -n_k).
+        normal_force_n: compressive normal force per element, N, >= 0, shape (n,): Fz = g(G)
+            of s4 Eq. 2.
+        shear_force_K: shear per element (Fx, Fy) = (f(u_x), f(u_y)), N, in the element frames,
+            shape (n, 2).
+        grey_value: integrated grey value G of each element's contact image (grey levels x
+            pixels, after the dark threshold), shape (n,).
+        centroid_displacement: centroid displacement u = (u_x, u_y) of each element's contact
+            image (s4 Eq. 1), m, in the element frames, shape (n, 2); zero where G is zero.
+        frame: name of the sensor frame S.
+        saturated: per element, True when G or u was clipped at the element's range, shape (n,).
+    """
+
+    element_force_S: FloatArray
+    normal_force_n: FloatArray
+    shear_force_K: FloatArray
+    grey_value: FloatArray
+    centroid_displacement: FloatArray
+    frame: str = ""
+    saturated: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=bool))

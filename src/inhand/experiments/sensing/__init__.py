@@ -1,0 +1,1 @@
+"""Experiments on the sensing suite: fiducial camera, tactile arrays, force sensors."""

@@ -1,0 +1,384 @@
+"""A piezoresistive tactile array (s2 Sec. II: 16 x 16 taxels, 5 mm pitch, up to 1.9 kHz).
+
+Pipeline, one sample:
+
+1. **footprint**: MuJoCo's built-in ``tactile`` depths on the skin vertices (a soft pad contact
+   interpenetrates, so a contact lights every vertex inside the contacting body; a flat object
+   on the flat pad lights its whole overlap although the solver reports one contact point per
+   geom pair, MuJoCo issue 1922). Weights w_k = d_k / sum(d) (pressure proportional to local
+   indentation, a Winkler foundation). If the solver reports force but no vertex is inside the
+   other body (a footprint smaller than the vertex spacing, or a mesh without an SDF, which the
+   sensor ignores), the footprint falls back to the solver's contact points weighted by their
+   normal forces.
+2. **physical normal force**: F = sum of the solver's normal forces (``mj_contactForce``, first
+   component) over the pad geom's active contacts; the vertex forces F w_k sum to F.
+3. **spreading** (:class:`FoamSpreading`): the conductive foam spreads each surface load onto the
+   taxels below it. A taxel measures the foam at its electrode crossing under the layer, so
+   taxel t receives F w_k K(p_k - c_t) / sum_t' K(p_k - c_t'): a kernel normalised per source,
+   which conserves the total force exactly (also at the edges). The default kernel is the
+   Boussinesq vertical stress at depth h under a point load on an elastic half-space,
+   K(r) = (1 + r^2 / h^2)^(-5/2), with h the foam thickness: one physical parameter, not a
+   fit. s2 gives no thickness; we assume h = 3 mm (:data:`FOAM_THICKNESS_M`, a few mm is
+   typical of piezoresistive foam pads; chosen before any accuracy was measured), i.e. 0.6
+   taxel at 5 mm pitch. A Gaussian kernel (width = sigma) is the alternative; a width of 0 bins
+   each vertex into its nearest taxel (no spreading).
+4. noise (Gaussian, per taxel) -> threshold (below ``threshold_n`` reads 0; the foam cannot
+   report a negative force) -> saturate at ``range_n`` -> quantise -> sample at ``rate_hz`` and
+   deliver ``delay_s`` later (:mod:`inhand.sensors.stages`).
+
+The same class reads a flat pad (``plate`` skin, taxel centres on the regular grid of
+:class:`~inhand.sensors.readings.TactileImage`, any number of skin vertices per taxel) and a dome
+(``wedge`` skin, one taxel per vertex; the image carries per-taxel positions and normals).
+Frames: P is the mount site (:func:`inhand.models.sensor_mounts.tactile_element_names`).
+The reading uses ``data`` as the physics step leaves it (contacts, forces and depths of the
+step's start, consistent with each other).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from inhand.errors import ConfigError, SensorError
+from inhand.models.sensor_mounts import tactile_element_names
+from inhand.sensors.readings import TactileImage
+from inhand.sensors.stages import (
+    GaussianNoise,
+    Quantize,
+    SampleAndDelay,
+    Saturate,
+    check_rate,
+    unknown_name_error,
+)
+
+__all__ = [
+    "DEFAULT_SPREADING_WIDTH_TAXELS",
+    "FOAM_THICKNESS_M",
+    "FoamSpreading",
+    "SpreadingKernel",
+    "TactileArrayConfig",
+    "TactileArraySensor",
+    "Threshold",
+]
+
+FloatArray = NDArray[np.float64]
+
+FOAM_THICKNESS_M = 0.003
+"""Assumed thickness of the sensor's conductive foam, m (s2 gives none; a few mm is typical)."""
+
+
+SpreadingKernel = Literal["boussinesq", "gaussian"]
+"""Foam kernel shape: Boussinesq (width = foam thickness h) or Gaussian (width = sigma)."""
+
+DEFAULT_SPREADING_WIDTH_TAXELS = FOAM_THICKNESS_M / 0.005
+"""Default foam kernel width in taxels: a 3 mm foam on s2's 5 mm pitch (0.6 taxel)."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class TactileArrayConfig:
+    """One tactile array.
+
+    Defaults follow s2 Sec. II (16 x 16 taxels, 5 mm pitch, up to 1.9 kHz). The electrical
+    figures are not in the paper and are our choices, stated here.
+
+    Attributes:
+        name: mount name (:func:`~inhand.models.sensor_mounts.tactile_element_names` gives the
+            model elements); also the key of the reading.
+        rows, cols: taxels along P's y and x (a dome: the wedge resolution).
+        pitch_m: taxel spacing, m (a dome: the spacing that sets the foam width).
+        rate_hz: output rate, Hz (s2: up to 1900, limited to 30 in its experiments); must not
+            exceed the physics rate. Default 500: the project's default physics rate (2 ms).
+        delay_s: latency from sampling to delivery, s (1 ms: our estimate of the USB link).
+        spreading_kernel: "boussinesq" (default) or "gaussian" (module docstring, stage 3).
+        spreading_width_taxels: kernel width in taxels: the foam thickness h for Boussinesq,
+            sigma for Gaussian; 0: no spreading. Default :data:`DEFAULT_SPREADING_WIDTH_TAXELS`.
+        noise_std_n: per-taxel white noise, N (our choice: 2 mN).
+        threshold_n: per-taxel threshold, N; a taxel below it reads 0 (our choice: 5 mN,
+            2.5 noise std).
+        range_n: per-taxel measuring range, N (our choice: 4 N); above it the taxel clips.
+        resolution_n: quantisation step, N (12-bit ADC over range_n: ~1 mN).
+    """
+
+    name: str
+    rows: int = 16
+    cols: int = 16
+    pitch_m: float = 0.005
+    rate_hz: float = 500.0
+    delay_s: float = 0.001
+    spreading_kernel: SpreadingKernel = "boussinesq"
+    spreading_width_taxels: float = DEFAULT_SPREADING_WIDTH_TAXELS
+    noise_std_n: float = 0.002
+    threshold_n: float = 0.005
+    range_n: float = 4.0
+    resolution_n: float = 4.0 / 4096
+
+    def __post_init__(self) -> None:
+        if not self.name:
+            raise ConfigError("TactileArrayConfig.name must be a non-empty mount name")
+        if not (isinstance(self.rows, int) and isinstance(self.cols, int)):
+            raise ConfigError(f"rows and cols must be integers, got {self.rows!r}, {self.cols!r}")
+        if self.rows < 1 or self.cols < 1:
+            raise ConfigError(f"rows and cols must be >= 1, got {self.rows} x {self.cols}")
+        checks = {
+            "pitch_m": (self.pitch_m, True),
+            "spreading_width_taxels": (self.spreading_width_taxels, False),
+            "noise_std_n": (self.noise_std_n, False),
+            "threshold_n": (self.threshold_n, False),
+            "range_n": (self.range_n, True),
+            "resolution_n": (self.resolution_n, True),
+        }
+        for field_name, (value, strict) in checks.items():
+            ok = math.isfinite(value) and (value > 0.0 if strict else value >= 0.0)
+            if not ok:
+                rule = "> 0" if strict else ">= 0"
+                raise ConfigError(f"{field_name} must be finite and {rule}, got {value}")
+        if self.threshold_n >= self.range_n:
+            raise ConfigError(
+                f"threshold_n {self.threshold_n} N must be below range_n {self.range_n} N"
+            )
+        if self.spreading_kernel not in ("boussinesq", "gaussian"):
+            raise ConfigError(
+                f"spreading_kernel {self.spreading_kernel!r} unknown; "
+                "use 'boussinesq' or 'gaussian'"
+            )
+        SampleAndDelay(self.rate_hz, self.delay_s)  # validates rate_hz > 0 and delay_s >= 0
+
+
+@dataclass(frozen=True)
+class Threshold:
+    """Zero every value below the threshold (a taxel below it reports no contact).
+
+    Attributes:
+        threshold: in the signal's unit, >= 0; values < threshold become 0.
+    """
+
+    threshold: float
+
+    def __call__(self, x: FloatArray) -> FloatArray:
+        """x where x >= threshold, else 0."""
+        return np.where(x >= self.threshold, x, 0.0)
+
+
+class FoamSpreading:
+    """The foam's spread of surface loads onto taxels, normalised per source (conserves force).
+
+    Args:
+        taxel_p_P: taxel centres in P, m, shape (n_taxel, 3).
+        width_m: kernel width, m: foam thickness h (Boussinesq) or sigma (Gaussian); 0: each
+            load goes to its nearest taxel.
+        kernel: "boussinesq", K(r) = (1 + r^2/h^2)^(-5/2), or "gaussian", exp(-r^2 / 2 sigma^2).
+    """
+
+    def __init__(
+        self, taxel_p_P: FloatArray, width_m: float, kernel: SpreadingKernel = "boussinesq"
+    ) -> None:
+        if not (math.isfinite(width_m) and width_m >= 0.0):
+            raise ConfigError(f"width_m must be finite and >= 0 m, got {width_m}")
+        if kernel not in ("boussinesq", "gaussian"):
+            raise ConfigError(f"kernel {kernel!r} unknown; use 'boussinesq' or 'gaussian'")
+        self.taxel_p_P = np.asarray(taxel_p_P, dtype=float).reshape(-1, 3)
+        self.width_m = float(width_m)
+        self.kernel = kernel
+
+    def weights(self, p_P: FloatArray) -> FloatArray:
+        """Share of a unit load at each point that each taxel receives, shape (n_points, n_taxel);
+        rows sum to 1."""
+        p = np.asarray(p_P, dtype=float).reshape(-1, 3)
+        d2 = np.sum((p[:, None, :] - self.taxel_p_P[None, :, :]) ** 2, axis=2)
+        if self.width_m == 0.0:
+            k = np.zeros_like(d2)
+            k[np.arange(len(p)), np.argmin(d2, axis=1)] = 1.0
+            return k
+        w2 = self.width_m**2
+        if self.kernel == "boussinesq":
+            k = (1.0 + d2 / w2) ** -2.5
+        else:  # shift by the row minimum: no underflow to an all-zero row far off the grid
+            k = np.exp(-(d2 - d2.min(axis=1, keepdims=True)) / (2.0 * w2))
+        return np.asarray(k / k.sum(axis=1, keepdims=True), dtype=float)
+
+    def __call__(self, p_P: FloatArray, f_n: FloatArray) -> FloatArray:
+        """Taxel forces (n_taxel,), N, from loads ``f_n`` (n_points,) at ``p_P`` (n_points, 3)."""
+        return np.asarray(np.asarray(f_n, dtype=float) @ self.weights(p_P), dtype=float)
+
+
+def _resolve(model: mujoco.MjModel, objtype: mujoco.mjtObj, name: str, n: int, kind: str) -> int:
+    i = int(mujoco.mj_name2id(model, objtype, name))
+    if i < 0:
+        existing = [mujoco.mj_id2name(model, objtype, k) or "" for k in range(n)]
+        raise unknown_name_error(kind, name, [e for e in existing if e])
+    return i
+
+
+def _pose(pos: FloatArray, quat: FloatArray) -> tuple[FloatArray, FloatArray]:
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, np.asarray(quat, dtype=float))
+    return R.reshape(3, 3), np.asarray(pos, dtype=float)
+
+
+class TactileArraySensor:
+    """A tactile array on a compiled model; stateful only through its sample queue.
+
+    Args:
+        config: the sensor's configuration.
+        model: the compiled model holding the mount ``config.name``.
+
+    Raises:
+        SensorError: a missing mount element (the message lists similar names), a skin whose
+            vertices do not match rows x cols, or a rate above the physics rate.
+    """
+
+    def __init__(self, config: TactileArrayConfig, model: mujoco.MjModel) -> None:
+        self.config = config
+        self._model = model
+        names = tactile_element_names(config.name)
+        self.frame = names.site
+        obj = mujoco.mjtObj
+        self.site_id = _resolve(model, obj.mjOBJ_SITE, names.site, model.nsite, "site")
+        self.pad_geom_id = _resolve(model, obj.mjOBJ_GEOM, names.pad_geom, model.ngeom, "geom")
+        skin = _resolve(model, obj.mjOBJ_GEOM, names.skin_geom, model.ngeom, "geom")
+        mesh = _resolve(model, obj.mjOBJ_MESH, names.mesh, model.nmesh, "mesh")
+        sensor = _resolve(model, obj.mjOBJ_SENSOR, names.sensor, model.nsensor, "sensor")
+        check_rate(config.rate_hz, float(model.opt.timestep), sensor=config.name)
+        if int(model.site_bodyid[self.site_id]) != int(model.geom_bodyid[skin]):
+            raise SensorError(f"{config.name}: site and skin geom are on different bodies")
+        nvert = int(model.mesh_vertnum[mesh])
+        adr = int(model.mesh_vertadr[mesh])
+        self._depth_adr = int(model.sensor_adr[sensor])
+        self._nvert = nvert
+        # skin vertices in P: mesh frame = skin geom frame (after the compiler's re-centring)
+        R_BG, p_BG = _pose(model.geom_pos[skin], model.geom_quat[skin])
+        R_BP, p_BP = _pose(model.site_pos[self.site_id], model.site_quat[self.site_id])
+        self._R_BP, self._p_BP = R_BP, p_BP
+        p_G = np.asarray(model.mesh_vert[adr : adr + nvert], dtype=float)
+        p_B = p_G @ R_BG.T + p_BG
+        self.vertex_p_P: FloatArray = (p_B - p_BP) @ R_BP  # (nvert, 3)
+        rows, cols, pitch = config.rows, config.cols, config.pitch_m
+        self.is_flat = bool(np.max(np.abs(self.vertex_p_P[:, 2])) < 1e-6)
+        self.taxel_p_P: FloatArray | None
+        self.taxel_n_P: FloatArray | None
+        if self.is_flat:
+            per_taxel = nvert / (rows * cols)
+            os = round(math.sqrt(per_taxel))
+            half = np.array([cols * pitch / 2, rows * pitch / 2])
+            inside = np.all(np.abs(self.vertex_p_P[:, :2]) <= half + 1e-6, axis=1)
+            if os < 1 or os * os * rows * cols != nvert or not np.all(inside):
+                raise SensorError(
+                    f"{config.name}: the plate skin has {nvert} vertices within "
+                    f"+-{half.round(5).tolist()} m; expected k^2 x {rows} x {cols} inside a "
+                    f"{rows} x {cols} grid of pitch {pitch} m (check rows, cols, pitch_m)"
+                )
+            jj, ii = np.meshgrid(np.arange(cols), np.arange(rows))
+            centres = np.stack(
+                [(jj - (cols - 1) / 2) * pitch, (ii - (rows - 1) / 2) * pitch, 0 * jj], axis=-1
+            ).astype(float)
+            self.taxel_p_P, self.taxel_n_P = None, None
+        else:
+            if nvert != rows * cols:
+                raise SensorError(
+                    f"{config.name}: the curved skin has {nvert} vertices, expected rows x cols "
+                    f"= {rows} x {cols} = {rows * cols} (one taxel per vertex)"
+                )
+            centres = self.vertex_p_P.reshape(rows, cols, 3)
+            norms = np.linalg.norm(centres, axis=-1, keepdims=True)
+            self.taxel_p_P = centres.copy()
+            self.taxel_n_P = centres / np.maximum(norms, 1e-12)
+        self._spread = FoamSpreading(
+            centres.reshape(-1, 3), config.spreading_width_taxels * pitch, config.spreading_kernel
+        )
+        self._vertex_weights = self._spread.weights(self.vertex_p_P)  # (nvert, n_taxel)
+        self._noise = GaussianNoise(config.noise_std_n)
+        self._threshold = Threshold(config.threshold_n)
+        self._saturate = Saturate(-np.inf, config.range_n)
+        self._quantize = Quantize(config.resolution_n)
+        self._timing: SampleAndDelay[tuple[FloatArray, bool]] = SampleAndDelay(
+            config.rate_hz, config.delay_s
+        )
+
+    @property
+    def name(self) -> str:
+        """The sensor's name (``config.name``), the key of its reading."""
+        return self.config.name
+
+    def reset(self) -> None:
+        """Drop every queued sample (call at the start of an episode)."""
+        self._timing.reset()
+
+    def depths_m(self, data: mujoco.MjData) -> FloatArray:
+        """MuJoCo's raw per-vertex penetration depths, m, shape (n_vertices,)."""
+        a = self._depth_adr
+        return np.asarray(data.sensordata[a : a + self._nvert], dtype=float)
+
+    def contacts(self, data: mujoco.MjData) -> tuple[FloatArray, FloatArray]:
+        """The pad geom's active contacts: positions in P (k, 3), m, and normal forces (k,), N."""
+        ncon = data.ncon
+        if ncon == 0:
+            return np.zeros((0, 3)), np.zeros(0)
+        c = data.contact
+        g1, g2 = np.asarray(c.geom1[:ncon]), np.asarray(c.geom2[:ncon])
+        efc = np.asarray(c.efc_address[:ncon])
+        idx = np.flatnonzero(((g1 == self.pad_geom_id) | (g2 == self.pad_geom_id)) & (efc >= 0))
+        buf = np.zeros(6)
+        f = np.zeros(len(idx))
+        for n, i in enumerate(idx):
+            mujoco.mj_contactForce(self._model, data, int(i), buf)
+            f[n] = max(buf[0], 0.0)
+        R_WP = np.asarray(data.site_xmat[self.site_id]).reshape(3, 3)
+        p_WP = np.asarray(data.site_xpos[self.site_id])
+        p_P = (np.asarray(c.pos[:ncon])[idx] - p_WP) @ R_WP
+        return p_P, f
+
+    def normal_force_n(self, data: mujoco.MjData) -> float:
+        """Ground truth: the solver's total normal force on the pad geom, N."""
+        return float(np.sum(self.contacts(data)[1]))
+
+    def ideal_force_n(self, data: mujoco.MjData) -> FloatArray:
+        """The noiseless per-taxel normal force, N, shape (rows, cols); sums to
+        :meth:`normal_force_n` (module docstring, stages 1-3)."""
+        p_P, f_c = self.contacts(data)
+        total = float(np.sum(f_c))
+        shape = (self.config.rows, self.config.cols)
+        if total <= 0.0:
+            return np.zeros(shape)
+        depth = self.depths_m(data)
+        lit = np.flatnonzero(depth > 0.0)
+        if lit.size:
+            w = depth[lit] * (total / float(np.sum(depth[lit])))
+            img = w @ self._vertex_weights[lit]
+        else:  # footprint below the vertex spacing: the solver's contact points
+            img = self._spread(p_P, f_c)
+        return np.asarray(img, dtype=float).reshape(shape)
+
+    def read(self, data: mujoco.MjData, rng: np.random.Generator) -> TactileImage:
+        """Advance the sensor to ``data.time`` and return its latest delivered image.
+
+        Call once per physics step. Noise is drawn from ``rng`` only when a sample is taken.
+        Before the first sample is delivered the image is ``valid=False`` and zero.
+        """
+        t = float(data.time)
+        if self._timing.due(t):
+            f = self._threshold(self._noise(self.ideal_force_n(data), rng))
+            f, saturated = self._saturate(f)
+            self._timing.record(t, (self._quantize(f), saturated))
+        sample = self._timing.output(t)
+        shape = (self.config.rows, self.config.cols)
+        if sample is None:
+            return self._image(t, np.zeros(shape), False, valid=False)
+        img, saturated = sample.value
+        return self._image(sample.t, img.copy(), saturated, valid=True)
+
+    def _image(self, t: float, f: FloatArray, saturated: bool, *, valid: bool) -> TactileImage:
+        return TactileImage(
+            t=t,
+            valid=valid,
+            force_n=f,
+            pitch_m=self.config.pitch_m,
+            frame=self.frame,
+            saturated=saturated,
+            taxel_p_P=self.taxel_p_P,
+            taxel_n_P=self.taxel_n_P,
+        )

@@ -1,0 +1,100 @@
+"""Plots of tactile images and of the probe experiment (matplotlib, headless Agg backend)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["plot_probe_errors", "plot_probe_positions", "plot_tactile_heatmaps"]
+
+FloatArray = NDArray[np.float64]
+
+
+def plot_tactile_heatmaps(
+    images_n: Sequence[FloatArray],
+    titles: Sequence[str],
+    pitch_m: float,
+    path: Path,
+    *,
+    marks_P: Sequence[Sequence[tuple[float, float, str]]] = (),
+) -> Path:
+    """Per-taxel force heatmaps (N) side by side, axes in mm in the pad frame P.
+
+    Args:
+        images_n: images (rows, cols), N.
+        titles: one title per image.
+        pitch_m: taxel spacing, m.
+        path: PNG to write.
+        marks_P: per image, points (x_m, y_m, label) to mark (e.g. true and computed contact).
+    """
+    n = len(images_n)
+    fig, axes = plt.subplots(1, n, figsize=(3.2 * n, 3.2), squeeze=False)
+    vmax = max(float(np.max(img)) for img in images_n) if n else 1.0
+    for k, (ax, img, title) in enumerate(zip(axes[0], images_n, titles, strict=True)):
+        rows, cols = np.shape(img)
+        ext = np.array([-cols / 2, cols / 2, -rows / 2, rows / 2]) * pitch_m * 1e3
+        im = ax.imshow(img, origin="lower", extent=tuple(ext), cmap="viridis", vmin=0, vmax=vmax)
+        for x, y, label in marks_P[k] if k < len(marks_P) else ():
+            ax.plot(
+                x * 1e3,
+                y * 1e3,
+                "+" if label == "true" else "x",
+                ms=9,
+                mew=1.5,
+                color="w" if label == "true" else "r",
+                label=label,
+            )
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("x_P [mm]")
+        ax.set_ylabel("y_P [mm]")
+    fig.colorbar(im, ax=axes[0].tolist(), shrink=0.8, label="taxel force [N]")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_probe_positions(
+    true_mm: FloatArray,
+    computed_mm: Mapping[str, FloatArray],
+    taxels_mm: Sequence[float],
+    path: Path,
+) -> Path:
+    """Computed contact position (cog) vs the true one along the probe's path (s2 Fig. 3)."""
+    fig, ax = plt.subplots(figsize=(5.5, 4.5))
+    ax.plot(true_mm, true_mm, "k--", lw=1, label="ideal")
+    for label, c in computed_mm.items():
+        ax.plot(true_mm, c, "o-", ms=3, lw=1, label=label)
+    for x in taxels_mm:
+        ax.axvline(x, color="0.7", lw=0.8)
+    ax.set_xlabel("true contact position x_P [mm]")
+    ax.set_ylabel("computed contact position (cog) x_P [mm]")
+    ax.set_title("probe moved between two adjacent taxels")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_probe_errors(
+    step_index: FloatArray, errors_mm: Mapping[str, FloatArray], path: Path
+) -> Path:
+    """Position error per probe step, mm."""
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    for label, e in errors_mm.items():
+        ax.plot(step_index, e, "o-", ms=3, lw=1, label=label)
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_xlabel("probe step")
+    ax.set_ylabel("cog - true [mm]")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

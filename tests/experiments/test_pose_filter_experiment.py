@@ -1,0 +1,87 @@
+"""The pose-filter experiment end to end, short: outputs, physics of the numbers, the CLI."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is first imported: headless EGL
+
+import json
+
+import pytest
+
+from inhand.cli.main import main
+from inhand.errors import ConfigError
+from inhand.experiments.registry import BENCHMARKS, get_experiment
+from inhand.experiments.sensing.pose_filter import (
+    AXES,
+    PoseFilterConfig,
+    bench_fiducial_camera,
+    run_pose_filter,
+)
+
+
+@pytest.fixture(scope="module")
+def outcome(tmp_path_factory):
+    out = tmp_path_factory.mktemp("pose_filter")
+    return out, run_pose_filter(PoseFilterConfig(frames=20, window=4, seed=3), out)
+
+
+def test_it_writes_results_and_pictures(outcome) -> None:
+    out, _ = outcome
+    doc = json.loads((out / "results.json").read_text())
+    assert doc["experiment"] == "pose-filter" and doc["seed"] == 3
+    assert doc["config"]["window"] == 4
+    for name in ("detection_overlay.png", "pose_series.png"):
+        assert (out / name).stat().st_size > 10_000
+        assert name in doc["artifacts"]
+    m = doc["metrics"]
+    assert m["frames"] == 20 and m["detected"] == 20
+    for key in ("raw_std", "filtered_std", "reduction", "raw_mean_error", "paper_raw_std"):
+        assert set(m[key]) == set(AXES)
+    assert m["paper_raw_std"]["x_cm"] == 0.052
+
+
+def test_the_numbers_behave_like_a_camera(outcome) -> None:
+    _, o = outcome
+    m = o.result.metrics
+    raw, filt = m["raw_std"], m["filtered_std"]
+    # Filtering helps on every axis (4 samples: about sqrt(4) = 2 for white noise).
+    assert all(filt[k] < raw[k] / 1.4 for k in AXES), m["reduction"]
+    # Depth (z, the optical axis) dominates the position spread, and the in-plane rotation
+    # (about the optical axis) is the best determined angle.
+    assert raw["z_cm"] > 5 * max(raw["x_cm"], raw["y_cm"])
+    assert raw["yaw_deg"] < min(raw["roll_deg"], raw["pitch_deg"])
+    # Sub-millimetre spread of a 6 cm tag at 0.8 m, but not zero.
+    assert 1e-4 < raw["z_cm"] < 0.1
+    # The fast sensor's profile is fitted to the camera: its std is the camera's.
+    prof = m["fast_sensor_profile"]["std"]
+    assert all(prof[k] == pytest.approx(raw[k], rel=0.01) for k in AXES)
+    assert len(o.fast_errors) == 20
+
+
+def test_registered_with_a_benchmark_function() -> None:
+    entry = get_experiment("pose-filter")
+    assert entry.default_config().window == 10
+    figures = bench_fiducial_camera(PoseFilterConfig(frames=6, window=4))
+    assert figures["camera_sample_us"] > figures["fast_sensor_sample_us"] > 0
+    assert figures["bare_step_us"] > 0
+    assert "pose-filter" not in BENCHMARKS or ":" in BENCHMARKS["pose-filter"]
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--frames", "3"], "--frames 3"),
+        (["--window", "0"], "--window"),
+        (["--frames", "200000"], "200000"),
+    ],
+)
+def test_bad_input_exits_2_naming_the_value(argv, needle, tmp_path, capsys) -> None:
+    assert main(["run", "pose-filter", *argv, "--out", str(tmp_path)]) == 2
+    assert needle in capsys.readouterr().err
+
+
+def test_config_rejects_a_tag_larger_than_the_face() -> None:
+    with pytest.raises(ConfigError, match="tag_size_m"):
+        PoseFilterConfig(tag_size_m=0.2)
