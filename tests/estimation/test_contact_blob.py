@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
-from inhand.errors import ConfigError
+from inhand.errors import ConfigError, SensorError
 from inhand.estimation.contact_blob import blob_point_W, estimate_contact_blob
 from inhand.sensors.readings import TactileImage
 from inhand.spatial.transforms import make, rotz
@@ -51,6 +53,19 @@ def test_empty_or_invalid_images_give_an_invalid_blob() -> None:
         blob_point_W(blob, np.eye(4))
     with pytest.raises(ConfigError):
         estimate_contact_blob(_image(g), threshold_n=-1.0)
+
+
+def test_malformed_images_raise_naming_the_problem() -> None:
+    with pytest.raises(SensorError, match="2D grid"):
+        estimate_contact_blob(_image(np.ones(16)), threshold_n=0.01)
+    bad_layout = replace(_image(np.ones((4, 4))), taxel_p_P=np.zeros((3, 4, 3)))
+    with pytest.raises(SensorError, match="do not match"):
+        estimate_contact_blob(bad_layout, threshold_n=0.01)
+    g = np.ones((4, 4))
+    g[1, 2] = np.nan
+    with pytest.raises(SensorError, match="1 non-finite"):
+        estimate_contact_blob(_image(g), threshold_n=0.01)
+    assert not estimate_contact_blob(_image(g, valid=False), threshold_n=0.01).valid
 
 
 def test_point_in_W_through_the_pad_pose() -> None:

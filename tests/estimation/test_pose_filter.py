@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from inhand.errors import ConfigError
+from inhand.errors import ConfigError, SensorError
 from inhand.estimation.pose_filter import (
     PoseFilterState,
     filtered_pose,
@@ -106,3 +106,14 @@ def test_state_is_validated() -> None:
         initial_pose_filter(0)
     with pytest.raises(ConfigError, match="valid readings"):
         PoseFilterState(window=2, samples=(_reading(0, [0, 0, 0], valid=False),))
+
+
+def test_a_malformed_valid_reading_raises_naming_it() -> None:
+    state = initial_pose_filter(3)
+    with pytest.raises(SensorError, match="finite"):
+        update_pose_filter(state, _reading(0.1, [0.0, np.nan, 0.0]))
+    bad_quat = PoseMeasurement(
+        t=0.2, p_AB=np.zeros(3), quat_AB=np.array([2.0, 0.0, 0.0, 0.0]), frame="tag"
+    )
+    with pytest.raises(SensorError, match="unit length"):
+        update_pose_filter(state, bad_quat)

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 
-from inhand.errors import ConfigError
+from inhand.errors import ConfigError, SensorError
 from inhand.sensors.readings import TactileImage
 from inhand.spatial.transforms import apply
 
@@ -84,13 +84,30 @@ def estimate_contact_blob(
     Returns:
         The blob; ``valid=False`` when the image is invalid or nothing exceeds the threshold.
         Ties in region size go to the region with the larger force.
+
+    Raises:
+        ConfigError: a bad threshold or connectivity.
+        SensorError: an image that is not a 2D grid, whose taxel positions do not match its
+            grid, or that is marked valid but holds non-finite values.
     """
     if not (math.isfinite(threshold_n) and threshold_n >= 0.0):
         raise ConfigError(f"threshold_n must be finite and >= 0 N, got {threshold_n}")
     if connectivity not in (4, 8):
         raise ConfigError(f"connectivity must be 4 or 8, got {connectivity!r}")
     f = np.asarray(image.force_n, dtype=float)
+    if f.ndim != 2:
+        raise SensorError(f"tactile image {image.frame!r} must be a 2D grid, got shape {f.shape}")
     coords = taxel_coordinates_P(image)
+    if coords.shape[:2] != f.shape or coords.shape[-1] not in (2, 3):
+        raise SensorError(
+            f"tactile image {image.frame!r}: taxel positions of shape {coords.shape} do not "
+            f"match its {f.shape[0]} x {f.shape[1]} grid"
+        )
+    if image.valid and not np.all(np.isfinite(f)):
+        raise SensorError(
+            f"tactile image {image.frame!r} is marked valid but holds "
+            f"{int(np.sum(~np.isfinite(f)))} non-finite taxel values"
+        )
     dim = coords.shape[-1]
     empty = ContactBlob(
         valid=False,

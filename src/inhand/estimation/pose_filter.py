@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from inhand.errors import ConfigError
+from inhand.errors import ConfigError, SensorError
 from inhand.sensors.readings import PoseMeasurement
 
 __all__ = ["PoseFilterState", "filtered_pose", "initial_pose_filter", "update_pose_filter"]
@@ -57,9 +57,29 @@ def update_pose_filter(state: PoseFilterState, reading: PoseMeasurement) -> Pose
 
     A reading of another frame pair than the window's (``frame`` / ``reference``) restarts the
     window with it.
+
+    Raises:
+        SensorError: a reading marked valid whose position is not a finite 3-vector or whose
+            quaternion is not a finite unit 4-vector (wxyz).
     """
     if not reading.valid:
         return state
+    p = np.asarray(reading.p_AB, dtype=float)
+    q = np.asarray(reading.quat_AB, dtype=float)
+    if (
+        p.shape != (3,)
+        or q.shape != (4,)
+        or not (np.all(np.isfinite(p)) and np.all(np.isfinite(q)))
+    ):
+        raise SensorError(
+            f"pose reading of {reading.frame!r} at t={reading.t} is marked valid but has position "
+            f"{p.tolist()} and quaternion {q.tolist()} (need a finite 3-vector and 4-vector)"
+        )
+    if abs(float(np.linalg.norm(q)) - 1.0) > 1e-6:
+        raise SensorError(
+            f"pose reading of {reading.frame!r} at t={reading.t}: quaternion {q.tolist()} is not "
+            "unit length"
+        )
     samples = state.samples
     if samples:
         last = samples[-1]
