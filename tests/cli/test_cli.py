@@ -1,8 +1,11 @@
 """The CLI as a user drives it: listing, bad inputs (exit 2 with a message naming the value)."""
 
+import argparse
+
 import pytest
 
 from inhand.cli.main import main
+from inhand.experiments.registry import get_experiment
 
 
 def test_list_shows_experiments_hands_and_objects(capsys):
@@ -46,3 +49,22 @@ def test_unknown_option_exits_2(capsys):
         main(["run", "reorient", "--frobnicate"])
     assert exc.value.code == 2
     assert "frobnicate" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["reorient", "reorient-paper", "reorient-suite"])
+def test_bad_fingertip_sensor_exits_2_naming_it_and_the_choices(name, capsys, tmp_path):
+    argv = ["run", name, "--fingertip-sensor", "optical", "--out", str(tmp_path)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "'optical'" in err and "force" in err and "tactile" in err
+
+
+def test_fingertip_sensor_option_reaches_each_config():
+
+    for name in ("reorient", "reorient-paper", "reorient-suite"):
+        entry = get_experiment(name)
+        parser = argparse.ArgumentParser()
+        entry.add_arguments(parser)
+        assert entry.from_args(parser.parse_args([])).fingertip_sensor == "force"
+        args = parser.parse_args(["--fingertip-sensor", "tactile"])
+        assert entry.from_args(args).fingertip_sensor == "tactile", name

@@ -1,4 +1,5 @@
-"""Fingertip contact from a 3-axis force: exact for normal forces, invalid below threshold."""
+"""Fingertip contact from a 3-axis force (exact for normal forces, invalid below threshold) and
+from a taxel dome's image (blob force, centroid projected radially onto the dome)."""
 
 from __future__ import annotations
 
@@ -8,8 +9,11 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from inhand.errors import ConfigError
-from inhand.estimation.fingertip_contact import estimate_fingertip_contact
-from inhand.sensors.readings import Force3
+from inhand.estimation.fingertip_contact import (
+    estimate_fingertip_contact,
+    estimate_fingertip_contact_tactile,
+)
+from inhand.sensors.readings import Force3, TactileImage
 from inhand.spatial.rotations import axis_angle_to_matrix
 from inhand.spatial.transforms import make
 
@@ -98,3 +102,150 @@ def test_bad_geometry_raises() -> None:
         estimate_fingertip_contact(r, center_L=[0.0, 0.0], radius=R)
     with pytest.raises(ConfigError, match="X_LS"):
         estimate_fingertip_contact(r, center_L=C_L, radius=R, X_LS=np.eye(3))
+
+
+# -- taxel domes ------------------------------------------------------------------------------
+
+R_DOME = 0.012
+
+
+_K = np.radians(85.0)  # polar angle per unit grid radius
+
+
+def _grid(n: int) -> tuple[np.ndarray, np.ndarray]:
+    u, v = np.meshgrid(np.linspace(-1.0, 1.0, n), np.linspace(-1.0, 1.0, n))
+    return np.hypot(u, v), np.arctan2(v, u)
+
+
+def _dome_layout(n: int, radius: float = R_DOME) -> np.ndarray:
+    """Taxel positions on a sphere about +z, (n, n, 3): polar angle 85 deg x the grid radius
+    (85 deg at the edge midpoints; the corners lie beyond the equator, unused)."""
+    rho, phi = _grid(n)
+    theta = _K * rho
+    return radius * np.stack(
+        [np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], axis=-1
+    )
+
+
+def _taxel_area(n: int) -> np.ndarray:
+    """Solid angle of each taxel of :func:`_dome_layout` up to a constant: sin(theta) dtheta dphi
+    = sin(K rho) K / rho du dv."""
+    rho, _ = _grid(n)
+    return np.where(rho > 1e-12, np.sin(_K * rho) * _K / np.maximum(rho, 1e-12), _K * _K)
+
+
+def _dome_image(f: np.ndarray, p_P: np.ndarray, **kw: object) -> TactileImage:
+    n_P = p_P / np.linalg.norm(p_P, axis=-1, keepdims=True)
+    return TactileImage(
+        t=0.1, force_n=f, pitch_m=0.004, frame="tip", taxel_p_P=p_P, taxel_n_P=n_P, **kw
+    )  # type: ignore[arg-type]
+
+
+def test_tactile_single_taxel_gives_its_point_normal_and_force() -> None:
+    p_P = _dome_layout(9)
+    f = np.zeros((9, 9))
+    f[2, 6] = 4.0
+    X_LP = make(axis_angle_to_matrix([1.0, -0.5, 0.2], 0.7), C_L)
+    c = estimate_fingertip_contact_tactile(
+        _dome_image(f, p_P), center_L=C_L, radius=R_DOME, X_LP=X_LP, threshold_n=0.01
+    )
+    n_true = X_LP[:3, :3] @ (p_P[2, 6] / R_DOME)
+    assert c.valid and c.force_n == pytest.approx(4.0)
+    np.testing.assert_allclose(c.normal_L, n_true, atol=1e-12)
+    np.testing.assert_allclose(c.p_L, C_L + R_DOME * n_true, atol=1e-12)
+    np.testing.assert_allclose(c.force_L, -4.0 * n_true, atol=1e-12)
+
+
+def test_tactile_centroid_is_projected_radially_onto_the_dome() -> None:
+    """Two taxels, forces 3 and 1: the point is the normalised weighted mean, on the dome."""
+    p_P = _dome_layout(9)
+    f = np.zeros((9, 9))
+    f[4, 4], f[4, 5] = 3.0, 1.0
+    c = estimate_fingertip_contact_tactile(
+        _dome_image(f, p_P), center_L=C_L, radius=R_DOME, X_LP=make(p=C_L), threshold_n=0.01
+    )
+    mean = (3.0 * p_P[4, 4] + 1.0 * p_P[4, 5]) / 4.0
+    assert np.linalg.norm(mean) < R_DOME  # the plain centroid lies inside the dome
+    n_true = mean / np.linalg.norm(mean)
+    np.testing.assert_allclose(c.normal_L, n_true, atol=1e-12)
+    assert np.linalg.norm(c.p_L - C_L) == pytest.approx(R_DOME, rel=1e-12)
+    assert c.force_n == pytest.approx(4.0)
+    # a tactile array sees no shear: the force is along the normal only
+    np.testing.assert_allclose(np.cross(c.force_L, c.normal_L), 0.0, atol=1e-12)
+
+
+@given(st.floats(0.0, np.radians(60.0)), st.floats(-np.pi, np.pi), st.floats(0.5, 20.0))
+def test_tactile_symmetric_footprint_is_found_within_a_fraction_of_a_taxel(
+    theta: float, phi: float, total: float
+) -> None:
+    """A footprint symmetric about the true contact direction (Hertz-like pressure, each taxel
+    reporting pressure x its area): the point is within 0.1 mm (taxels 1.8 mm apart), the force
+    is the image sum."""
+    p_P = _dome_layout(21)
+    n0 = np.array([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)])
+    gap = R_DOME * np.arccos(np.clip(p_P @ n0 / R_DOME, -1.0, 1.0))  # along the surface, m
+    pressure = np.clip(1.0 - (gap / 0.004) ** 2, 0.0, None) ** 1.5  # footprint radius 4 mm
+    load = pressure * _taxel_area(21)
+    f = total * load / load.sum()
+    c = estimate_fingertip_contact_tactile(
+        _dome_image(f, p_P), center_L=C_L, radius=R_DOME, X_LP=make(p=C_L), threshold_n=0.0
+    )
+    assert c.valid
+    assert c.force_n == pytest.approx(total, rel=1e-9)
+    assert np.linalg.norm(c.p_L - (C_L + R_DOME * n0)) < 1e-4
+
+
+def test_tactile_keeps_the_largest_region_and_its_force_only() -> None:
+    p_P = _dome_layout(9)
+    f = np.zeros((9, 9))
+    f[3:6, 3:6] = 0.5  # 9 taxels around the pole: 4.5 N
+    f[0, 0] = 2.0  # one spurious taxel at the rim
+    c = estimate_fingertip_contact_tactile(
+        _dome_image(f, p_P), center_L=C_L, radius=R_DOME, X_LP=make(p=C_L), threshold_n=0.01
+    )
+    assert c.force_n == pytest.approx(4.5)
+    np.testing.assert_allclose(c.normal_L, [0.0, 0.0, 1.0], atol=1e-12)
+
+
+def test_tactile_no_contact_is_invalid_never_nan() -> None:
+    p_P = _dome_layout(9)
+    kw = {"center_L": C_L, "radius": R_DOME, "X_LP": make(p=C_L), "threshold_n": 0.01}
+    weak = np.zeros((9, 9))
+    weak[4, 4] = 0.2  # below min_force_n = 0.3 N
+    empty = np.zeros((9, 9))
+    nan = np.full((9, 9), np.nan)
+    strong = np.zeros((9, 9))
+    strong[4, 4] = 5.0
+    for image in (
+        _dome_image(weak, p_P),
+        _dome_image(empty, p_P),
+        _dome_image(nan, p_P),
+        _dome_image(strong, p_P, valid=False),
+    ):
+        c = estimate_fingertip_contact_tactile(image, **kw)  # type: ignore[arg-type]
+        assert not c.valid
+        np.testing.assert_array_equal(c.p_L, C_L)
+        np.testing.assert_array_equal(c.normal_L, np.zeros(3))
+        for a in (c.p_L, c.normal_L, c.force_L):
+            assert np.all(np.isfinite(a))
+    weak_c = estimate_fingertip_contact_tactile(_dome_image(weak, p_P), **kw)  # type: ignore[arg-type]
+    assert weak_c.force_n == pytest.approx(0.2)
+    low = estimate_fingertip_contact_tactile(_dome_image(weak, p_P), **kw, min_force_n=0.1)  # type: ignore[arg-type]
+    assert low.valid
+
+
+def test_tactile_bad_arguments_raise() -> None:
+    p_P = _dome_layout(5)
+    f = np.ones((5, 5))
+    image = _dome_image(f, p_P)
+    with pytest.raises(ConfigError, match=r"radius.*0\.0"):
+        estimate_fingertip_contact_tactile(image, center_L=C_L, radius=0.0, threshold_n=0.01)
+    with pytest.raises(ConfigError, match="X_LP"):
+        estimate_fingertip_contact_tactile(
+            image, center_L=C_L, radius=R_DOME, X_LP=np.eye(3), threshold_n=0.01
+        )
+    with pytest.raises(ConfigError, match="threshold_n"):
+        estimate_fingertip_contact_tactile(image, center_L=C_L, radius=R_DOME, threshold_n=-1.0)
+    flat = TactileImage(t=0.0, force_n=f, pitch_m=0.005, frame="pad")
+    with pytest.raises(ConfigError, match=r"'pad'.*taxel_p_P"):
+        estimate_fingertip_contact_tactile(flat, center_L=C_L, radius=R_DOME, threshold_n=0.01)

@@ -1,4 +1,11 @@
-"""Fingertip contacts in the palm frame from the fingertip force readings and the encoders.
+"""Fingertip contacts in the palm frame from the fingertip sensor readings and the encoders.
+
+Each finger's reading (key ``finger.sensor``) is either a three-axis force (:class:`Force3`,
+``estimate_fingertip_contact``) or a taxel dome's image (:class:`TactileImage`,
+``estimate_fingertip_contact_tactile``, both in :mod:`inhand.estimation.fingertip_contact`),
+so the controllers run unchanged on either sensor. Both sensor frames sit at the dome centre
+``finger.tip_center_L`` with the distal link's orientation (the hand's kinematic model; the taxel
+layout is the array's calibration data, carried in its image).
 
 Shared by the hand controllers (they do not import each other).
 """
@@ -11,15 +18,22 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inhand.control.interface import Observation
-from inhand.estimation.fingertip_contact import FingertipContact, estimate_fingertip_contact
+from inhand.estimation.fingertip_contact import (
+    FingertipContact,
+    estimate_fingertip_contact,
+    estimate_fingertip_contact_tactile,
+)
 from inhand.kinematics.chain import forward_kinematics
 from inhand.kinematics.hand import FingerKinematics, HandKinematics
-from inhand.sensors.readings import Force3
+from inhand.sensors.readings import Force3, TactileImage
 from inhand.spatial.transforms import make
 
-__all__ = ["FingertipState", "finger_q", "read_fingertips"]
+__all__ = ["TACTILE_THRESHOLD_N", "FingertipState", "finger_q", "read_fingertips"]
 
 FloatArray = NDArray[np.float64]
+
+TACTILE_THRESHOLD_N = 0.01
+"""Per-taxel blob threshold for taxel-dome readings, N (5x the arrays' 2 mN noise std)."""
 
 
 @dataclass(frozen=True)
@@ -45,24 +59,46 @@ def finger_q(finger: FingerKinematics, q: FloatArray) -> FloatArray:
 
 
 def read_fingertips(
-    hand: HandKinematics, observation: Observation, *, min_force_n: float
+    hand: HandKinematics,
+    observation: Observation,
+    *,
+    min_force_n: float,
+    tactile_threshold_n: float = TACTILE_THRESHOLD_N,
 ) -> dict[str, FingertipState]:
-    """Contact point, normal and force of every finger from its force reading and the encoders."""
+    """Contact point, normal and force of every finger from its reading and the encoders.
+
+    Args:
+        hand: the hand's kinematic model.
+        observation: readings (a :class:`Force3` or a :class:`TactileImage` per finger; any
+            other or a missing one counts as no contact) and joint encoders.
+        min_force_n: contact force below which a finger has no contact, N.
+        tactile_threshold_n: per-taxel blob threshold for tactile images, N.
+    """
     q = observation.joints.q
     out: dict[str, FingertipState] = {}
     for finger in hand.fingers:
         reading = observation.readings.get(finger.sensor)
         X_WL = forward_kinematics(finger.chain, finger_q(finger, q))
-        if not isinstance(reading, Force3):
-            reading = Force3(t=observation.t, valid=False, force_S=np.zeros(3))
         X_LS = make(p=finger.tip_center_L)
-        contact = estimate_fingertip_contact(
-            reading,
-            center_L=finger.tip_center_L,
-            radius=finger.tip_radius,
-            X_LS=X_LS,
-            min_force_n=min_force_n,
-        )
+        if isinstance(reading, TactileImage):
+            contact = estimate_fingertip_contact_tactile(
+                reading,
+                center_L=finger.tip_center_L,
+                radius=finger.tip_radius,
+                X_LP=X_LS,
+                threshold_n=tactile_threshold_n,
+                min_force_n=min_force_n,
+            )
+        else:
+            if not isinstance(reading, Force3):
+                reading = Force3(t=observation.t, valid=False, force_S=np.zeros(3))
+            contact = estimate_fingertip_contact(
+                reading,
+                center_L=finger.tip_center_L,
+                radius=finger.tip_radius,
+                X_LS=X_LS,
+                min_force_n=min_force_n,
+            )
         R = X_WL[:3, :3]
         p_L = contact.p_L if contact.valid else finger.tip_center_L
         out[finger.name] = FingertipState(

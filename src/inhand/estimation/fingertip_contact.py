@@ -1,4 +1,5 @@
-"""Contact point and normal on a spherical fingertip from a three-axis force reading.
+"""Contact point and normal on a spherical fingertip from a three-axis force reading or a taxel
+dome's image (:func:`estimate_fingertip_contact_tactile`).
 
 A convex object pressing on a spherical (or hemispherical) dome of centre c and radius r pushes
 into it, so the force it exerts, f, points from the contact towards the inside of the dome.
@@ -22,9 +23,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from inhand.errors import ConfigError
-from inhand.sensors.readings import Force3
+from inhand.estimation.contact_blob import estimate_contact_blob
+from inhand.sensors.readings import Force3, TactileImage
+from inhand.spatial.transforms import apply
 
-__all__ = ["FingertipContact", "estimate_fingertip_contact"]
+__all__ = ["FingertipContact", "estimate_fingertip_contact", "estimate_fingertip_contact_tactile"]
 
 FloatArray = NDArray[np.float64]
 
@@ -92,3 +95,84 @@ def estimate_fingertip_contact(
         return FingertipContact(False, magnitude, c_L.copy(), np.zeros(3), f_L)
     n_L = -f_L / magnitude
     return FingertipContact(True, magnitude, c_L + radius * n_L, n_L, f_L)
+
+
+def estimate_fingertip_contact_tactile(
+    image: TactileImage,
+    *,
+    center_L: ArrayLike,
+    radius: float,
+    X_LP: ArrayLike | None = None,
+    threshold_n: float,
+    min_force_n: float = 0.3,
+) -> FingertipContact:
+    """Contact point, normal and force on a spherical fingertip from a taxel dome's image.
+
+    The contact blob (:func:`~inhand.estimation.contact_blob.estimate_contact_blob`, s2 Eq. 1)
+    gives the total normal force f and the force-weighted centroid c of the taxel positions.
+    c lies slightly inside the dome (a mean of surface points), so it is projected radially::
+
+        n = (c_L - centre) / |c_L - centre|      (outward contact normal)
+        p = centre + r n
+        f_L = -f n                               (force on the fingertip, pressing inward)
+
+    A tactile array measures pressure only: f is the normal force and the estimate carries no
+    friction. Unlike the 3-axis reading, whose direction tilts by the friction angle, the point
+    has no friction-cone bias. For a footprint symmetric about the true contact, with each
+    taxel reporting the load over its own area, the projected centroid is the true point up to
+    the sampling error (well under the taxel spacing); a footprint cut by the array's rim pulls
+    it towards the pole.
+
+    Args:
+        image: the taxel dome's image, with per-taxel positions ``taxel_p_P`` in its frame P.
+        center_L: centre of the spherical dome in the link frame L, m.
+        radius: dome radius, m, > 0.
+        X_LP: pose of the array frame P in L, 4x4 (identity when None).
+        threshold_n: per-taxel threshold of the blob, N, >= 0 (taxels above it form regions).
+        min_force_n: blob force below which there is no usable contact, N, >= 0.
+
+    Returns:
+        The estimate; ``valid=False`` (never NaN) for an invalid image, no blob, a blob force
+        below ``min_force_n`` or a centroid at the dome centre.
+
+    Raises:
+        ConfigError: bad geometry or thresholds, or an image without per-taxel positions (a
+            flat pad is not a fingertip dome).
+    """
+    c_L, X = _check_geometry(center_L, radius, min_force_n, X_LP, "X_LP")
+    if image.taxel_p_P is None:
+        raise ConfigError(
+            f"image of {image.frame!r} has no per-taxel positions (a flat pad); "
+            "estimate_fingertip_contact_tactile needs a dome image with taxel_p_P"
+        )
+    none = FingertipContact(False, 0.0, c_L.copy(), np.zeros(3), np.zeros(3))
+    if not image.valid or not np.all(np.isfinite(image.force_n)):
+        return none
+    blob = estimate_contact_blob(image, threshold_n=threshold_n)
+    if not blob.valid:
+        return none
+    force = float(blob.force_n)
+    radial = apply(X, blob.centroid_P) - c_L
+    length = float(np.linalg.norm(radial))
+    if length < 1e-9 * radius:  # no direction: a symmetric image about the centre
+        return FingertipContact(False, force, c_L.copy(), np.zeros(3), np.zeros(3))
+    n_L = radial / length
+    if force < max(min_force_n, 1e-12):
+        return FingertipContact(False, force, c_L.copy(), np.zeros(3), -force * n_L)
+    return FingertipContact(True, force, c_L + radius * n_L, n_L, -force * n_L)
+
+
+def _check_geometry(
+    center_L: ArrayLike, radius: float, min_force_n: float, X: ArrayLike | None, name: str
+) -> tuple[FloatArray, FloatArray]:
+    c_L = np.asarray(center_L, dtype=float).reshape(-1)
+    if c_L.shape != (3,) or not np.all(np.isfinite(c_L)):
+        raise ConfigError(f"center_L must be a finite 3-vector, got {center_L!r}")
+    if not (np.isfinite(radius) and radius > 0.0):
+        raise ConfigError(f"radius must be finite and > 0 m, got {radius!r}")
+    if not (np.isfinite(min_force_n) and min_force_n >= 0.0):
+        raise ConfigError(f"min_force_n must be finite and >= 0 N, got {min_force_n!r}")
+    T = np.eye(4) if X is None else np.asarray(X, dtype=float)
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        raise ConfigError(f"{name} must be a finite 4x4 transform, got shape {T.shape}")
+    return c_L, T

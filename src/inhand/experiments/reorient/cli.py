@@ -17,7 +17,7 @@ from inhand.models.objects import CATALOG
 from inhand.models.scene import OBJECT_BODY
 
 from . import paper, suite
-from .config import ReorientExperimentConfig, parse_axis
+from .config import FINGERTIP_SENSORS, FingertipSensor, ReorientExperimentConfig, parse_axis
 from .run import ReorientWorld, run_trial, write_outputs
 
 __all__: list[str] = []
@@ -43,6 +43,23 @@ def _check_object(name: str) -> str:
     return name
 
 
+def _add_fingertip_sensor(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--fingertip-sensor",
+        default="force",
+        metavar="{" + ",".join(FINGERTIP_SENSORS) + "}",
+        help="force: 3-axis force domes (s1, default); tactile: taxel domes read as a contact blob",
+    )
+
+
+def _fingertip_sensor(text: str) -> FingertipSensor:
+    if text not in FINGERTIP_SENSORS:
+        raise ConfigError(
+            f"--fingertip-sensor {text!r} unknown; use one of {', '.join(FINGERTIP_SENSORS)}"
+        )
+    return "tactile" if text == "tactile" else "force"
+
+
 def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--axis", default="x", help="rotation axis in the palm frame: x, y, z or X,Y,Z")
     p.add_argument(
@@ -64,6 +81,7 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the object draw and sensor noise")
     p.add_argument("--out", default="out/reorient", help="output folder")
     p.add_argument("--video", action="store_true", help="also write an MP4 rendered offscreen")
+    _add_fingertip_sensor(p)
 
 
 def _from_args(args: argparse.Namespace) -> ReorientExperimentConfig:
@@ -75,6 +93,7 @@ def _from_args(args: argparse.Namespace) -> ReorientExperimentConfig:
         seed=args.seed,
         feedback=FeedbackMode(args.feedback),
         video=args.video,
+        fingertip_sensor=_fingertip_sensor(args.fingertip_sensor),
     )
 
 
@@ -122,7 +141,9 @@ def run_single(
     m = outcome.result.metrics
     print(
         f"reorient: {config.object_name} about {config.axis_W} by {config.angle_deg:g} deg, "
-        f"feedback {config.feedback.value}, seed {config.seed}"
+        f"feedback {config.feedback.value}, "
+        + ("tactile fingertips, " if config.fingertip_sensor == "tactile" else "")
+        + f"seed {config.seed}"
     )
     if m:
         rows = [[k, v] for k, v in m.items()]
@@ -153,6 +174,7 @@ def _paper_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--object", default="cube_50", help="catalog object name")
     p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
     p.add_argument("--out", default="out/reorient-paper", help="output folder")
+    _add_fingertip_sensor(p)
 
 
 def _paper_from_args(args: argparse.Namespace) -> paper.PaperConfig:
@@ -160,7 +182,11 @@ def _paper_from_args(args: argparse.Namespace) -> paper.PaperConfig:
         raise ConfigError(
             f"unknown object {args.object!r}; use one of {', '.join(sorted(CATALOG))}"
         )
-    return paper.PaperConfig(object_name=args.object, seed=args.seed)
+    return paper.PaperConfig(
+        object_name=args.object,
+        seed=args.seed,
+        fingertip_sensor=_fingertip_sensor(args.fingertip_sensor),
+    )
 
 
 register(
@@ -180,10 +206,16 @@ def _suite_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--angle", type=float, default=20.0, help="total rotation per trial, deg")
     p.add_argument("--seed", type=int, default=0, help="seed of the suite's draws")
     p.add_argument("--out", default="out/reorient-suite", help="output folder")
+    _add_fingertip_sensor(p)
 
 
 def _suite_from_args(args: argparse.Namespace) -> suite.SuiteConfig:
-    return suite.SuiteConfig(trials=args.trials, angle_deg=args.angle, seed=args.seed)
+    return suite.SuiteConfig(
+        trials=args.trials,
+        angle_deg=args.angle,
+        seed=args.seed,
+        fingertip_sensor=_fingertip_sensor(args.fingertip_sensor),
+    )
 
 
 register(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal, get_args
 
 import numpy as np
 
@@ -12,7 +13,17 @@ from inhand.errors import ConfigError
 from inhand.models.scene import PhysicsOptions
 from inhand.spatial.rotations import normalize_axis
 
-__all__ = ["PAPER_CASES", "ReorientExperimentConfig", "parse_axis"]
+__all__ = [
+    "FINGERTIP_SENSORS",
+    "PAPER_CASES",
+    "FingertipSensor",
+    "ReorientExperimentConfig",
+    "parse_axis",
+]
+
+FingertipSensor = Literal["force", "tactile"]
+"""The fingertip sensing: "force" (3-axis force domes, s1) or "tactile" (taxel domes)."""
+FINGERTIP_SENSORS: tuple[str, ...] = get_args(FingertipSensor)
 
 #: The paper's three cases (s1 Sec. III): palm-frame axis and total angle gamma, deg.
 PAPER_CASES: dict[str, tuple[tuple[float, float, float], float]] = {
@@ -69,6 +80,12 @@ class ReorientExperimentConfig:
         force_rate_hz: fingertip force sensor output rate, Hz (OptoForce OMD: up to 1 kHz; the
             s1 controller runs at 100 Hz). At most the physics rate; samples are taken on physics
             steps, so a rate that does not divide it jitters by up to one step.
+        fingertip_sensor: "force" (default): a 3-axis force sensor per fingertip dome (s1);
+            "tactile": a taxel dome of the same shape per fingertip
+            (:class:`~inhand.models.hands.allegro.TactileTips`), read as a contact blob.
+        tactile_rate_hz: taxel image rate, Hz, with ``fingertip_sensor="tactile"``. At most the
+            physics rate; default 250 like the force sensor, so the two differ only in what they
+            measure (the controller runs at 100 Hz).
         video: write an MP4.
     """
 
@@ -91,6 +108,8 @@ class ReorientExperimentConfig:
     grasp: GraspConfig = field(default_factory=GraspConfig)
     force_noise_std_n: float = 0.02
     force_rate_hz: float = 250.0
+    fingertip_sensor: FingertipSensor = "force"
+    tactile_rate_hz: float = 250.0
     video: bool = False
 
     def __post_init__(self) -> None:
@@ -108,13 +127,19 @@ class ReorientExperimentConfig:
         if self.seed < 0:
             raise ConfigError(f"seed must be >= 0, got {self.seed}")
         positive = ("grasp_time_limit_s", "release_settle_s", "final_hold_s", "control_dt",
-                    "opening_m", "release_max_motion_m", "force_rate_hz")  # fmt: skip
+                    "opening_m", "release_max_motion_m", "force_rate_hz",
+                    "tactile_rate_hz")  # fmt: skip
         for name in positive:
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise ConfigError(f"{name} must be finite and > 0, got {value}")
         if not (np.isfinite(self.force_noise_std_n) and self.force_noise_std_n >= 0):
             raise ConfigError(f"force_noise_std_n must be >= 0, got {self.force_noise_std_n}")
+        if self.fingertip_sensor not in FINGERTIP_SENSORS:
+            raise ConfigError(
+                f"fingertip sensor {self.fingertip_sensor!r} unknown; use one of "
+                f"{', '.join(FINGERTIP_SENSORS)}"
+            )
         limit = self.rotation_time_limit_s
         if limit is not None and not (np.isfinite(limit) and limit > 0):
             raise ConfigError(f"rotation_time_limit_s must be None or > 0, got {limit}")

@@ -16,7 +16,7 @@ from inhand.errors import ConfigError
 from inhand.experiments.results import ExperimentResult
 from inhand.experiments.table import format_table
 
-from .config import PAPER_CASES, ReorientExperimentConfig
+from .config import FINGERTIP_SENSORS, PAPER_CASES, FingertipSensor, ReorientExperimentConfig
 from .run import run_trial, write_outputs
 
 __all__ = ["PaperConfig", "run_paper_cases"]
@@ -30,15 +30,23 @@ class PaperConfig:
         object_name: catalog object (default: the reorient default object).
         seed: seed of the sensor noise.
         modes: feedback modes compared.
+        fingertip_sensor: "force" (default) or "tactile" fingertips
+            (:attr:`ReorientExperimentConfig.fingertip_sensor`).
     """
 
     object_name: str = "cube_50"
     seed: int = 0
     modes: tuple[FeedbackMode, ...] = (FeedbackMode.TOUCH, FeedbackMode.NONE)
+    fingertip_sensor: FingertipSensor = "force"
 
     def __post_init__(self) -> None:
         if self.seed < 0:
             raise ConfigError(f"seed must be >= 0, got {self.seed}")
+        if self.fingertip_sensor not in FINGERTIP_SENSORS:
+            raise ConfigError(
+                f"fingertip sensor {self.fingertip_sensor!r} unknown; use one of "
+                f"{', '.join(FINGERTIP_SENSORS)}"
+            )
 
 
 def run_paper_cases(config: PaperConfig, out_dir: Path, show_progress: bool) -> ExperimentResult:
@@ -56,6 +64,7 @@ def run_paper_cases(config: PaperConfig, out_dir: Path, show_progress: bool) -> 
             feedback=mode,
             object_name=config.object_name,
             seed=config.seed,
+            fingertip_sensor=config.fingertip_sensor,
         )
         outcome = run_trial(cfg)
         sub = out_dir / f"{case}_{mode.value}"

@@ -17,7 +17,7 @@ from inhand.errors import ConfigError
 from inhand.experiments.results import ExperimentResult, wilson_interval
 from inhand.experiments.table import format_table
 
-from .config import ReorientExperimentConfig
+from .config import FingertipSensor, ReorientExperimentConfig
 from .run import run_trial
 
 __all__ = ["SuiteConfig", "run_suite", "suite_trials"]
@@ -33,19 +33,23 @@ class SuiteConfig:
         seed: seed of the draws (trial i uses seed*1000 + i for its object and noise, so
             suites with different seeds share no trial).
         modes: feedback modes compared side by side.
+        fingertip_sensor: "force" (default) or "tactile" fingertips
+            (:attr:`ReorientExperimentConfig.fingertip_sensor`).
     """
 
     trials: int = 30
     angle_deg: float = 20.0
     seed: int = 0
     modes: tuple[FeedbackMode, ...] = (FeedbackMode.TOUCH, FeedbackMode.NONE)
+    fingertip_sensor: FingertipSensor = "force"
 
     def __post_init__(self) -> None:
         if not 1 <= self.trials <= 1000:
             raise ConfigError(f"trials must be between 1 and 1000, got {self.trials}")
         if self.seed < 0:
             raise ConfigError(f"seed must be >= 0, got {self.seed}")
-        ReorientExperimentConfig(angle_deg=self.angle_deg)  # validates the angle
+        # validates the angle and the sensor
+        ReorientExperimentConfig(angle_deg=self.angle_deg, fingertip_sensor=self.fingertip_sensor)
 
 
 def suite_trials(config: SuiteConfig) -> list[ReorientExperimentConfig]:
@@ -61,6 +65,7 @@ def suite_trials(config: SuiteConfig) -> list[ReorientExperimentConfig]:
                 angle_deg=config.angle_deg,
                 object_name="random",
                 seed=config.seed * 1000 + i,
+                fingertip_sensor=config.fingertip_sensor,
             )
         )
     return out

@@ -16,6 +16,7 @@ from inhand.models.objects import ObjectSpec, get_object, random_object
 from inhand.models.scene import HANDOVER_EQUALITY, OBJECT_BODY, compose_scene
 from inhand.sensors.fingertip_force import FingertipForceConfig, FingertipForceSensor
 from inhand.sensors.joint_encoder import JointEncoder, JointEncoderConfig
+from inhand.sensors.tactile_array import FOAM_THICKNESS_M, TactileArrayConfig, TactileArraySensor
 from inhand.sim.plant import SimPlant, SimPlantConfig
 from inhand.spatial.transforms import apply, from_pos_quat
 
@@ -37,9 +38,9 @@ class ReorientWorld:
 class _NamedSensor:
     """Gives a fingertip sensor the ``name`` the plant keys its readings by."""
 
-    def __init__(self, sensor: FingertipForceSensor) -> None:
+    def __init__(self, sensor: FingertipForceSensor | TactileArraySensor, name: str) -> None:
         self._sensor = sensor
-        self.name = sensor.config.name
+        self.name = name
 
     def read(self, data: mujoco.MjData, rng: np.random.Generator) -> object:
         return self._sensor.read(data, rng)
@@ -57,7 +58,9 @@ def build_world(
     mount: allegro.HandMount = allegro.HandMount.PALM_UP,
 ) -> ReorientWorld:
     """Compile the scene (hand at ``mount``, object held out at the grasp centre) and its plant."""
-    spec = allegro.build_allegro_hand(mount)
+    tactile = config.fingertip_sensor == "tactile"
+    tips = allegro.TactileTips() if tactile else None
+    spec = allegro.build_allegro_hand(mount, tactile_tips=tips)
     X_world_palm = from_pos_quat(mount.pos_W, mount.quat_wxyz)
     p_obj = apply(X_world_palm, np.asarray(config.grasp_center_W))
     compose_scene(spec, obj, object_pos_W=p_obj, options=config.physics)
@@ -65,7 +68,9 @@ def build_world(
     hand = allegro.allegro_kinematics()
     sensors = [
         _NamedSensor(
-            FingertipForceSensor(
+            _tactile_sensor(config, f.name, tips, model)
+            if tips is not None
+            else FingertipForceSensor(
                 FingertipForceConfig(
                     name=f.sensor,
                     geom=f"{f.name}_tip",
@@ -74,7 +79,8 @@ def build_world(
                     rate_hz=config.force_rate_hz,
                 ),
                 model,
-            )
+            ),
+            f.sensor,
         )
         for f in hand.fingers
     ]
@@ -91,7 +97,9 @@ def build_world(
             palm_body="palm",
             object_body=OBJECT_BODY,
             object_geom=f"{OBJECT_BODY}_geom",
-            finger_geoms={f.name: f"{f.name}_tip" for f in hand.fingers},
+            finger_geoms={
+                f.name: allegro.tip_geom_name(f.name, tactile=tactile) for f in hand.fingers
+            },
             handover_equality=HANDOVER_EQUALITY,
             crush_force_n=obj.crush_force,
         ),
@@ -103,6 +111,29 @@ def build_world(
         pregrasp_pose(hand, np.asarray(config.grasp_center_W), config.opening_m)
     )
     return ReorientWorld(plant=plant, hand=hand, obj=obj, model=model)
+
+
+def _tactile_sensor(
+    config: ReorientExperimentConfig,
+    finger: str,
+    tips: allegro.TactileTips,
+    model: mujoco.MjModel,
+) -> TactileArraySensor:
+    """The taxel dome of ``finger``: the array's defaults (2 mN noise, 5 mN threshold, 4 N
+    range per taxel, 12-bit ADC, the assumed 3 mm foam) at ``config.tactile_rate_hz``."""
+    rows, cols = tips.resolution
+    pitch = allegro.TIP_RADIUS * np.pi / (max(rows, cols) - 1)  # arc between taxels, m
+    return TactileArraySensor(
+        TactileArrayConfig(
+            name=f"{finger}_tactile",
+            rows=rows,
+            cols=cols,
+            pitch_m=pitch,
+            rate_hz=config.tactile_rate_hz,
+            spreading_width_taxels=FOAM_THICKNESS_M / pitch,
+        ),
+        model,
+    )
 
 
 #: Lateral offset (m, along the palm's y) of each fingertip from the grasp centre when open, and

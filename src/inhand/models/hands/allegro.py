@@ -34,6 +34,7 @@ from numpy.typing import NDArray
 from inhand.errors import ConfigError
 from inhand.kinematics.chain import RevoluteJoint, SerialChain
 from inhand.kinematics.hand import FingerKind, FingerKinematics, HandKinematics
+from inhand.models.sensor_mounts import add_tactile_dome, tactile_element_names
 from inhand.spatial.transforms import from_pos_quat
 
 __all__ = [
@@ -42,13 +43,16 @@ __all__ = [
     "JOINT_NAMES",
     "OPEN_POSE",
     "PREGRASP_POSE",
+    "TACTILE_MOUNT_NAMES",
     "TIP_GEOM_NAMES",
     "TIP_RADIUS",
     "TIP_SITE_NAMES",
     "HandMount",
+    "TactileTips",
     "allegro_kinematics",
     "allegro_robot_model",
     "build_allegro_hand",
+    "tip_geom_name",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -60,6 +64,9 @@ JOINT_NAMES: tuple[str, ...] = tuple(f"{f}_j{i}" for f in FINGER_NAMES for i in 
 ACTUATOR_NAMES: tuple[str, ...] = JOINT_NAMES
 TIP_GEOM_NAMES: tuple[str, ...] = tuple(f"{f}_tip" for f in FINGER_NAMES)
 TIP_SITE_NAMES: tuple[str, ...] = TIP_GEOM_NAMES
+TACTILE_MOUNT_NAMES: tuple[str, ...] = tuple(f"{f}_tactile" for f in FINGER_NAMES)
+"""Tactile dome mount per finger (:class:`TactileTips`); its elements follow
+:func:`~inhand.models.sensor_mounts.tactile_element_names` (pad geom ``<finger>_tactile_pad``)."""
 
 TIP_RADIUS = 0.012
 """Radius of the hemispherical fingertip sensor dome, m."""
@@ -182,7 +189,91 @@ HandMount.SIDEWAYS = HandMount(pos_W=(0.0, 0.0, 0.15), quat_wxyz=(0.5, 0.5, 0.5,
 HandMount.IDENTITY = HandMount(pos_W=(0.0, 0.0, 0.0), quat_wxyz=(1.0, 0.0, 0.0, 0.0))
 
 
-def _add_finger(spec: mujoco.MjSpec, palm: mujoco.MjsBody, finger: str, prefix: str) -> None:
+@dataclass(frozen=True, kw_only=True)
+class TactileTips:
+    """Tactile arrays on the fingertips instead of the plain force-sensor domes.
+
+    Each distal link carries a hemispherical taxel dome
+    (:func:`~inhand.models.sensor_mounts.add_tactile_dome`, mount ``<finger>_tactile``) with the
+    plain dome's radius and centre and the mount frame P at the dome centre with the link
+    frame's orientation (P's z, the pole, along the finger), so kinematics, the contact geometry
+    and the grasp are the plain hand's. Its colliding sphere ``<finger>_tactile_pad`` replaces
+    the sphere ``<finger>_tip`` with the same mass, friction, condim and priority; the site
+    ``<finger>_tip`` stays.
+
+    Attributes:
+        resolution: wedge taxel grid (rows, cols); odd puts a taxel at the pole. 9 x 9 spaces
+            the taxels ~4.1 mm apart on the 12 mm dome, the rim 78-88 deg from the pole.
+        solref: pad contact (time constant s, damping ratio). Default: the plain dome's.
+        solimp: pad impedance (dmin, dmax, width m). Default: the plain dome's, ~1 mm
+            penetration at 5 N, which lights several taxels; softer settings give larger
+            footprints but change the pad compliance the force loop is tuned for.
+    """
+
+    resolution: tuple[int, int] = (9, 9)
+    solref: tuple[float, float] = TIP_SOLREF
+    solimp: tuple[float, float, float] = (TIP_SOLIMP[0], TIP_SOLIMP[1], TIP_SOLIMP[2])
+
+    def __post_init__(self) -> None:
+        res = tuple(self.resolution)
+        if len(res) != 2 or not all(isinstance(v, int) and v >= 2 for v in res):
+            raise ConfigError(
+                f"TactileTips.resolution must be two integers >= 2, got {self.resolution!r}"
+            )
+        if len(self.solref) != 2 or not all(math.isfinite(v) for v in self.solref):
+            raise ConfigError(f"TactileTips.solref must be two finite numbers, got {self.solref!r}")
+        d0, d1, width = (tuple(self.solimp) + (math.nan,) * 3)[:3]
+        if len(self.solimp) != 3 or not (0.0 <= d0 <= d1 < 1.0 and width > 0.0):
+            raise ConfigError(
+                "TactileTips.solimp must be (dmin, dmax, width) with 0 <= dmin <= dmax < 1 and "
+                f"width > 0 m, got {self.solimp!r}"
+            )
+
+
+def tip_geom_name(finger: str, *, tactile: bool = False, name_prefix: str = "") -> str:
+    """The colliding fingertip geom of ``finger``: ``<finger>_tip``, or with
+    :class:`TactileTips` the tactile pad ``<finger>_tactile_pad``."""
+    if finger not in FINGER_NAMES:
+        raise ConfigError(f"unknown finger {finger!r}; the fingers are {', '.join(FINGER_NAMES)}")
+    if tactile:
+        return tactile_element_names(f"{name_prefix}{finger}_tactile").pad_geom
+    return f"{name_prefix}{finger}_tip"
+
+
+_TIP_MASS = LINK_DENSITY * 4.0 / 3.0 * math.pi * TIP_RADIUS**3
+"""Mass of the plain fingertip sphere, kg (the tactile pad gets the same)."""
+
+
+def _add_tactile_tip(
+    spec: mujoco.MjSpec, body: mujoco.MjsBody, name: str, tip: Vec3, tips: TactileTips
+) -> None:
+    names = add_tactile_dome(
+        body,
+        name=name,
+        radius_m=TIP_RADIUS,
+        resolution=tips.resolution,
+        pos=tip,
+        solref=tips.solref,
+        solimp=tips.solimp,
+        friction=TIP_FRICTION[0],
+        mass_kg=_TIP_MASS,
+    )
+    pad = spec.geom(names.pad_geom)
+    pad.condim = 4
+    pad.priority = 1
+    pad.friction = list(TIP_FRICTION)
+    pad.rgba = [0.9, 0.9, 0.9, 1.0]
+    spec.geom(names.skin_geom).density = 0.0  # a sensing surface, not material
+    spec.body(names.body).gravcomp = 1.0  # like every link of the hand
+
+
+def _add_finger(
+    spec: mujoco.MjSpec,
+    palm: mujoco.MjsBody,
+    finger: str,
+    prefix: str,
+    tactile_tips: TactileTips | None = None,
+) -> None:
     kind = _kind(finger)
     boxes = _THUMB_BOXES if kind == "thumb" else _FINGER_BOXES
     base_pos, base_quat = _FINGER_BASE_POSE[finger]
@@ -226,19 +317,22 @@ def _add_finger(spec: mujoco.MjSpec, palm: mujoco.MjsBody, finger: str, prefix: 
                 rgba=(0.2, 0.2, 0.2, 1.0),
             )
             tip = (0.0, 0.0, _TIP_Z[kind])
-            body.add_geom(
-                name=f"{prefix}{finger}_tip",
-                type=mujoco.mjtGeom.mjGEOM_SPHERE,
-                size=(TIP_RADIUS, 0.0, 0.0),
-                pos=tip,
-                density=LINK_DENSITY,
-                rgba=(0.9, 0.9, 0.9, 1.0),
-                condim=4,
-                priority=1,
-                friction=TIP_FRICTION,
-                solref=TIP_SOLREF,
-                solimp=TIP_SOLIMP,
-            )
+            if tactile_tips is not None:
+                _add_tactile_tip(spec, body, f"{prefix}{finger}_tactile", tip, tactile_tips)
+            else:
+                body.add_geom(
+                    name=f"{prefix}{finger}_tip",
+                    type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                    size=(TIP_RADIUS, 0.0, 0.0),
+                    pos=tip,
+                    density=LINK_DENSITY,
+                    rgba=(0.9, 0.9, 0.9, 1.0),
+                    condim=4,
+                    priority=1,
+                    friction=TIP_FRICTION,
+                    solref=TIP_SOLREF,
+                    solimp=TIP_SOLIMP,
+                )
             body.add_site(name=f"{prefix}{finger}_tip", pos=tip, size=(0.002, 0.0, 0.0))
         if i > 0:
             spec.add_exclude(bodyname1=parent.name, bodyname2=body.name)
@@ -246,7 +340,10 @@ def _add_finger(spec: mujoco.MjSpec, palm: mujoco.MjsBody, finger: str, prefix: 
 
 
 def build_allegro_hand(
-    mount: HandMount = HandMount.PALM_UP, *, name_prefix: str = ""
+    mount: HandMount = HandMount.PALM_UP,
+    *,
+    name_prefix: str = "",
+    tactile_tips: TactileTips | None = None,
 ) -> mujoco.MjSpec:
     """The Allegro right hand alone, its palm fixed to the world at ``mount``.
 
@@ -263,6 +360,9 @@ def build_allegro_hand(
     Args:
         mount: palm pose in the parent frame.
         name_prefix: prefix for every name in the spec (``"right_"`` gives ``right_index_j0``).
+        tactile_tips: None (default): plain force-sensor domes (geoms ``<finger>_tip``); else
+            taxel domes of the same shape (:class:`TactileTips`, geoms from
+            :func:`tip_geom_name`).
 
     Returns:
         A new, uncompiled MjSpec.
@@ -278,7 +378,7 @@ def build_allegro_hand(
         rgba=(0.2, 0.2, 0.2, 1.0),
     )  # fmt: skip
     for finger in FINGER_NAMES:
-        _add_finger(spec, palm, finger, name_prefix)
+        _add_finger(spec, palm, finger, name_prefix, tactile_tips)
         spec.add_exclude(bodyname1=palm.name, bodyname2=f"{name_prefix}{finger}_base")
     spec.add_exclude(bodyname1=palm.name, bodyname2=f"{name_prefix}thumb_proximal")
     for key, pose in (("open", OPEN_POSE), ("pregrasp", PREGRASP_POSE)):
