@@ -17,6 +17,7 @@ from inhand.estimation.haptic_tracking import (
     HapticTrackInit,
     estimate_object_pose,
     init_haptic_track,
+    initial_angle_jacobian,
     track_object_pose,
     tracking_jacobian,
 )
@@ -180,6 +181,81 @@ def test_covariance_is_eq_13_and_is_consistent_with_monte_carlo() -> None:
     lo, hi = chi2_interval(1, 0.95)
     rate = np.mean((err**2 / est.cov[2, 2] >= lo) & (err**2 / est.cov[2, 2] <= hi))
     assert rate == pytest.approx(0.95, abs=0.02)
+
+
+@settings(max_examples=40, deadline=None)
+@given(configurations())
+def test_initial_angle_jacobian_matches_central_differences(
+    cfg: tuple[HapticTrackInit, np.ndarray, np.ndarray, float],
+) -> None:
+    init, X_WH_t, f, tau = cfg
+    j0 = initial_angle_jacobian(init, X_WH_t, f, tau, R0)
+    h = 1e-7
+    poses = []
+    for sign in (1.0, -1.0):
+        moved = HapticTrackInit(
+            alpha_h0_rad=init.alpha_h0_rad + sign * h, X_W3_0=init.X_W3_0, X_WH_0=init.X_WH_0
+        )
+        poses.append(track_object_pose(moved, X_WH_t, f, tau, R0))
+    fd = poses[0] - poses[1]
+    fd[2] = float(wrap_angle(fd[2]))
+    fd /= 2 * h
+    assert np.allclose(j0, fd, rtol=1e-5, atol=1e-7)
+    assert j0[2] == pytest.approx(-1.0)  # the object turns back by what alpha_h0 is off
+
+
+def test_alpha_h0_variance_is_propagated_and_matches_monte_carlo() -> None:
+    """A biased alpha_h0 (one draw per track) spreads the pose as j0 var0 j0^T predicts."""
+    _, X_WH_t = _setup()
+    X_WH_0 = np.array([0.0, 0.0, 0.2])
+    X_W3_0 = se2_params(se2_from_params(X_WH_0) @ ROLL.X_HO(ROLL.alpha0))
+    f0, tau0 = _wrench(ROLL.alpha0, 3.0, 0.0)
+    S0 = SIGMA_W2 / 40  # the mean of 40 samples
+    init = init_haptic_track(f0, tau0, X_W3_0, X_WH_0, R0, Sigma_W0=S0)
+    from inhand.estimation.wrench_contact import contact_angle_gradient
+
+    g = contact_angle_gradient(f0, tau0, R0)
+    assert init.alpha_h0_var_rad2 == pytest.approx(g @ S0 @ g, rel=1e-12)
+    f, tau = _wrench(0.8, 3.0, 0.5)
+    exact0 = HapticTrackInit(alpha_h0_rad=init.alpha_h0_rad, X_W3_0=X_W3_0, X_WH_0=X_WH_0)
+    with_v0 = estimate_object_pose(init, X_WH_t, f, tau, R0, SIGMA_W2)
+    without = estimate_object_pose(exact0, X_WH_t, f, tau, R0, SIGMA_W2)
+    j0 = initial_angle_jacobian(init, X_WH_t, f, tau, R0)
+    assert np.allclose(with_v0.cov - without.cov, init.alpha_h0_var_rad2 * np.outer(j0, j0))
+    assert np.linalg.matrix_rank(with_v0.cov, tol=1e-16) == 2  # alpha_t and alpha_h0
+    rng = np.random.default_rng(3)
+    noise = rng.multivariate_normal(np.zeros(3), S0, size=1500)
+    errs = []
+    for w in noise:
+        biased = init_haptic_track(f0 + w[:2], tau0 + w[2], X_W3_0, X_WH_0, R0)
+        e = track_object_pose(biased, X_WH_t, f, tau, R0) - with_v0.pose
+        e[2] = float(wrap_angle(e[2]))
+        errs.append(e)
+    emp = np.cov(np.array(errs).T)
+    pred = with_v0.cov - without.cov
+    assert np.sqrt(np.diag(emp)) == pytest.approx(np.sqrt(np.diag(pred)), rel=0.08)
+
+
+def test_slip_and_normal_model_error_lie_along_the_contact_frame() -> None:
+    init, X_WH_t = _setup()
+    alpha = 0.8
+    f, tau = _wrench(alpha, 3.0, 0.5)
+    bare = estimate_object_pose(init, X_WH_t, f, tau, R0, SIGMA_W2)
+    est = estimate_object_pose(
+        init, X_WH_t, f, tau, R0, SIGMA_W2, slip_std_m=2e-5, normal_std_m=3e-6
+    )
+    extra = est.cov - bare.cov
+    R = rot2(float(X_WH_t[2]))
+    t_W, n_W = R @ _t(alpha), R @ _n(alpha)
+    assert t_W @ extra[:2, :2] @ t_W == pytest.approx(4e-10, rel=1e-9)
+    assert n_W @ extra[:2, :2] @ n_W == pytest.approx(9e-12, rel=1e-9)
+    assert np.allclose(extra[2], 0.0) and np.allclose(extra[:, 2], 0.0)  # position only
+    with pytest.raises(ConfigError, match="slip_std_m"):
+        estimate_object_pose(init, X_WH_t, f, tau, R0, SIGMA_W2, slip_std_m=-1.0)
+    with pytest.raises(ConfigError, match="alpha_h0_var_rad2"):
+        HapticTrackInit(
+            alpha_h0_rad=0.0, X_W3_0=np.zeros(3), X_WH_0=np.zeros(3), alpha_h0_var_rad2=-1.0
+        )
 
 
 def test_orientation_noise_scales_as_one_over_force() -> None:

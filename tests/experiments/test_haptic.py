@@ -8,7 +8,13 @@ import pytest
 from inhand.cli.main import main
 from inhand.errors import ConfigError
 from inhand.experiments.haptic.config import HapticConfig
-from inhand.experiments.haptic.run import build_task, run_trial, write_outputs
+from inhand.experiments.haptic.run import (
+    build_task,
+    contact_model_residuals,
+    interpolate_poses,
+    run_trial,
+    write_outputs,
+)
 
 SHORT = {"close_s": 0.4, "settle_s": 0.3, "leg_s": 0.3, "roll_s": 0.4}
 
@@ -35,6 +41,37 @@ def test_dual_tracks_the_object_within_the_paper_figures(dual_outcome, tmp_path)
     assert doc["experiment"] == "haptic-dual" and doc["seed"] == 3
     assert set(doc["metrics"]) >= {"hand1", "hand2", "fused"}
     assert "pose_tracking.png" in artifacts and (tmp_path / "pose_tracking.png").stat().st_size > 0
+
+
+def test_contact_model_error_is_creep_along_the_side_once_times_are_aligned(dual_outcome):
+    """Against Truth at the estimates' state time, the rolling model's error on the true contact
+    angles is creep along the object side; across it (penetration) it is a few um. Read at the
+    rows' own time stamps, Truth lags the encoders by one physics step and the object seems to
+    move across its sides with the pair's speed."""
+    cfg, rec = dual_outcome.config, dual_outcome.recorder
+    r = contact_model_residuals(cfg, rec)
+    assert r["normal_rms_m"] < 1e-5
+    assert r["tangent_rms_m"] > 2 * r["normal_rms_m"]
+    # the same measure with Truth taken at its rows' time stamps: the object seems to move
+    # across its sides, by the pair's speed times one physics step
+
+    class Stamped:
+        def __contains__(self, key):
+            return key in rec
+
+        def column(self, key):
+            return rec.column("t" if key == "truth_t" else key)
+
+    stamped = contact_model_residuals(cfg, Stamped())
+    assert stamped["normal_rms_m"] > 3 * r["normal_rms_m"]
+
+
+def test_interpolate_poses_unwraps_the_angle():
+    rows = np.array([0.0, 1.0])
+    poses = np.array([[0.0, 0.0, np.pi - 0.1], [1.0, 2.0, -np.pi + 0.1]])
+    mid = interpolate_poses(rows, poses, np.array([0.5]))[0]
+    assert mid[:2] == pytest.approx([0.5, 1.0])
+    assert abs(mid[2]) == pytest.approx(np.pi)
 
 
 def test_rolling_orientation_from_one_hand_follows_truth(tmp_path):

@@ -37,10 +37,29 @@ What the rolling assumption needs (the tracker cannot tell when they fail):
   quasi-static motion, so that the wrist wrench is the contact wrench (the hand's own weight and
   inertia compensated).
 
-Uncertainty (Eqs. 11-13): the pose depends on the wrench only through alpha_t, so the Jacobian
-``J = d pose/d alpha (x) d alpha/d W`` of Eq. 12 has rank 1 and ``J Sigma_W J^T`` is singular:
-the product of Gaussians would then treat the other directions as exact. ``cov_floor`` adds a
-diagonal model-error covariance that keeps the fusion honest (FACTS, s5).
+Uncertainty. The covariance of one hand's pose estimate is the sum of independent terms:
+
+1. **The wrench at t** (Eqs. 11-13): the pose depends on the wrench only through alpha_t, so
+   the Jacobian ``J_W = (d pose/d alpha_t) (d alpha*/d W)^T`` of Eq. 12 has rank 1 and
+   ``J_W Sigma_W J_W^T`` (Eq. 13) is singular.
+2. **The initial contact angle alpha_h0** (beyond the paper, which treats it as exact): it is
+   estimated once from the wrench at t0, so its error is one constant bias over the whole track,
+   fully correlated in time. Its variance ``g0^T Sigma_W0 g0`` (``g0 = d alpha*/d W`` at t0,
+   ``Sigma_W0`` the covariance of the wrench used at t0: ``Sigma_W / n`` for a mean of n
+   independent samples) is carried in :class:`HapticTrackInit` and propagated here through
+   ``d pose/d alpha_h0`` (:func:`initial_angle_jacobian`), a second direction: together with 1.
+   the covariance has rank 2 once the object has rolled (at d = 0 the two directions are
+   opposite).
+3. **Contact model error** (optional): ``slip_std_m`` along the contact tangent (the object
+   side: creep of the soft contact, which Algorithm 1 takes as zero), ``normal_std_m`` along the
+   contact normal (penetration changes), and ``cov_floor``, a diagonal floor. Their sizes are
+   not the method's but the contact's: measure them (the haptic-dual experiment does, against
+   truth, on calibration seeds) rather than pick them.
+
+Not included: the initial object pose ``X_W3_0`` is taken as exact (its error would be common
+to all hands, so it must be added after fusing them, not per hand), and so is the hand pose
+from the encoders (its error enters ``X_WH_0`` and ``X_WH_t``; add it through the arm's
+Jacobian if the encoders are noisy).
 """
 
 from __future__ import annotations
@@ -66,6 +85,7 @@ __all__ = [
     "check_covariance",
     "estimate_object_pose",
     "init_haptic_track",
+    "initial_angle_jacobian",
     "track_object_pose",
     "tracking_jacobian",
 ]
@@ -88,18 +108,24 @@ class HapticTrackInit:
         alpha_h0_rad: contact angle on the hand's rim at t0, rad (Eq. 4 at t0).
         X_W3_0: object pose [x, y, theta] at t0 in W, m, m, rad, shape (3,).
         X_WH_0: hand pose [x, y, theta] at t0 in W, m, m, rad, shape (3,).
+        alpha_h0_var_rad2: variance of alpha_h0, rad^2, >= 0 (0: taken as exact, as s5 does).
     """
 
     alpha_h0_rad: float
     X_W3_0: FloatArray
     X_WH_0: FloatArray
+    alpha_h0_var_rad2: float = 0.0
 
     def __post_init__(self) -> None:
         if not np.isfinite(self.alpha_h0_rad):
             raise ConfigError(
                 f"alpha_h0_rad must be a finite angle in rad, got {self.alpha_h0_rad!r}"
             )
+        v = self.alpha_h0_var_rad2
+        if not (np.isfinite(v) and v >= 0.0):
+            raise ConfigError(f"alpha_h0_var_rad2 must be a finite variance >= 0 rad^2, got {v!r}")
         object.__setattr__(self, "alpha_h0_rad", float(self.alpha_h0_rad))
+        object.__setattr__(self, "alpha_h0_var_rad2", float(v))
         object.__setattr__(self, "X_W3_0", _frozen_pose(self.X_W3_0, "X_W3_0"))
         object.__setattr__(self, "X_WH_0", _frozen_pose(self.X_WH_0, "X_WH_0"))
 
@@ -168,6 +194,7 @@ def init_haptic_track(
     X_WH_0: ArrayLike,
     r0_m: float,
     *,
+    Sigma_W0: ArrayLike | None = None,
     min_force_n: float = DEFAULT_MIN_FORCE_N,
     ratio_tol: float = DEFAULT_RATIO_TOL,
 ) -> HapticTrackInit:
@@ -179,11 +206,15 @@ def init_haptic_track(
         X_W3_0: object pose at t0 in W, [x, y, theta], shape (3,).
         X_WH_0: hand pose at t0 in W, [x, y, theta], shape (3,).
         r0_m: hand radius, m, > 0.
+        Sigma_W0: covariance of (f_H0, tau_H0) as in Eq. 11, shape (3, 3): ``Sigma_W / n`` when
+            they are the mean of n independent samples. Gives ``alpha_h0_var_rad2 =
+            g^T Sigma_W0 g`` with ``g = d alpha*/d W`` at t0. None: alpha_h0 taken as exact.
         min_force_n, ratio_tol: as in :func:`estimate_circular_contact`.
 
     Raises:
-        ConfigError: bad shapes or values.
-        SensorError: a non-finite wrench, or no valid contact at t0.
+        ConfigError: bad shapes or values, a non-symmetric or non-PSD Sigma_W0.
+        SensorError: a non-finite wrench, no valid contact at t0, or (with Sigma_W0) a purely
+            tangential force at t0.
     """
     contact = estimate_circular_contact(
         f_H0, tau_H0, r0_m, min_force_n=min_force_n, ratio_tol=ratio_tol
@@ -193,10 +224,15 @@ def init_haptic_track(
             f"no valid contact at t0 to initialise tracking from: |f|={contact.force_norm_n!r} N "
             f"(min {min_force_n!r} N), tau={tau_H0!r} N m, r0={r0_m!r} m"
         )
+    var0 = 0.0
+    if Sigma_W0 is not None:
+        g0 = contact_angle_gradient(f_H0, tau_H0, r0_m)
+        var0 = float(g0 @ check_covariance(Sigma_W0, 3, "Sigma_W0") @ g0)
     return HapticTrackInit(
         alpha_h0_rad=contact.alpha_rad,
         X_W3_0=np.asarray(X_W3_0, dtype=float),
         X_WH_0=np.asarray(X_WH_0, dtype=float),
+        alpha_h0_var_rad2=var0,
     )
 
 
@@ -217,8 +253,14 @@ def _contact(
 
 def _rolled_pose(
     init: HapticTrackInit, X_WH_t: ArrayLike, alpha_t: float, r0: float
-) -> tuple[FloatArray, FloatArray, float]:
-    """Algorithm 1: the object pose in W, its derivative d pose/d alpha_t (3,), delta alpha."""
+) -> tuple[FloatArray, FloatArray, float, FloatArray]:
+    """Algorithm 1: the object pose in W, d pose/d alpha_t (3,), delta alpha, d pose/d alpha_0.
+
+    With ``p' = R(d) p0 - r0 d t(alpha_t)``, ``theta' = theta0 + d`` and ``d = alpha_t -
+    alpha_0``: ``d p'/d d = J R(d) p0 - r0 t`` (J the +90 deg rotation), and alpha_t also moves
+    the tangent, ``-r0 d t'(alpha_t) = r0 d n``. So ``d pose/d alpha_0 = -d pose/d d`` and
+    ``d pose/d alpha_t = d pose/d d + [R_WH r0 d n, 0]``.
+    """
     T_WH = se2_from_params(X_WH_t, name="X_WH_t")
     X_H30 = init.X_H3_0
     d = float(wrap_angle(alpha_t - init.alpha_h0_rad))
@@ -232,9 +274,10 @@ def _rolled_pose(
     pose = se2_params(T_WH @ X_H3t)
     # d/d alpha of p' = R(d) p0 - r0 d t(alpha): J R(d) p0 - r0 t + r0 d n (t' = -n); theta' = 1.
     Rp0 = rot2(d) @ X_H30[:2, 2]
-    dp_H = np.array([-Rp0[1], Rp0[0]]) - r0 * t + r0 * d * n
-    dpose = np.append(T_WH[:2, :2] @ dp_H, 1.0)
-    return pose, dpose, d
+    dp_dd = np.array([-Rp0[1], Rp0[0]]) - r0 * t
+    dpose = np.append(T_WH[:2, :2] @ (dp_dd + r0 * d * n), 1.0)
+    dpose0 = -np.append(T_WH[:2, :2] @ dp_dd, 1.0)
+    return pose, dpose, d, dpose0
 
 
 def _radius(r0_m: float) -> float:
@@ -295,8 +338,32 @@ def tracking_jacobian(
     """
     r0 = _radius(r0_m)
     contact = _contact(f_H, tau_H, r0, min_force_n, ratio_tol)
-    _, dpose, _ = _rolled_pose(init, X_WH_t, contact.alpha_rad, r0)
+    _, dpose, _, _ = _rolled_pose(init, X_WH_t, contact.alpha_rad, r0)
     return np.outer(dpose, contact_angle_gradient(f_H, tau_H, r0))
+
+
+def initial_angle_jacobian(
+    init: HapticTrackInit,
+    X_WH_t: ArrayLike,
+    f_H: ArrayLike,
+    tau_H: float,
+    r0_m: float,
+    *,
+    min_force_n: float = DEFAULT_MIN_FORCE_N,
+    ratio_tol: float = DEFAULT_RATIO_TOL,
+) -> FloatArray:
+    """d[x, y, theta]/d alpha_h0 of Algorithm 1 at t, analytic, shape (3,): m/rad, m/rad, 1.
+
+    alpha_h0 enters only through the rolled angle d = alpha_t - alpha_h0, so this is minus the
+    derivative with respect to d (the tangent t(alpha_t) does not depend on it).
+
+    Raises:
+        ConfigError: bad shapes or values.
+        SensorError: a non-finite wrench or no valid contact at t.
+    """
+    r0 = _radius(r0_m)
+    contact = _contact(f_H, tau_H, r0, min_force_n, ratio_tol)
+    return _rolled_pose(init, X_WH_t, contact.alpha_rad, r0)[3]
 
 
 def _invalid_estimate() -> HandPoseEstimate:
@@ -312,20 +379,29 @@ def estimate_object_pose(
     Sigma_W: ArrayLike,
     *,
     cov_floor: ArrayLike | None = None,
+    slip_std_m: float = 0.0,
+    normal_std_m: float = 0.0,
     min_force_n: float = DEFAULT_MIN_FORCE_N,
     ratio_tol: float = DEFAULT_RATIO_TOL,
 ) -> HandPoseEstimate:
-    """One hand's object pose and covariance: Algorithm 1 with ``J Sigma_W J^T`` (Eq. 13).
+    """One hand's object pose and covariance: Algorithm 1, Eq. 13 plus the terms below.
 
-    Eq. 13's position covariance and orientation variance are the blocks ``cov[:2, :2]`` and
-    ``cov[2, 2]`` of the full ``J Sigma_W J^T``; the cross terms are kept here.
+    ``cov = J_W Sigma_W J_W^T + j0 j0^T var(alpha_h0) + slip_std^2 t_W t_W^T +
+    normal_std^2 n_W n_W^T + diag(cov_floor)`` where ``J_W`` is Eq. 12's Jacobian, ``j0`` is
+    :func:`initial_angle_jacobian`, ``var(alpha_h0)`` is ``init.alpha_h0_var_rad2`` and t_W,
+    n_W are the contact tangent and normal at t in W (zero in the angle row). Eq. 13's position
+    covariance and orientation variance are the blocks ``cov[:2, :2]`` and ``cov[2, 2]`` of
+    the first term; the cross terms are kept here.
 
     Args:
         init, X_WH_t, f_H, tau_H, r0_m: as in :func:`track_object_pose`.
         Sigma_W: covariance of the wrench [f_x, f_y, tau] (Eq. 11), N^2, N^2 N m, (N m)^2,
             shape (3, 3), symmetric PSD.
         cov_floor: model-error variances added to the diagonal, [m^2, m^2, rad^2], shape (3,),
-            >= 0 (None: no floor, and the covariance has rank <= 1).
+            >= 0 (None: none).
+        slip_std_m: std of the object's creep along the contact tangent since t0, m, >= 0.
+        normal_std_m: std of the object's displacement along the contact normal since t0
+            (penetration changes), m, >= 0.
         min_force_n, ratio_tol: as in :func:`estimate_circular_contact`.
 
     Returns:
@@ -346,6 +422,9 @@ def estimate_object_pose(
                 f"cov_floor must be three finite variances >= 0 [m^2, m^2, rad^2], got "
                 f"{cov_floor!r}"
             )
+    for name, v in (("slip_std_m", slip_std_m), ("normal_std_m", normal_std_m)):
+        if not (np.isfinite(v) and v >= 0.0):
+            raise ConfigError(f"{name} must be a finite std >= 0 m, got {v!r}")
     se2_from_params(X_WH_t, name="X_WH_t")
     contact = estimate_circular_contact(
         f_H, tau_H, r0, min_force_n=min_force_n, ratio_tol=ratio_tol
@@ -356,8 +435,13 @@ def estimate_object_pose(
         grad = contact_angle_gradient(f_H, tau_H, r0)
     except SensorError:  # purely tangential: alpha* has no finite derivative
         return _invalid_estimate()
-    pose, dpose, d = _rolled_pose(init, X_WH_t, contact.alpha_rad, r0)
-    J = np.outer(dpose, grad)
-    cov = J @ S @ J.T
+    pose, dpose, d, dpose0 = _rolled_pose(init, X_WH_t, contact.alpha_rad, r0)
+    cov = float(grad @ S @ grad) * np.outer(dpose, dpose)  # = J S J^T with J = dpose grad^T
+    cov += init.alpha_h0_var_rad2 * np.outer(dpose0, dpose0)
+    if slip_std_m > 0.0 or normal_std_m > 0.0:
+        R_WH = rot2(float(np.asarray(X_WH_t, dtype=float)[2]))
+        t_W = np.append(R_WH @ contact.t_H, 0.0)
+        n_W = np.append(R_WH @ contact.n_H, 0.0)
+        cov += slip_std_m**2 * np.outer(t_W, t_W) + normal_std_m**2 * np.outer(n_W, n_W)
     cov = 0.5 * (cov + cov.T) + np.diag(floor)
     return HandPoseEstimate(True, pose, cov, d)

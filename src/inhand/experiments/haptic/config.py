@@ -74,9 +74,13 @@ class HapticConfig:
         init_window_s: alpha_h0 (Algorithm 1) comes from the mean wrench over this window
             ending at t0, while the grasp is still (one sample would bias the whole track by
             its noise: ~0.5 deg with hand 2's sensor), s.
-        floor_position_std_m: model-error floor on each hand's position std (added in
-            quadrature to Eq. 13's), m.
-        floor_angle_std_deg: model-error floor on each hand's orientation std, deg.
+        slip_std_m: contact model error of each hand along its contact tangent (the object
+            side: creep of the soft contact since t0), std, m. Measured, not tuned: the RMS of
+            Algorithm 1's position error on the true contact angles, along the tangent, pooled
+            over both hands and calibration seeds 10-12 (``contact_model_residuals``).
+        normal_std_m: the same along the contact normal (penetration changes), m.
+        floor_angle_std_deg: orientation model error of each hand, std, deg: the measured
+            excess of the orientation error over its predicted std on the calibration seeds.
         joint_fusion: fuse the hands' whole 3x3 pose covariances (beyond the paper) instead of
             position and orientation apart as s5 does (see ``fuse_hand_estimates``).
         compensate_inertia: the F/T sensors remove the hands' own inertia (FACTS s5: else ~0.1
@@ -110,8 +114,9 @@ class HapticConfig:
     leg_s: float = 0.8
     contact_force_n: float = 1.0
     init_window_s: float = 0.2
-    floor_position_std_m: float = 3.5e-5
-    floor_angle_std_deg: float = 0.045
+    slip_std_m: float = 2.6e-5
+    normal_std_m: float = 3.0e-6
+    floor_angle_std_deg: float = 0.026
     joint_fusion: bool = False
     compensate_inertia: bool = True
     robot: DualArmConfig = field(default_factory=DualArmConfig)
@@ -146,7 +151,8 @@ class HapticConfig:
         nonneg = (
             "shove_n",
             "table_friction",
-            "floor_position_std_m",
+            "slip_std_m",
+            "normal_std_m",
             "floor_angle_std_deg",
             "shear_mm",
         )

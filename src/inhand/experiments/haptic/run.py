@@ -9,7 +9,18 @@ t0 = 36 s plays that role). Truth is read otherwise only for the metrics and plo
   ``theta_3 = theta_H + theta_2 - pi/2`` (hand 1 touches side a1a2, whose direction is the
   contact tangent; ``theta_2`` from :func:`object_orientation_from_tangent`).
 - dual (s5 Sec. 4-5): per hand Algorithm 1 from t0 with Eq. 13's covariance (the hand's own
-  wrench covariance, Eq. 11) plus a model-error floor, fused by Eq. 14.
+  wrench covariance, Eq. 11), the propagated variance of alpha_h0 and the measured contact
+  model error (creep along the side, see :func:`contact_model_residuals`), fused by Eq. 14.
+
+**Time alignment.** MuJoCo computes positions of bodies (``xpos``), sensors and contact forces
+in mj_step's forward pass, before it integrates: after a step, everything read from them
+describes the state one physics step *before* ``data.time``, while ``qpos`` (what the encoders
+read) is at ``data.time``. So a Truth row at tick t describes t - dt, and an F/T reading time
+stamped t_s (sampled 1 ms before delivery) describes t_s - dt: 2 ms behind the encoders in all
+(measured here: pairing the wrench with the hand pose 2 ms earlier removed the slow part of the
+alpha error, and the object's error normal to its sides dropped from ~45 um to ~3 um at 90
+mm/s once Truth was read at t - dt). Each estimate is therefore formed at the state time of its
+wrench, with the hand pose interpolated there, and compared with Truth interpolated there.
 """
 
 from __future__ import annotations
@@ -29,12 +40,14 @@ from inhand.control.dual_arm_rolling import (
     DualArmRollingTask,
     PairKeyframe,
 )
+from inhand.errors import ConfigError
 from inhand.estimation.gaussian_fusion import fuse_hand_estimates
 from inhand.estimation.haptic_tracking import (
     HandPoseEstimate,
     HapticTrackInit,
     estimate_object_pose,
     init_haptic_track,
+    track_object_pose,
 )
 from inhand.estimation.wrench_contact import (
     estimate_circular_contact,
@@ -59,7 +72,14 @@ from .world import (
     truth_object_pose,
 )
 
-__all__ = ["HapticOutcome", "build_task", "run_trial", "write_outputs"]
+__all__ = [
+    "HapticOutcome",
+    "build_task",
+    "contact_model_residuals",
+    "interpolate_poses",
+    "run_trial",
+    "write_outputs",
+]
 
 #: Side offset of Eq. 6 per hand: hand 1 touches a1a2 (tangent = +y of the object), hand 2
 #: touches a3a4 (tangent = -y).
@@ -140,6 +160,21 @@ class HapticOutcome:
     error: Exception | None = None
 
 
+def interpolate_poses(t_rows: np.ndarray, poses: np.ndarray, t_query: np.ndarray) -> np.ndarray:
+    """Poses [x, y, theta] (n, 3) at times t_rows, linearly interpolated at t_query (m,).
+
+    The angle is unwrapped before and wrapped to (-pi, pi] after; queries outside the rows are
+    clamped to the first / last row.
+    """
+    P = np.array(poses, dtype=float, ndmin=2)
+    th = np.unwrap(P[:, 2])
+    out = np.column_stack(
+        [np.interp(t_query, t_rows, P[:, j]) for j in range(2)] + [np.interp(t_query, t_rows, th)]
+    )
+    out[:, 2] = wrap_angle(out[:, 2])
+    return out
+
+
 class _Tracker:
     """Per tick: the haptic estimates from readings + encoders; the truth row beside them."""
 
@@ -150,17 +185,31 @@ class _Tracker:
         self.r0 = config.robot.hand_radius_m
         self.sigma_W = [planar_covariance(c) for c in world.ft_configs]
         a = math.radians(config.floor_angle_std_deg)
-        p = config.floor_position_std_m
-        self.floor = np.array([p * p, p * p, a * a])
+        self.floor = np.array([0.0, 0.0, a * a])
+        #: a MuJoCo reading's state lags its time stamp by one physics step (module docstring)
+        self.state_lag_s = world.plant.physics_dt
         self.inits: list[HapticTrackInit | None] = [None, None]
         self.init_samples: list[list[tuple[np.ndarray, float]]] = [[], []]
         self.init_failed = ""
         self.walls: list[float] = []
+        self.prev: tuple[float, np.ndarray, np.ndarray, np.ndarray] | None = None
 
-    def wrench(self, reading: object) -> tuple[np.ndarray, float] | None:
+    def wrench(self, reading: object) -> tuple[np.ndarray, float, float] | None:
+        """(f_H, tau_H, state time) of a valid F/T reading, else None."""
         if not isinstance(reading, Wrench) or not reading.valid:
             return None
-        return planar_wrench(reading)
+        f, tau = planar_wrench(reading)
+        return f, tau, float(reading.t) - self.state_lag_s
+
+    def at(self, t_q: float, t: float, X_now: np.ndarray, which: int) -> np.ndarray:
+        """Hand pose (which = 0, 1) or truth object pose (which = 2) at time t_q in the last
+        tick interval; hand poses are at tick times, truth at tick time - state lag."""
+        if self.prev is None:
+            return X_now
+        t_prev, X_prev = self.prev[0], self.prev[1 + which]
+        lag = self.state_lag_s if which == 2 else 0.0
+        rows = np.array([t_prev - lag, t - lag])
+        return interpolate_poses(rows, np.stack([X_prev, X_now]), np.array([t_q]))[0]
 
     def __call__(self, tick: TickRecord) -> None:
         cfg, plant = self.config, self.world.plant
@@ -177,9 +226,11 @@ class _Tracker:
             )
             plant.apply_object_wrench(np.concatenate([f, np.zeros(3)]))
         X_WH = hand_poses(self.world.arms, np.asarray(obs.joints.q))
+        X_truth = truth_object_pose(truth)
         row: dict[str, object] = {
             "t": t,
-            "truth_pose": truth_object_pose(truth),
+            "truth_pose": X_truth,
+            "truth_t": float(truth.t) - self.state_lag_s,
             "status": tick.status.code.value,
             "separation_m": float(
                 np.asarray(tick.status.telemetry.get("separation_measured_m", np.nan))
@@ -196,6 +247,7 @@ class _Tracker:
             theta_h = np.nan
             if w is not None:
                 row[f"{key}_f_H"], row[f"{key}_tau_H"] = w[0], w[1]
+                row[f"{key}_wrench_t"] = w[2]
                 c = estimate_circular_contact(w[0], w[1], self.r0, min_force_n=cfg.contact_force_n)
                 if c.valid:
                     theta_h = float(
@@ -207,18 +259,21 @@ class _Tracker:
                     )
             row[f"{key}_theta_haptic"] = theta_h
             if cfg.mode == "dual" and w is not None and t >= cfg.t0_s - cfg.init_window_s:
-                self.init_samples[i].append(w)
+                self.init_samples[i].append((w[0], w[1]))
             if cfg.mode == "dual" and t >= cfg.t0_s - 1e-9 and w is not None:
+                X_WH_w = self.at(w[2], t, X_WH[i], i)  # the hand where the wrench was
                 if self.inits[i] is None and not self.init_failed:
-                    f0 = np.mean([s[0] for s in self.init_samples[i]], axis=0)
-                    tau0 = float(np.mean([s[1] for s in self.init_samples[i]]))
+                    samples = self.init_samples[i]
+                    f0 = np.mean([s[0] for s in samples], axis=0)
+                    tau0 = float(np.mean([s[1] for s in samples]))
                     try:
                         self.inits[i] = init_haptic_track(
                             f0,
                             tau0,
-                            truth_object_pose(truth),
-                            X_WH[i],
+                            self.at(w[2], t, X_truth, 2),
+                            X_WH_w,
                             self.r0,
+                            Sigma_W0=self.sigma_W[i] / len(samples),
                             min_force_n=cfg.contact_force_n,
                         )
                     except Exception as exc:
@@ -227,24 +282,30 @@ class _Tracker:
                 if init is not None:
                     est = estimate_object_pose(
                         init,
-                        X_WH[i],
+                        X_WH_w,
                         w[0],
                         w[1],
                         self.r0,
                         self.sigma_W[i],
                         cov_floor=self.floor,
+                        slip_std_m=cfg.slip_std_m,
+                        normal_std_m=cfg.normal_std_m,
                         min_force_n=cfg.contact_force_n,
                     )
                     estimates.append(est)
                     row[f"{key}_valid"] = est.valid
                     row[f"{key}_est"] = est.pose
                     row[f"{key}_cov"] = est.cov
+                    row[f"{key}_est_t"] = w[2]
         if len(estimates) == 2:
             fused = fuse_hand_estimates(estimates, joint=self.config.joint_fusion)
             self.walls.append(time.perf_counter() - t_wall)
             row["fused_valid"] = fused.valid
             row["fused_est"] = fused.pose
             row["fused_cov"] = fused.cov
+            # both wrenches are sampled at the same physics step (same rate and delay)
+            row["fused_est_t"] = row[f"{HAND_KEYS[0]}_est_t"]
+        self.prev = (t, X_WH[0], X_WH[1], X_truth)
         self.recorder.record(row)
 
 
@@ -339,15 +400,21 @@ def compute_metrics(config: HapticConfig, rec: Recorder) -> dict[str, object]:
         out["contact_time_s"] = float(contact.sum() * config.control_dt)
         return out
     tracking = t >= config.t0_s - 1e-9
+    truth_t = rec.column("truth_t")
     for key in (*HAND_KEYS, "fused"):
         if f"{key}_est" not in rec:
             continue
         est, cov = rec.column(f"{key}_est"), rec.column(f"{key}_cov")
         valid = (rec.column(f"{key}_valid") > 0) & np.all(np.isfinite(est), axis=1)
+        est_t = rec.column(f"{key}_est_t")
+        # Truth at the state time each estimate describes (module docstring)
+        ref = truth.copy()
+        ok = np.isfinite(est_t)
+        ref[ok] = interpolate_poses(truth_t, truth, est_t[ok])
         hand: dict[str, object] = {}
         for suffix, win in _windows(config, t).items():
             w = tracking & win
-            m = tracking_metrics(est[w], cov[w], valid[w], truth[w])
+            m = tracking_metrics(est[w], cov[w], valid[w], ref[w])
             hand.update({f"{k}{suffix}": v for k, v in m.items()})
         out[key] = hand
     if tracking.any():
@@ -359,6 +426,77 @@ def compute_metrics(config: HapticConfig, rec: Recorder) -> dict[str, object]:
         }
     slip = np.column_stack([rec.column(f"{k}_slip_speed_m_s") for k in HAND_KEYS])
     out["max_slip_speed_mm_s"] = float(np.max(slip[tracking]) * 1e3) if tracking.any() else 0.0
+    return out
+
+
+#: Angle from the object's x axis to the contact normal direction, per hand (hand 1 touches the
+#: side at -x, so its rim contact faces +x of the object; hand 2 the side at +x).
+_CONTACT_NORMAL_OFFSET_RAD = (0.0, math.pi)
+
+
+def contact_model_residuals(config: HapticConfig, rec: Recorder) -> dict[str, float]:
+    """The contact model error of a recorded ``dual`` trial, measured against Truth.
+
+    Per hand, Algorithm 1 is run on the **true** contact angles (from Truth: the rim point
+    facing the object side, ``theta_3 + offset - theta_H``), with the same hand poses and
+    initial pose as the tracker, so the wrench noise is absent and what is left is the rolling
+    model's error (creep, penetration, encoder quantisation). Its position part is split along
+    the contact tangent (the object side) and normal. The orientation of that run is exact by
+    construction, so the orientation's model error is measured as the excess of the tracker's
+    orientation error over its predicted variance without the angle floor.
+
+    Returns:
+        ``{hand}_tangent_rms_m``, ``{hand}_normal_rms_m``, ``{hand}_orientation_excess_std_deg``
+        (0 when the predicted variance is the larger) and its signed variance
+        ``{hand}_orientation_excess_var_rad2`` (for pooling over trials) for each hand, and the
+        pooled
+        ``tangent_rms_m``, ``normal_rms_m``, ``orientation_excess_std_deg`` (root mean square
+        over both hands).
+
+    Raises:
+        ConfigError: the trial is not ``dual`` or never tracked.
+    """
+    if config.mode != "dual" or f"{HAND_KEYS[0]}_est" not in rec:
+        raise ConfigError(f"need a recorded dual trial that tracked, got mode {config.mode!r}")
+    t = rec.column("t")
+    truth, truth_t = rec.column("truth_pose"), rec.column("truth_t")
+    floor_var = math.radians(config.floor_angle_std_deg) ** 2
+    out: dict[str, float] = {}
+    pooled: dict[str, list[float]] = {"tangent": [], "normal": [], "orientation": []}
+    for i, key in enumerate(HAND_KEYS):
+        est_t = rec.column(f"{key}_est_t")
+        rows = np.flatnonzero(np.isfinite(est_t) & (rec.column(f"{key}_valid") > 0))
+        te = est_t[rows]
+        X_T = interpolate_poses(truth_t, truth, te)
+        X_H = interpolate_poses(t, rec.column(f"{key}_pose"), te)
+        a = np.asarray(wrap_angle(X_T[:, 2] + _CONTACT_NORMAL_OFFSET_RAD[i] - X_H[:, 2]))
+        init = HapticTrackInit(alpha_h0_rad=float(a[0]), X_W3_0=X_T[0], X_WH_0=X_H[0])
+        r0 = config.robot.hand_radius_m
+        tang, norm = [], []
+        for k in range(len(te)):
+            push = -np.array([math.cos(a[k]), math.sin(a[k])])  # pure normal force: alpha* = a
+            pose = track_object_pose(init, X_H[k], push, 0.0, r0)
+            e = pose[:2] - X_T[k, :2]
+            th = X_T[k, 2]
+            norm.append(math.cos(th) * e[0] + math.sin(th) * e[1])
+            tang.append(-math.sin(th) * e[0] + math.cos(th) * e[1])
+        est, cov = rec.column(f"{key}_est")[rows], rec.column(f"{key}_cov")[rows]
+        e_th = np.asarray(wrap_angle(est[:, 2] - X_T[:, 2]))
+        excess = float(np.mean(e_th**2) - np.mean(cov[:, 2, 2] - floor_var))
+        values = {
+            "tangent": float(np.sqrt(np.mean(np.square(tang)))),
+            "normal": float(np.sqrt(np.mean(np.square(norm)))),
+            "orientation": math.degrees(math.sqrt(max(excess, 0.0))),
+        }
+        out[f"{key}_tangent_rms_m"] = values["tangent"]
+        out[f"{key}_normal_rms_m"] = values["normal"]
+        out[f"{key}_orientation_excess_std_deg"] = values["orientation"]
+        out[f"{key}_orientation_excess_var_rad2"] = excess
+        for name, v in values.items():
+            pooled[name].append(v)
+    out["tangent_rms_m"] = float(np.sqrt(np.mean(np.square(pooled["tangent"]))))
+    out["normal_rms_m"] = float(np.sqrt(np.mean(np.square(pooled["normal"]))))
+    out["orientation_excess_std_deg"] = float(np.sqrt(np.mean(np.square(pooled["orientation"]))))
     return out
 
 
