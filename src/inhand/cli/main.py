@@ -40,6 +40,13 @@ def _cmd_list(_: argparse.Namespace) -> int:
     print(
         "  allegro          Wonik Allegro V3 right hand, 4 x 4 DOF, fingertip 3-axis force sensors"
     )
+    print("  planar-dual-arm  two planar 2-link arms with disc hands and wrist F/T sensors (s5)")
+    print("sensors:")
+    print("  fingertip-force  3-axis fingertip force (s1), contact point from its direction")
+    print("  tactile-array    16 x 16 taxels at 5 mm (s2) on pads or domes, from MuJoCo depths")
+    print("  optical-dome     41-element optical 3-axis dome (s4), grey value + centroid shift")
+    print("  fiducial-camera  rendered AprilTag 36h11 camera at 30 Hz (s2, s3); fast noisy twin")
+    print("  wrist-ft         6-axis wrist force/torque with the s5 covariances, gain and bias")
     print("objects (--object NAME, or 'random' with --seed N):")
     for name, obj in sorted(CATALOG.items()):
         d = obj.describe()
