@@ -22,12 +22,13 @@ from inhand.models.fiducials import (
     camera_quat_looking_at,
     tag36h11_cells,
     tag36h11_image,
+    tag_detector,
 )
 
 
 @pytest.fixture(scope="module")
 def detector() -> Detector:
-    return Detector(families="tag36h11", quad_decimate=1.0)
+    return tag_detector(families="tag36h11", quad_decimate=1.0)
 
 
 def _data_bits(tag_id: int) -> np.ndarray:
@@ -124,3 +125,29 @@ def test_a_rendered_tag_is_detected_with_its_id_pose_and_centre_pixel(detector) 
     angle = math.degrees(math.acos(np.clip((np.trace(R_err) - 1) / 2, -1, 1)))
     assert angle < 1.5
     assert np.linalg.norm(det.pose_t.ravel() - p_C) < 3e-3
+
+
+def test_the_detector_is_freed_before_its_tag_families() -> None:
+    # pupil-apriltags 1.0.4 frees the families first, then the detector reads them (heap
+    # corruption that aborted about one test run in three): ours must free in the safe order.
+    calls: list[str] = []
+
+    class _Recorder:
+        def __getattr__(self, name: str) -> object:
+            def call(*_: object) -> None:
+                calls.append(name)
+
+            call.restype = None  # type: ignore[attr-defined]
+            return call
+
+    detector = tag_detector(families="tag36h11")
+    real_libc, real_ptr = detector.libc, detector.tag_detector_ptr
+    detector.libc = _Recorder()
+    detector.__del__()
+    assert calls == ["apriltag_detector_destroy", "tag36h11_destroy"]
+    assert detector.tag_detector_ptr is None
+    detector.__del__()  # a second call (the interpreter's own) frees nothing more
+    assert calls == ["apriltag_detector_destroy", "tag36h11_destroy"]
+    # free the real resources in the safe order
+    detector.libc, detector.tag_detector_ptr = real_libc, real_ptr
+    detector.__del__()

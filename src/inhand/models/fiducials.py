@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from pupil_apriltags import Detector
 
 from inhand.errors import ConfigError, ModelError
 
@@ -41,6 +42,7 @@ __all__ = [
     "camera_quat_looking_at",
     "tag36h11_cells",
     "tag36h11_image",
+    "tag_detector",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -57,12 +59,41 @@ _BLACK_CELLS = 8
 """Cells across the black border square: the edge the detector's ``tag_size`` refers to."""
 
 
+def tag_detector(**options: object) -> Detector:
+    """A ``pupil_apriltags.Detector`` that frees its C resources in a safe order.
+
+    pupil-apriltags 1.0.4's ``Detector.__del__`` destroys the tag families before the detector,
+    and destroying the detector then reads the freed families: a use-after-free that corrupts
+    the heap, so the process aborts later at an unrelated allocation ("malloc(): mismatching
+    next->prev_size", seen here in about one test run in three; reported upstream as
+    pupil-labs/apriltags PRs 65 and 76). Use this instead of ``Detector(...)``.
+
+    Args:
+        options: ``Detector`` keyword arguments (e.g. ``families``, ``quad_decimate``).
+    """
+    return _OrderedFreeDetector(**options)
+
+
+class _OrderedFreeDetector(Detector):
+    """Destroys the detector first (it uninitialises its families), then the families."""
+
+    def __del__(self) -> None:
+        ptr = getattr(self, "tag_detector_ptr", None)
+        if ptr is None:
+            return
+        self.tag_detector_ptr = None  # nothing left for the base class to free
+        self.libc.apriltag_detector_destroy.restype = None
+        self.libc.apriltag_detector_destroy(ptr)
+        for family, family_ptr in self.tag_families.items():
+            destroy = getattr(self.libc, f"{family}_destroy")
+            destroy.restype = None
+            destroy(family_ptr)
+
+
 @functools.lru_cache(maxsize=1)
 def _tag36h11_family() -> tuple[tuple[int, ...], tuple[int, ...], tuple[int, ...], int, int]:
     """(codes, bit_x, bit_y, width_at_border, total_width) of tag36h11 from the AprilTag lib."""
-    from pupil_apriltags import Detector
-
-    detector = Detector(families="tag36h11")
+    detector = tag_detector(families="tag36h11")
     fam = detector.tag_families["tag36h11"].contents
     if int(fam.total_width) != _TAG_CELLS or int(fam.width_at_border) != _BLACK_CELLS:
         raise ModelError(

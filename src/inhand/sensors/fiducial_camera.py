@@ -38,7 +38,7 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from inhand.errors import ConfigError, ModelError
-from inhand.models.fiducials import R_CAMERA_OPTICAL, TAG36H11_COUNT, PinholeCamera
+from inhand.models.fiducials import R_CAMERA_OPTICAL, TAG36H11_COUNT, PinholeCamera, tag_detector
 from inhand.sensors.readings import PoseMeasurement
 from inhand.sensors.stages import GaussianNoise, SampleAndDelay, check_rate
 
@@ -222,8 +222,6 @@ class FiducialCameraSensor:
     """
 
     def __init__(self, config: FiducialCameraConfig, model: mujoco.MjModel) -> None:
-        from pupil_apriltags import Detector
-
         self.config = config
         self._model = model
         cid = _camera_id(model, config.camera)
@@ -246,7 +244,7 @@ class FiducialCameraSensor:
             height=config.height,
         )
         self._renderer = mujoco.Renderer(model, height=config.height, width=config.width)
-        self._detector = Detector(families="tag36h11", quad_decimate=config.quad_decimate)
+        self._detector = tag_detector(families="tag36h11", quad_decimate=config.quad_decimate)
         self._noise = GaussianNoise(config.pixel_noise_std)
         self._timing: SampleAndDelay[TagDetection | None] = SampleAndDelay(
             config.rate_hz, config.latency_s
