@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["plot_dual_tracking", "plot_rolling_orientation"]
+__all__ = ["plot_dual_errors", "plot_dual_tracking", "plot_rolling_orientation"]
 
 FloatArray = NDArray[np.float64]
 
@@ -82,6 +82,41 @@ def plot_dual_tracking(
         ax.set_ylabel(labels[j])
         ax.grid(alpha=0.3)
     axes[0].legend(loc="best", fontsize=8, ncol=4, title="bands: 3 sigma", title_fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_dual_errors(
+    t_s: FloatArray,
+    errors: Mapping[str, tuple[FloatArray, FloatArray]],
+    path: Path,
+    *,
+    t0_s: float | None = None,
+    slip_at_s: float | None = None,
+) -> Path:
+    """Estimate minus truth in x, y, theta over time, each with its +-3 sigma band (error
+    (n, 3), std (n, 3) per estimate; NaN rows are gaps): where the covariance is honest the
+    error stays inside its band."""
+    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    scale = (1e3, 1e3, np.degrees(1.0))
+    labels = ("x error [mm]", "y error [mm]", "theta error [deg]")
+    for j, ax in enumerate(axes):
+        for k, (name, (err, std)) in enumerate(errors.items()):
+            e, s = err[:, j] * scale[j], 3.0 * std[:, j] * scale[j]
+            color = f"C{k}"
+            ax.plot(t_s, e, color=color, lw=0.8, label=name)
+            ax.fill_between(t_s, -s, s, color=color, alpha=0.15, lw=0)
+        ax.axhline(0.0, color="k", lw=0.8)
+        if t0_s is not None:
+            ax.axvline(t0_s, color="0.5", ls=":", lw=1)
+        if slip_at_s is not None:
+            ax.axvline(slip_at_s, color="C3", ls="--", lw=1)
+        ax.set_ylabel(labels[j])
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="best", fontsize=8, ncol=3, title="bands: +-3 sigma", title_fontsize=8)
     axes[-1].set_xlabel("time [s]")
     fig.tight_layout()
     fig.savefig(path, dpi=110)

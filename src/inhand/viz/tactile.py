@@ -24,6 +24,7 @@ def plot_tactile_heatmaps(
     path: Path,
     *,
     marks_P: Sequence[Sequence[tuple[float, float, str]]] = (),
+    zoom_taxels: int | None = 4,
 ) -> Path:
     """Per-taxel force heatmaps (N) side by side, axes in mm in the pad frame P.
 
@@ -33,9 +34,11 @@ def plot_tactile_heatmaps(
         pitch_m: taxel spacing, m.
         path: PNG to write.
         marks_P: per image, points (x_m, y_m, label) to mark (e.g. true and computed contact).
+        zoom_taxels: show this many taxels around the loaded region's centre on each side
+            (None: the whole pad).
     """
     n = len(images_n)
-    fig, axes = plt.subplots(1, n, figsize=(3.2 * n, 3.2), squeeze=False)
+    fig, axes = plt.subplots(1, n, figsize=(3.2 * n, 3.4), squeeze=False, sharey=True)
     vmax = max(float(np.max(img)) for img in images_n) if n else 1.0
     for k, (ax, img, title) in enumerate(zip(axes[0], images_n, titles, strict=True)):
         rows, cols = np.shape(img)
@@ -51,9 +54,17 @@ def plot_tactile_heatmaps(
                 color="w" if label == "true" else "r",
                 label=label,
             )
+        if zoom_taxels is not None and float(np.sum(img)) > 0:
+            ii, jj = np.nonzero(img > 0.05 * float(np.max(img)))
+            cx = (float(np.mean(jj)) - (cols - 1) / 2) * pitch_m * 1e3
+            cy = (float(np.mean(ii)) - (rows - 1) / 2) * pitch_m * 1e3
+            half = (zoom_taxels + 0.5) * pitch_m * 1e3
+            ax.set_xlim(cx - half, cx + half)
+            ax.set_ylim(cy - half, cy + half)
         ax.set_title(title, fontsize=9)
         ax.set_xlabel("x_P [mm]")
-        ax.set_ylabel("y_P [mm]")
+        if k == 0:
+            ax.set_ylabel("y_P [mm]")
     fig.colorbar(im, ax=axes[0].tolist(), shrink=0.8, label="taxel force [N]")
     fig.savefig(path, dpi=110)
     plt.close(fig)

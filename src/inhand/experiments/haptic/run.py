@@ -521,7 +521,7 @@ def _criteria_failure(config: HapticConfig, m: dict[str, object]) -> str:
 
 def write_outputs(outcome: HapticOutcome, out_dir: Path) -> list[str]:
     """Write results.json, the recorded rows (.npz) and the plots into ``out_dir``."""
-    from inhand.viz.haptic import plot_dual_tracking, plot_rolling_orientation
+    from inhand.viz.haptic import plot_dual_errors, plot_dual_tracking, plot_rolling_orientation
 
     rec, cfg = outcome.recorder, outcome.config
     artifacts: list[str] = []
@@ -542,7 +542,8 @@ def write_outputs(outcome: HapticOutcome, out_dir: Path) -> list[str]:
             )
             artifacts.append("orientation.png")
         else:
-            series = {}
+            series, errors = {}, {}
+            truth_t = rec.column("truth_t")
             for key in (*HAND_KEYS, "fused"):
                 if f"{key}_est" in rec:
                     est = rec.column(f"{key}_est")
@@ -552,6 +553,17 @@ def write_outputs(outcome: HapticOutcome, out_dir: Path) -> list[str]:
                         np.maximum(np.diagonal(rec.column(f"{key}_cov"), axis1=1, axis2=2), 0)
                     )
                     series[key] = (est, std)
+                    est_t = rec.column(f"{key}_est_t")
+                    ref = np.full_like(est, np.nan)
+                    ok = np.isfinite(est_t) & valid
+                    ref[ok] = interpolate_poses(truth_t, truth, est_t[ok])
+                    err = est - ref
+                    err[:, 2] = wrap_angle(err[:, 2])
+                    errors[key] = (err, std)
+            plot_dual_errors(
+                t, errors, out_dir / "pose_errors.png", t0_s=cfg.t0_s, slip_at_s=cfg.slip_at_s
+            )
+            artifacts.append("pose_errors.png")
             plot_dual_tracking(
                 t,
                 truth,
