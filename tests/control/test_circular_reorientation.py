@@ -86,11 +86,14 @@ def _finite(telemetry: object) -> bool:
 
 
 def _rigid(**overrides: object) -> ReorientConfig:
-    """The paper's loop as stated: open loop, {F} rotated rigidly, no centroid hold."""
+    """The paper's loop as stated: open loop, {F} rotated rigidly, no centroid hold, constant
+    theta (no speed ramps)."""
     kw: dict[str, object] = {
         "feedback": FeedbackMode.NONE,
         "rolling_compensation": False,
         "centroid_gain": 0.0,
+        "ramp_s": 0.0,
+        "ramp_down_deg": 0.0,
         "control_dt": DT,
     }
     kw.update(overrides)
@@ -171,6 +174,80 @@ def test_open_loop_takes_ceil_gamma_over_theta_steps_at_full_speed() -> None:
         angles = np.array([float(s.telemetry["commanded_angle_rad"]) for _, s in records])
         expected = np.minimum(np.arange(n_steps + 1) * step_deg, gamma_deg)
         assert np.allclose(np.degrees(angles), expected, atol=1e-9)
+
+
+@pytest.mark.parametrize("feedback", list(FeedbackMode))
+def test_speed_ramps_up_over_ramp_s_and_in_touch_down_over_the_last_ramp_down_deg(
+    feedback: FeedbackMode,
+) -> None:
+    """theta grows linearly over ramp_s and is the full step after it; with TOUCH it shrinks
+    linearly with the estimated rotation still to go over the last ramp_down_deg, never below
+    floor x theta (the estimate follows the fingers exactly here); NONE keeps the full step to
+    gamma (s1 Algorithm 1). Either way the goal is reached."""
+    step, ramp_s, down_deg, floor, gamma = 0.1, 0.2, 2.0, 0.2, 6.0
+    cfg = _rigid(
+        step_deg=step,
+        ramp_s=ramp_s,
+        ramp_down_deg=down_deg,
+        ramp_down_floor=floor,
+        feedback=feedback,
+        max_joint_step_rad=1.0,
+    )
+    ctrl = CircularReorientation(cfg, HAND)
+    task = ReorientTask(axis_W=np.array([1.0, 0, 0]), angle_rad=math.radians(gamma))
+    ctrl.reset(_obs(0.0, Q_GRASP), task)
+    records = _run(ctrl, Q_GRASP, 2000)
+    assert records[-1][1].code is Status.DONE
+    angles = np.degrees([float(s.telemetry["commanded_angle_rad"]) for _, s in records])
+    inc = np.diff(angles)
+    ramp_ticks = round(ramp_s / DT)
+    # up: tick k (1-based) turns k / ramp_ticks of the step
+    assert np.allclose(inc[:ramp_ticks], step * np.arange(1, ramp_ticks + 1) / ramp_ticks)
+    to_go = gamma - angles[:-1]  # before each step
+    after_ramp = np.arange(len(inc)) >= ramp_ticks
+    near = to_go < down_deg
+    full = after_ramp & ~near
+    assert full.sum() > 10
+    assert np.allclose(inc[full], step)
+    if feedback is FeedbackMode.NONE:
+        assert np.allclose(inc[near], np.minimum(step, to_go[near]))
+        assert angles[-1] == pytest.approx(gamma, abs=1e-9)
+        assert len(inc) == pytest.approx(gamma / step + ramp_ticks / 2, abs=1.5)
+    else:  # stops within the tolerance of the goal, ever slower as it nears it
+        assert angles[-1] == pytest.approx(gamma, abs=0.5)
+        assert np.all(np.diff(inc[near]) <= 1e-12)
+        assert inc[near].min() >= floor * step - 1e-12
+        # the estimate lags the command by at most one step (encoders read the last command)
+        bound = step * np.maximum((to_go[near] + step) / down_deg, floor)
+        assert np.all(inc[near] <= bound + 1e-9)
+        assert inc[near][0] < 0.999 * step
+        # slower than the full step to within the 0.5 deg tolerance
+        assert len(inc) > (gamma - 0.5) / step + ramp_ticks / 2 + 5
+
+
+def test_ramp_down_slows_at_most_two_thirds_of_a_small_rotation() -> None:
+    """A 3 deg task with a 10 deg ramp-down: the slow zone is the last 2 deg, so the first tick
+    takes the full step and the steps shrink only once less than 2 deg remain."""
+    step, gamma = 0.1, 3.0
+    cfg = _rigid(
+        step_deg=step,
+        ramp_down_deg=10.0,
+        ramp_down_floor=0.1,
+        feedback=FeedbackMode.TOUCH,
+        max_joint_step_rad=1.0,
+    )
+    ctrl = CircularReorientation(cfg, HAND)
+    task = ReorientTask(axis_W=np.array([1.0, 0, 0]), angle_rad=math.radians(gamma))
+    ctrl.reset(_obs(0.0, Q_GRASP), task)
+    records = _run(ctrl, Q_GRASP, 2000)
+    assert records[-1][1].code is Status.DONE
+    angles = np.degrees([float(s.telemetry["commanded_angle_rad"]) for _, s in records])
+    inc = np.diff(angles)
+    to_go = gamma - angles[:-1]
+    assert np.allclose(inc[to_go > 2.0 + step], step)
+    assert inc[0] == pytest.approx(step)
+    slow = to_go < 2.0
+    assert np.all(inc[slow] < step) and np.all(np.diff(inc[slow]) <= 1e-12)
 
 
 def test_rotation_point_from_the_task_is_used() -> None:
@@ -295,6 +372,8 @@ def test_touch_feedback_tracks_the_commanded_rotation_and_stops_at_the_goal(roll
         rolling_compensation=rolling,
         centroid_gain=0.05 if rolling else 0.0,
         step_deg=step_deg,
+        ramp_s=0.0,  # constant theta (the ramps are tested above)
+        ramp_down_deg=0.0,
         control_dt=DT,
     )
     ctrl = CircularReorientation(cfg, HAND)
@@ -395,6 +474,9 @@ def test_reorient_task_normalises_the_axis_and_accepts_180_deg() -> None:
         ({"control_dt": -0.01}, r"ReorientConfig\.control_dt .* got -0\.01"),
         ({"centroid_gain": 1.0}, r"centroid_gain must be in \[0, 1\), got 1\.0"),
         ({"orientation_weight": 1.5}, r"orientation_weight must be .*got 1\.5"),
+        ({"ramp_s": -1.0}, r"ReorientConfig\.ramp_s must be finite and >= 0, got -1\.0"),
+        ({"ramp_down_deg": float("inf")}, r"ramp_down_deg must be finite and >= 0, got inf"),
+        ({"ramp_down_floor": 0.0}, r"ramp_down_floor must be in \(0, 1\], got 0\.0"),
         ({"reach_patience_ticks": 0}, r"reach_patience_ticks must be >= 1, got 0"),
         ({"feedback": "touch"}, r"feedback must be a FeedbackMode, got 'touch'"),
         ({"push": "z"}, r"push must be a PushDirection, got 'z'"),

@@ -50,6 +50,7 @@ __all__ = ["CircularReorientation", "FeedbackMode", "PushDirection", "ReorientCo
 FloatArray = NDArray[np.float64]
 
 _IK_TOL_M = 1e-4  # a fingertip within 0.1 mm of its target has reached it
+_RAMP_DOWN_SHARE = 2.0 / 3.0  # the ramp-down slows at most this share of the task's angle
 
 
 class FeedbackMode(enum.Enum):
@@ -93,6 +94,20 @@ class ReorientConfig:
         max_push_m: bound on the force-law step per tick, m (beyond the paper).
         step_deg: rotation step theta per tick, deg (s1 Sec. III: 0.005 deg per iteration; at
             100 Hz that is 0.5 deg/s, so the default is 10x larger).
+        ramp_s: the step grows linearly from 0 to ``step_deg`` over this time, s (0: full step
+            from the first tick, as in s1; beyond the paper). The grasp twists about its squeeze
+            axis by an angle that grows with the rotation speed, driven by the index and ring
+            fingers' joint damping (a cube turned 9.5 deg about the palm's z within 0.4 s of a
+            sudden 5 deg/s start about x); a gentle start lets the grasp take the motion up.
+        ramp_down_deg: TOUCH only: within this estimated angle of the goal (at most two thirds
+            of the task's angle) the step shrinks linearly with the rotation still to go, down to
+            ``ramp_down_floor`` x ``step_deg``, deg (0: full step to the end; beyond the paper).
+            The speed-dependent twist relaxes as the motion slows (9.6 -> 4.1 deg while the x
+            case slowed down), so the rotation ends with less of it. NONE keeps the paper's
+            constant theta to gamma: there the slow end prolonged a shaking of the cube near the
+            end of the y case (achieved 7.4 deg of 15, off-axis 9.8, against 12.3 and 5.0
+            without it).
+        ramp_down_floor: the smallest fraction of ``step_deg`` the ramp-down goes to, in (0, 1].
         feedback: what closes the loop on the object's orientation.
         push: the axis of the force adjustment (see :class:`PushDirection`).
         balance_forces: per-finger targets from :func:`balanced_forces` instead of f_d for all.
@@ -126,6 +141,9 @@ class ReorientConfig:
     loop_gain: float | None = 0.01
     max_push_m: float = 0.001
     step_deg: float = 0.05
+    ramp_s: float = 2.0
+    ramp_down_deg: float = 10.0
+    ramp_down_floor: float = 0.1
     feedback: FeedbackMode = FeedbackMode.TOUCH
     push: PushDirection = PushDirection.CARRIED_NORMAL
     balance_forces: bool = True
@@ -159,6 +177,16 @@ class ReorientConfig:
             centroid_gain=self.centroid_gain,
             loop_gain=self.loop_gain,
         )
+        if not (np.isfinite(self.ramp_down_deg) and self.ramp_down_deg >= 0):
+            raise ConfigError(
+                f"ReorientConfig.ramp_down_deg must be finite and >= 0, got {self.ramp_down_deg}"
+            )
+        if not 0 < self.ramp_down_floor <= 1:
+            raise ConfigError(
+                f"ReorientConfig.ramp_down_floor must be in (0, 1], got {self.ramp_down_floor}"
+            )
+        if not (np.isfinite(self.ramp_s) and self.ramp_s >= 0):
+            raise ConfigError(f"ReorientConfig.ramp_s must be finite and >= 0, got {self.ramp_s}")
         if not 0.0 <= self.orientation_weight <= 1.0:
             raise ConfigError(
                 f"orientation_weight must be in [0, 1], got {self.orientation_weight}"
@@ -380,6 +408,8 @@ class CircularReorientation:
         cfg, task, prog = self.config, self._task, self._progress
         assert task is not None
         step = np.radians(cfg.step_deg)
+        if cfg.ramp_s > 0:
+            step *= min(1.0, prog.ticks * cfg.control_dt / cfg.ramp_s)
         sign = float(np.sign(task.angle_rad))
         if cfg.feedback is FeedbackMode.NONE:
             remaining = abs(task.angle_rad) - abs(prog.commanded_rad)
@@ -391,7 +421,22 @@ class CircularReorientation:
         e = float(np.linalg.norm(e_W))
         if e <= np.radians(cfg.done_tolerance_deg):
             return task.axis_W, 0.0, Status.DONE
+        step *= self._ramp_down(e)
         return e_W / e, min(step, e), None
+
+    def _ramp_down(self, remaining_rad: float) -> float:
+        """Fraction of the full step near the goal: linear in the rotation still to go.
+
+        The slow zone is ``ramp_down_deg``, at most two thirds of the task's angle, so a small
+        rotation is not slowed from its first tick (it must still finish in the time a trial
+        allows).
+        """
+        cfg, task = self.config, self._task
+        assert task is not None
+        zone = min(np.radians(cfg.ramp_down_deg), _RAMP_DOWN_SHARE * abs(task.angle_rad))
+        if zone <= 0:
+            return 1.0
+        return float(np.clip(remaining_rad / zone, cfg.ramp_down_floor, 1.0))
 
     def _solve(
         self, axis_W: FloatArray, theta: float, normals_W: dict[str, FloatArray]
