@@ -404,6 +404,41 @@ def test_touch_feedback_tracks_the_commanded_rotation_and_stops_at_the_goal(roll
     assert prev < gamma_deg - cfg.done_tolerance_deg
 
 
+@pytest.mark.parametrize("bound", [1.0, None])
+def test_touch_stops_at_the_command_bound_when_odometry_reads_low(bound: float | None) -> None:
+    """Joints that follow only half of each command (the face sliding under the fingertips, as
+    touch sees it) make the odometry read about half the commanded rotation: the bound stops the
+    loop when the command reaches gamma; unbounded it turns on until the estimate does."""
+    gamma = math.radians(4.0)
+    cfg = ReorientConfig(
+        feedback=FeedbackMode.TOUCH,
+        rolling_compensation=False,
+        centroid_gain=0.0,
+        ramp_s=0.0,
+        ramp_down_deg=0.0,
+        command_bound=bound,
+        control_dt=DT,
+        slip_alarm_m_s=1.0,  # half-followed commands are no slip here
+    )
+    ctrl = CircularReorientation(cfg, HAND)
+    ctrl.reset(_obs(0.0, Q_GRASP), ReorientTask(axis_W=np.array([1.0, 0, 0]), angle_rad=gamma))
+    q = Q_GRASP.copy()
+    for k in range(1, 800):
+        cmd, status = ctrl.step(_obs(k * DT, q))
+        if status.code.is_terminal:
+            break
+        q = Q_GRASP + 0.5 * (cmd.q_target - Q_GRASP)
+    assert status.code is Status.DONE
+    commanded = float(status.telemetry["commanded_angle_rad"])
+    estimated = float(status.telemetry["estimated_angle_rad"])
+    if bound is None:
+        assert estimated == pytest.approx(gamma, abs=math.radians(cfg.done_tolerance_deg))
+        assert commanded > 1.5 * gamma
+    else:
+        assert commanded == pytest.approx(gamma, abs=math.radians(cfg.step_deg))
+        assert estimated < 0.7 * gamma
+
+
 def test_touch_feedback_reports_slipping_when_the_fingers_slide() -> None:
     """Encoders that move without the commands (a finger sliding over the object) leave a
     residual no rigid motion explains; filtered past slip_alarm_m_s it is SLIPPING."""
@@ -477,6 +512,7 @@ def test_reorient_task_normalises_the_axis_and_accepts_180_deg() -> None:
         ({"ramp_s": -1.0}, r"ReorientConfig\.ramp_s must be finite and >= 0, got -1\.0"),
         ({"ramp_down_deg": float("inf")}, r"ramp_down_deg must be finite and >= 0, got inf"),
         ({"ramp_down_floor": 0.0}, r"ramp_down_floor must be in \(0, 1\], got 0\.0"),
+        ({"command_bound": 0.9}, r"command_bound must be None or >= 1, got 0\.9"),
         ({"reach_patience_ticks": 0}, r"reach_patience_ticks must be >= 1, got 0"),
         ({"feedback": "touch"}, r"feedback must be a FeedbackMode, got 'touch'"),
         ({"push": "z"}, r"push must be a PushDirection, got 'z'"),

@@ -108,6 +108,14 @@ class ReorientConfig:
             end of the y case (achieved 7.4 deg of 15, off-axis 9.8, against 12.3 and 5.0
             without it).
         ramp_down_floor: the smallest fraction of ``step_deg`` the ramp-down goes to, in (0, 1].
+        command_bound: TOUCH only: also stop when the commanded rotation reaches this multiple
+            of gamma, >= 1 (None: no bound; beyond the paper). Touch odometry reads low when the
+            object's face slides under the fingertips (it sees the fingers' motion, not the
+            face's: z case 39-41 deg estimated for 49-51 turned), and the loop then turned on
+            past the goal until a finger lost contact. With the bound at 1 the touch loop stops
+            at whichever of the estimate and the command reaches gamma first, and keeps its
+            axis steering and its slow end: the three paper cases within 3 % and 4.9 deg
+            off-axis on seeds 0-2, the touch suite 23 / 30 (22 / 30 unbounded).
         feedback: what closes the loop on the object's orientation.
         push: the axis of the force adjustment (see :class:`PushDirection`).
         balance_forces: per-finger targets from :func:`balanced_forces` instead of f_d for all.
@@ -144,6 +152,7 @@ class ReorientConfig:
     ramp_s: float = 2.0
     ramp_down_deg: float = 10.0
     ramp_down_floor: float = 0.1
+    command_bound: float | None = 1.0
     feedback: FeedbackMode = FeedbackMode.TOUCH
     push: PushDirection = PushDirection.CARRIED_NORMAL
     balance_forces: bool = True
@@ -184,6 +193,12 @@ class ReorientConfig:
         if not 0 < self.ramp_down_floor <= 1:
             raise ConfigError(
                 f"ReorientConfig.ramp_down_floor must be in (0, 1], got {self.ramp_down_floor}"
+            )
+        if self.command_bound is not None and not (
+            np.isfinite(self.command_bound) and self.command_bound >= 1.0
+        ):
+            raise ConfigError(
+                f"ReorientConfig.command_bound must be None or >= 1, got {self.command_bound}"
             )
         if not (np.isfinite(self.ramp_s) and self.ramp_s >= 0):
             raise ConfigError(f"ReorientConfig.ramp_s must be finite and >= 0, got {self.ramp_s}")
@@ -420,6 +435,9 @@ class CircularReorientation:
         e_W = so3_log(R_goal @ prog.odometry.R_WO.T)  # rotation still to go, {W}
         e = float(np.linalg.norm(e_W))
         if e <= np.radians(cfg.done_tolerance_deg):
+            return task.axis_W, 0.0, Status.DONE
+        bound = cfg.command_bound
+        if bound is not None and abs(prog.commanded_rad) >= bound * abs(task.angle_rad):
             return task.axis_W, 0.0, Status.DONE
         step *= self._ramp_down(e)
         return e_W / e, min(step, e), None

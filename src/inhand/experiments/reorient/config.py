@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass, field
 from typing import Literal, get_args
 
@@ -124,8 +125,12 @@ class ReorientExperimentConfig:
             len(self.point_W) != 3 or not np.all(np.isfinite(self.point_W))
         ):
             raise ConfigError(f"point {self.point_W!r} must be three finite numbers X,Y,Z (m)")
-        if self.seed < 0:
-            raise ConfigError(f"seed must be >= 0, got {self.seed}")
+        if (
+            isinstance(self.seed, bool)
+            or not isinstance(self.seed, numbers.Integral)
+            or self.seed < 0
+        ):
+            raise ConfigError(f"seed must be an integer >= 0, got {self.seed!r}")
         positive = ("grasp_time_limit_s", "release_settle_s", "final_hold_s", "control_dt",
                     "opening_m", "release_max_motion_m", "force_rate_hz",
                     "tactile_rate_hz")  # fmt: skip
