@@ -186,10 +186,10 @@ class ReorientConfig:
             centroid_gain=self.centroid_gain,
             loop_gain=self.loop_gain,
         )
-        if not (np.isfinite(self.ramp_down_deg) and self.ramp_down_deg >= 0):
-            raise ConfigError(
-                f"ReorientConfig.ramp_down_deg must be finite and >= 0, got {self.ramp_down_deg}"
-            )
+        for name in ("ramp_s", "ramp_down_deg"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0):
+                raise ConfigError(f"ReorientConfig.{name} must be finite and >= 0, got {value}")
         if not 0 < self.ramp_down_floor <= 1:
             raise ConfigError(
                 f"ReorientConfig.ramp_down_floor must be in (0, 1], got {self.ramp_down_floor}"
@@ -200,8 +200,6 @@ class ReorientConfig:
             raise ConfigError(
                 f"ReorientConfig.command_bound must be None or >= 1, got {self.command_bound}"
             )
-        if not (np.isfinite(self.ramp_s) and self.ramp_s >= 0):
-            raise ConfigError(f"ReorientConfig.ramp_s must be finite and >= 0, got {self.ramp_s}")
         if not 0.0 <= self.orientation_weight <= 1.0:
             raise ConfigError(
                 f"orientation_weight must be in [0, 1], got {self.orientation_weight}"

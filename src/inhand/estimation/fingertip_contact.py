@@ -76,16 +76,7 @@ def estimate_fingertip_contact(
     Raises:
         ConfigError: bad geometry arguments (not for bad readings).
     """
-    c_L = np.asarray(center_L, dtype=float).reshape(-1)
-    if c_L.shape != (3,) or not np.all(np.isfinite(c_L)):
-        raise ConfigError(f"center_L must be a finite 3-vector, got {center_L!r}")
-    if not (np.isfinite(radius) and radius > 0.0):
-        raise ConfigError(f"radius must be finite and > 0 m, got {radius!r}")
-    if not (np.isfinite(min_force_n) and min_force_n >= 0.0):
-        raise ConfigError(f"min_force_n must be finite and >= 0 N, got {min_force_n!r}")
-    X = np.eye(4) if X_LS is None else np.asarray(X_LS, dtype=float)
-    if X.shape != (4, 4) or not np.all(np.isfinite(X)):
-        raise ConfigError(f"X_LS must be a finite 4x4 transform, got shape {X.shape}")
+    c_L, X = _check_geometry(center_L, radius, min_force_n, X_LS, "X_LS")
     f_S = np.asarray(reading.force_S, dtype=float).reshape(-1)
     if f_S.shape != (3,) or not np.all(np.isfinite(f_S)):
         return FingertipContact(False, 0.0, c_L.copy(), np.zeros(3), np.zeros(3))

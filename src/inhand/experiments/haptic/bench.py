@@ -20,7 +20,7 @@ __all__ = ["bench_haptic"]
 
 def bench_haptic(config: HapticConfig | None = None) -> dict[str, float]:
     """Per update: Algorithm 1 + Eq. 13 on both hands + Eq. 14 fusion (us), median over the
-    recorded samples of one ``haptic-dual`` trial replayed, vs ``mj_step`` of the same world
+    recorded samples of one ``haptic-dual`` trial replayed, vs a bare physics step of the same world
     (held grasp at the trial's end), both timed in this process."""
     config = config or HapticConfig(mode="dual")
     outcome = run_trial(config)

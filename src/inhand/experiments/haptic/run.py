@@ -13,7 +13,7 @@ t0 = 36 s plays that role). Truth is read otherwise only for the metrics and plo
   model error (creep along the side, see :func:`contact_model_residuals`), fused by Eq. 14.
 
 **Time alignment.** MuJoCo computes positions of bodies (``xpos``), sensors and contact forces
-in mj_step's forward pass, before it integrates: after a step, everything read from them
+in the physics step's forward pass, before it integrates: after a step, everything read from them
 describes the state one physics step *before* ``data.time``, while ``qpos`` (what the encoders
 read) is at ``data.time``. So a Truth row at tick t describes t - dt, and an F/T reading time
 stamped t_s (sampled 1 ms before delivery) describes t_s - dt: 2 ms behind the encoders in all
