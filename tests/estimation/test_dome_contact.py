@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from inhand.errors import ConfigError
+from inhand.errors import ConfigError, SensorError
 from inhand.estimation.dome_contact import (
     DomeContactConfig,
     evade_velocity_W,
@@ -85,8 +85,9 @@ def test_repeated_or_invalid_frames_leave_the_state() -> None:
     assert update_dome_contact(s, reading(0.1, {3: 2.0}, valid=False)) is s
     bad = reading(0.1, {3: 2.0})
     bad.normal_force_n[3] = np.nan
-    assert update_dome_contact(s, bad) is s
-    with pytest.raises(ConfigError, match="elements"):
+    with pytest.raises(SensorError, match="non-finite"):
+        update_dome_contact(s, bad)
+    with pytest.raises(SensorError, match="elements"):
         update_dome_contact(s, OpticalDomeReading(
             t=1.0, element_force_S=np.zeros((3, 3)), normal_force_n=np.zeros(3),
             shear_force_K=np.zeros((3, 2)), grey_value=np.zeros(3),

@@ -117,3 +117,16 @@ def test_a_malformed_valid_reading_raises_naming_it() -> None:
     )
     with pytest.raises(SensorError, match="unit length"):
         update_pose_filter(state, bad_quat)
+
+
+def test_a_window_older_than_max_age_is_invalid_not_stale() -> None:
+    state = initial_pose_filter(3)
+    for k in range(3):
+        state = update_pose_filter(state, _reading(0.1 * k, [0.01 * k, 0.0, 0.5]))
+    fresh = filtered_pose(state, t_now=0.25, max_age_s=0.1)
+    assert fresh.valid and fresh.p_AB[0] == pytest.approx(0.01)
+    # the tag is occluded from t = 0.2 s: invalid readings do not enter, the window ages
+    state = update_pose_filter(state, _reading(0.3, [9.0, 9.0, 9.0], valid=False))
+    old = filtered_pose(state, t_now=0.5, max_age_s=0.1)
+    assert not old.valid and old.t == pytest.approx(0.5)
+    assert filtered_pose(state).valid  # without an age limit the window is still served

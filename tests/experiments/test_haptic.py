@@ -134,3 +134,8 @@ def test_noise_modes_change_only_the_sensors(dual_outcome):
         HapticConfig(noise="x10"), np.random.default_rng(0)
     )
     np.testing.assert_allclose(world10.ft_configs[0].covariance_matrix, 100 * cov[0])
+
+
+def test_a_control_period_shorter_than_the_wrench_delay_is_refused() -> None:
+    with pytest.raises(ConfigError, match="control_dt 0.001 s is shorter"):
+        run_trial(HapticConfig(mode="dual", control_dt=0.001))

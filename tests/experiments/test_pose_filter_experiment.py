@@ -54,10 +54,11 @@ def test_the_numbers_behave_like_a_camera(outcome) -> None:
     assert raw["yaw_deg"] < min(raw["roll_deg"], raw["pitch_deg"])
     # Sub-millimetre spread of a 6 cm tag at 0.8 m, but not zero.
     assert 1e-4 < raw["z_cm"] < 0.1
-    # The fast sensor's profile is fitted to the camera: its std is the camera's.
-    prof = m["fast_sensor_profile"]["std"]
-    assert all(prof[k] == pytest.approx(raw[k], rel=0.01) for k in AXES)
+    # The fast sensor's profile is fitted to the camera: the spread its own samples show (an
+    # independent draw) is the camera's, within what 20 samples can tell (std of a std ~16 %).
     assert len(o.fast_errors) == 20
+    fast = m["fast_sensor_std"]
+    assert all(0.4 * raw[k] < fast[k] < 2.5 * raw[k] for k in AXES), (fast, raw)
 
 
 def test_registered_with_a_benchmark_function() -> None:

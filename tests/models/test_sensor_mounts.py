@@ -63,9 +63,35 @@ def test_dome_vertices_on_the_sphere_facing_the_site_z() -> None:
     assert np.max(v[:, 2]) == pytest.approx(0.012, rel=1e-4)  # odd resolution: a pole taxel
 
 
+@pytest.mark.parametrize("mass_kg", [0.0, 0.05])
+def test_mounts_weigh_what_they_are_given(mass_kg: float) -> None:
+    """The skin is a sensing surface with no mass; the primitive weighs mass_kg (0: nothing)."""
+    spec = mujoco.MjSpec()
+    spec.compiler.degree = False
+    carrier = spec.worldbody.add_body(name="carrier", pos=[0.0, 0.0, 0.2])
+    carrier.add_freejoint()
+    carrier.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.01, 0, 0], mass=0.1)
+    add_tactile_pad(carrier, name="pad", mass_kg=mass_kg)
+    add_tactile_dome(carrier, name="dome", radius_m=0.012, mass_kg=mass_kg)
+    model = spec.compile()
+    for name in ("pad", "dome"):
+        body = int(model.geom(tactile_element_names(name).pad_geom).bodyid[0])
+        assert float(model.body_mass[body]) == pytest.approx(mass_kg, abs=1e-12)
+        assert float(model.geom(tactile_element_names(name).skin_geom).size[0]) >= 0.0
+    assert float(model.body_subtreemass[model.body("carrier").id]) == pytest.approx(
+        0.1 + 2 * mass_kg, abs=1e-9
+    )
+
+
 @pytest.mark.parametrize(
     "kw",
-    [{"rows": 0}, {"pitch_m": -0.005}, {"oversample": 0}, {"solimp": (0.9, 0.5, 0.001)}],
+    [
+        {"rows": 0},
+        {"pitch_m": -0.005},
+        {"oversample": 0},
+        {"solimp": (0.9, 0.5, 0.001)},
+        {"mass_kg": -0.01},
+    ],
 )
 def test_bad_pad_arguments_raise(kw: dict[str, object]) -> None:
     with pytest.raises(ConfigError):

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from inhand.errors import ConfigError
+from inhand.errors import ConfigError, SensorError
 from inhand.sensors.dome_layout import DomeLayout, direction_cosines_W
 from inhand.sensors.readings import OpticalDomeReading
 
@@ -183,13 +183,16 @@ def update_dome_contact(state: DomeContactState, reading: OpticalDomeReading) ->
     n = lay.n_elements
     fn = np.asarray(reading.normal_force_n, dtype=float)
     if fn.shape != (n,):
-        raise ConfigError(f"reading has {fn.shape} element forces, the layout has {n} elements")
+        raise SensorError(f"reading has {fn.shape} element forces, the layout has {n} elements")
     if not reading.valid or (state.t is not None and reading.t == state.t):
         return state
     f_S = np.asarray(reading.element_force_S, dtype=float)
     u = np.asarray(reading.centroid_displacement, dtype=float)
     if not (np.all(np.isfinite(fn)) and np.all(np.isfinite(f_S)) and np.all(np.isfinite(u))):
-        return state
+        raise SensorError(
+            f"dome reading {reading.frame!r} at t={reading.t} is marked valid but holds "
+            "non-finite element forces or centroid shifts"
+        )
     loaded = fn > cfg.contact_element_n
     in_contact = bool(np.any(loaded))
     total_normal = float(fn.sum())

@@ -91,15 +91,33 @@ def update_pose_filter(state: PoseFilterState, reading: PoseMeasurement) -> Pose
     return PoseFilterState(window=state.window, samples=(*kept, reading))
 
 
-def filtered_pose(state: PoseFilterState) -> PoseMeasurement:
-    """The window's mean pose; ``valid=False`` when the window is empty.
+def filtered_pose(
+    state: PoseFilterState, *, t_now: float | None = None, max_age_s: float | None = None
+) -> PoseMeasurement:
+    """The window's mean pose; ``valid=False`` when the window is empty or stale.
 
     Position: mean of ``p_AB``. Orientation: ``Rotation.mean`` of ``quat_AB`` (wxyz). Time: mean
     of the samples' times, s.
+
+    Args:
+        state: the filter's window.
+        t_now: the caller's time, s; with ``max_age_s``, a window whose newest sample is older
+            than ``t_now - max_age_s`` gives ``valid=False`` (an occluded tag must not leave a
+            pose that looks current).
+        max_age_s: oldest acceptable age of the newest sample, s (None: no check).
     """
-    if not state.samples:
+    stale = (
+        t_now is not None
+        and max_age_s is not None
+        and bool(state.samples)
+        and t_now - state.samples[-1].t > max_age_s
+    )
+    if not state.samples or stale:
         return PoseMeasurement(
-            t=0.0, valid=False, p_AB=np.zeros(3), quat_AB=np.array([1.0, 0.0, 0.0, 0.0])
+            t=float(t_now) if t_now is not None else 0.0,
+            valid=False,
+            p_AB=np.zeros(3),
+            quat_AB=np.array([1.0, 0.0, 0.0, 0.0]),
         )
     p = np.array([s.p_AB for s in state.samples], dtype=float)  # (n, 3)
     q = np.array([s.quat_AB for s in state.samples], dtype=float)  # (n, 4) wxyz

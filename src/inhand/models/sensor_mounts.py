@@ -192,8 +192,7 @@ def add_tactile_pad(
     )
     pad.solref = list(solref)
     pad.solimp[:3] = list(solimp)
-    if mass_kg > 0:
-        pad.mass = mass_kg
+    _set_mass(pad, mass_kg)
     # the plate lies at the skin's z = -hz and senses towards -z: flipped, at P's z = -hz,
     # it lies on the face (P's z = 0) and senses out of it
     mount.add_geom(
@@ -206,8 +205,21 @@ def add_tactile_pad(
         conaffinity=0,
         group=3,
         rgba=[0.9, 0.6, 0.2, 0.3],
+        mass=0.0,
+        density=0.0,  # a sensing surface, not material
     )
     return _mount(body, child, name, pos, quat)
+
+
+def _set_mass(geom: mujoco.MjsGeom, mass_kg: float) -> None:
+    """The colliding primitive's mass: ``mass_kg``, or none at all for 0 (not its density's)."""
+    if not (math.isfinite(mass_kg) and mass_kg >= 0):
+        raise ConfigError(f"mass_kg must be finite and >= 0 kg, got {mass_kg}")
+    if mass_kg > 0:
+        geom.mass = mass_kg
+    else:
+        geom.mass = 0.0
+        geom.density = 0.0
 
 
 def add_tactile_dome(
@@ -266,8 +278,7 @@ def add_tactile_dome(
     )
     dome.solref = list(solref)
     dome.solimp[:3] = list(solimp)
-    if mass_kg > 0:
-        dome.mass = mass_kg
+    _set_mass(dome, mass_kg)
     mount.add_geom(
         name="skin",
         type=mujoco.mjtGeom.mjGEOM_MESH,
@@ -277,5 +288,7 @@ def add_tactile_dome(
         conaffinity=0,
         group=3,
         rgba=[0.9, 0.6, 0.2, 0.3],
+        mass=0.0,
+        density=0.0,  # a sensing surface, not material
     )
     return _mount(body, child, name, pos, quat)

@@ -2,9 +2,10 @@
 
 s4 (Sec. III, Fig. 3) arranges 41 silicone elements "in a concentric configuration" on a
 hemispherical acrylic dome but gives no ring counts or angles. We choose 1 + 8 + 16 + 16 = 41:
-one element at the pole and three rings at polar angles 0, 22.5, 45 and 67.5 deg (equal steps
-along a meridian). That keeps the spacing between neighbours nearly even over the dome: along a
-meridian 22.5 deg = 0.39 R; around the rings 2 pi sin(theta) R / n = 0.30 R, 0.28 R and 0.36 R.
+one element at the pole (polar angle 0) and three rings at polar angles 22.5, 45 and 67.5 deg
+(equal steps along a meridian). That keeps the spacing between neighbours nearly even over
+the dome: along a meridian 22.5 deg = 0.39 R; around the rings 2 pi sin(theta) R / n = 0.30 R,
+0.28 R and 0.36 R.
 The outer ring is turned by half a step (11.25 deg) against the middle one so that elements of
 neighbouring 16-rings do not line up along one meridian. A ring at 90 deg would face sideways,
 where a fingertip dome meets its mount, so the last ring stops at 67.5 deg.

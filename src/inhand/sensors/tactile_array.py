@@ -287,6 +287,9 @@ class TactileArraySensor:
             norms = np.linalg.norm(centres, axis=-1, keepdims=True)
             self.taxel_p_P = centres.copy()
             self.taxel_n_P = centres / np.maximum(norms, 1e-12)
+            # every reading carries these: read-only, so no consumer can change the sensor's
+            self.taxel_p_P.setflags(write=False)
+            self.taxel_n_P.setflags(write=False)
         self._spread = FoamSpreading(
             centres.reshape(-1, 3), config.spreading_width_taxels * pitch, config.spreading_kernel
         )

@@ -77,10 +77,12 @@ class HapticConfig:
         slip_std_m: contact model error of each hand along its contact tangent (the object
             side: creep of the soft contact since t0), std, m. Measured, not tuned: the RMS of
             Algorithm 1's position error on the true contact angles, along the tangent, pooled
-            over both hands and calibration seeds 10-12 (``contact_model_residuals``).
+            over both hands and seeds 10-12 of a *different* scripted motion than the default
+            (translation 12 x 22 mm, rotation 7 deg, shear 10 mm, legs of 1 s;
+            ``contact_model_residuals``), so the default run is a hold-out check.
         normal_std_m: the same along the contact normal (penetration changes), m.
         floor_angle_std_deg: orientation model error of each hand, std, deg: the measured
-            excess of the orientation error over its predicted std on the calibration seeds.
+            excess of the orientation error over its predicted std on that calibration motion.
         joint_fusion: fuse the hands' whole 3x3 pose covariances (beyond the paper) instead of
             position and orientation apart as s5 does (see ``fuse_hand_estimates``).
         compensate_inertia: the F/T sensors remove the hands' own inertia (FACTS s5: else ~0.1
@@ -114,9 +116,9 @@ class HapticConfig:
     leg_s: float = 0.8
     contact_force_n: float = 1.0
     init_window_s: float = 0.2
-    slip_std_m: float = 2.6e-5
+    slip_std_m: float = 1.33e-5
     normal_std_m: float = 3.0e-6
-    floor_angle_std_deg: float = 0.026
+    floor_angle_std_deg: float = 0.048
     joint_fusion: bool = False
     compensate_inertia: bool = True
     robot: DualArmConfig = field(default_factory=DualArmConfig)

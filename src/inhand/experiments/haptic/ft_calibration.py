@@ -99,6 +99,8 @@ class FTCalibrationExperimentConfig:
     rig: FTCalibrationRigConfig = field(default_factory=FTCalibrationRigConfig)
 
     def __post_init__(self) -> None:
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f"seed must be an integer >= 0, got {self.seed!r}")
         if self.hand not in (1, 2):
             raise ConfigError(f"hand must be 1 or 2 (s5 Eqs. A7, A8), got {self.hand!r}")
         if self.poses < MIN_FORCE_POSES:

@@ -40,7 +40,7 @@ from inhand.control.dual_arm_rolling import (
     DualArmRollingTask,
     PairKeyframe,
 )
-from inhand.errors import ConfigError
+from inhand.errors import ConfigError, SensorError
 from inhand.estimation.gaussian_fusion import fuse_hand_estimates
 from inhand.estimation.haptic_tracking import (
     HandPoseEstimate,
@@ -188,6 +188,14 @@ class _Tracker:
         self.floor = np.array([0.0, 0.0, a * a])
         #: a MuJoCo reading's state lags its time stamp by one physics step (module docstring)
         self.state_lag_s = world.plant.physics_dt
+        # a wrench describes the state delay + lag before its stamp; the poses it is paired with
+        # are interpolated within the last tick, so that must reach back that far
+        reach_s = max(c.delay_s for c in world.ft_configs) + self.state_lag_s
+        if config.control_dt + 1e-12 < reach_s:
+            raise ConfigError(
+                f"control_dt {config.control_dt} s is shorter than the F/T delay plus one physics "
+                f"step ({reach_s} s): the tracker could not align a wrench with its hand pose"
+            )
         self.inits: list[HapticTrackInit | None] = [None, None]
         self.init_samples: list[list[tuple[np.ndarray, float]]] = [[], []]
         self.init_failed = ""
@@ -276,7 +284,7 @@ class _Tracker:
                             Sigma_W0=self.sigma_W[i] / len(samples),
                             min_force_n=cfg.contact_force_n,
                         )
-                    except Exception as exc:
+                    except (ConfigError, SensorError) as exc:
                         self.init_failed = f"{key}: {exc}"
                 init = self.inits[i]
                 if init is not None:
@@ -298,7 +306,10 @@ class _Tracker:
                     row[f"{key}_cov"] = est.cov
                     row[f"{key}_est_t"] = w[2]
         if len(estimates) == 2:
-            fused = fuse_hand_estimates(estimates, joint=self.config.joint_fusion)
+            try:
+                fused = fuse_hand_estimates(estimates, joint=self.config.joint_fusion)
+            except ConfigError:  # both hands exact along one direction (no floor): no fusion
+                fused = HandPoseEstimate(False, np.zeros(3), np.zeros((3, 3)))
             self.walls.append(time.perf_counter() - t_wall)
             row["fused_valid"] = fused.valid
             row["fused_est"] = fused.pose

@@ -226,19 +226,24 @@ def bench_tactile_array(n_steps: int = 2000) -> dict[str, float]:
         rig = ProbeRig(model)
         rig.place(0.0025, 0.0025)
         rig.press(0.0025, 0.0025, 1.0, 100)
-        sensor = TactileArraySensor(TactileArrayConfig(name=PAD_NAME, delay_s=0.0), model)
+        physics_hz = 1.0 / float(model.opt.timestep)  # a sample on every step
+        sensor = TactileArraySensor(
+            TactileArrayConfig(name=PAD_NAME, delay_s=0.0, rate_hz=physics_hz), model
+        )
         rng = np.random.default_rng(0)
         flags = int(model.opt.disableflags)
         timings: dict[str, float] = {}
-        for label in ("bare", "mujoco", "read"):
-            model.opt.disableflags = flags | (
-                int(mujoco.mjtDisableBit.mjDSBL_SENSOR) if label == "bare" else 0
-            )
-            cb = (lambda d, s=sensor, g=rng: s.read(d, g)) if label == "read" else None
-            t0 = time.perf_counter()
-            rig.press(0.0025, 0.0025, 1.0, n_steps, cb)
-            timings[label] = (time.perf_counter() - t0) / n_steps * 1e6
-        model.opt.disableflags = flags
+        try:
+            for label in ("bare", "mujoco", "read"):
+                model.opt.disableflags = flags | (
+                    int(mujoco.mjtDisableBit.mjDSBL_SENSOR) if label == "bare" else 0
+                )
+                cb = (lambda d, s=sensor, g=rng: s.read(d, g)) if label == "read" else None
+                t0 = time.perf_counter()
+                rig.press(0.0025, 0.0025, 1.0, n_steps, cb)
+                timings[label] = (time.perf_counter() - t0) / n_steps * 1e6
+        finally:
+            model.opt.disableflags = flags
         for label, us in timings.items():
             out[f"step_{label}_os{os_}_us"] = us
         out[f"vertices_os{os_}"] = float(rig_cfg.rows * rig_cfg.cols * os_**2)

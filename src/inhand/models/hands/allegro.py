@@ -263,7 +263,6 @@ def _add_tactile_tip(
     pad.priority = 1
     pad.friction = list(TIP_FRICTION)
     pad.rgba = [0.9, 0.9, 0.9, 1.0]
-    spec.geom(names.skin_geom).density = 0.0  # a sensing surface, not material
     spec.body(names.body).gravcomp = 1.0  # like every link of the hand
 
 
