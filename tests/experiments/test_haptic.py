@@ -137,5 +137,5 @@ def test_noise_modes_change_only_the_sensors(dual_outcome):
 
 
 def test_a_control_period_shorter_than_the_wrench_delay_is_refused() -> None:
-    with pytest.raises(ConfigError, match="control_dt 0.001 s is shorter"):
+    with pytest.raises(ConfigError, match=r"control_dt 0\.001 s is shorter"):
         run_trial(HapticConfig(mode="dual", control_dt=0.001))
