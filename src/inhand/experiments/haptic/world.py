@@ -50,9 +50,15 @@ class HapticWorld:
 
 
 def planar_covariance(config: WristFTConfig) -> FloatArray:
-    """The (fx, fy, tz) block of a sensor's noise covariance: Sigma_W of s5 Eq. 11, (3, 3)."""
+    """Sigma_W of s5 Eq. 11 for a sensor: its (fx, fy, tz) noise block, (3, 3), plus the
+    quantiser's own variance step^2 / 12 on the diagonal (uniform rounding error, independent of
+    the noise once the noise spans a few steps, as the paper's Mini40 does)."""
     idx = [0, 1, 5]
-    return np.asarray(config.covariance_matrix[np.ix_(idx, idx)])
+    cov = np.asarray(config.covariance_matrix[np.ix_(idx, idx)], dtype=np.float64)
+    f_step = np.broadcast_to(np.asarray(config.resolution_n, dtype=np.float64), (3,))
+    t_step = np.broadcast_to(np.asarray(config.resolution_nm, dtype=np.float64), (3,))
+    steps = np.array([f_step[0], f_step[1], t_step[2]])
+    return np.asarray(cov + np.diag(np.square(steps) / 12.0), dtype=np.float64)
 
 
 def hand_poses(arms: tuple[PlanarArm, PlanarArm], q: FloatArray) -> tuple[FloatArray, FloatArray]:
