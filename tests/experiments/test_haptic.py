@@ -7,6 +7,7 @@ import pytest
 
 from inhand.cli.main import main
 from inhand.errors import ConfigError
+from inhand.experiments.haptic.bench import bench_haptic
 from inhand.experiments.haptic.config import HapticConfig
 from inhand.experiments.haptic.run import (
     build_task,
@@ -139,3 +140,13 @@ def test_noise_modes_change_only_the_sensors(dual_outcome):
 def test_a_control_period_shorter_than_the_wrench_delay_is_refused() -> None:
     with pytest.raises(ConfigError, match=r"control_dt 0\.001 s is shorter"):
         run_trial(HapticConfig(mode="dual", control_dt=0.001))
+
+
+def test_the_bench_times_the_trials_own_tracker_once_per_fused_update():
+    figures = bench_haptic(HapticConfig(mode="dual", seed=3, **SHORT))
+    assert figures["bare_step_us"] > 0
+    assert 0 < figures["tracker_update_p50_us"] <= figures["tracker_update_p99_us"]
+    # one timed update per fused estimate: every control tick from t0 to the end
+    config = HapticConfig(mode="dual", seed=3, **SHORT)
+    expected = (config.duration_s - config.t0_s) / config.control_dt
+    assert figures["updates"] == pytest.approx(expected, abs=2)

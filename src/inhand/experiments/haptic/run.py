@@ -257,10 +257,10 @@ class _Tracker:
                 row[f"{key}_f_H"], row[f"{key}_tau_H"] = w[0], w[1]
                 row[f"{key}_wrench_t"] = w[2]
                 c = estimate_circular_contact(w[0], w[1], self.r0, min_force_n=cfg.contact_force_n)
-                if c.valid:
+                if c.valid:  # s5 Eq. 6 with the hand where the wrench was
                     theta_h = float(
                         wrap_angle(
-                            X_WH[i][2]
+                            self.at(w[2], t, X_WH[i], i)[2]
                             + object_orientation_from_tangent(c.t_H)
                             + _SIDE_OFFSET_RAD[i]
                         )
@@ -402,8 +402,14 @@ def compute_metrics(config: HapticConfig, rec: Recorder) -> dict[str, object]:
         key = HAND_KEYS[0]
         th = rec.column(f"{key}_theta_haptic")
         contact = (rec.column(f"{key}_contact_truth") > 0) & np.isfinite(th)
+        # Truth at the state time each wrench describes (module docstring)
+        ref = truth[:, 2].copy()
+        if f"{key}_wrench_t" in rec:
+            w_t = rec.column(f"{key}_wrench_t")
+            ok = np.isfinite(w_t)
+            ref[ok] = interpolate_poses(rec.column("truth_t"), truth, w_t[ok])[:, 2]
         for suffix, win in _windows(config, t).items():
-            m = orientation_metrics(th[contact & win], truth[contact & win, 2])
+            m = orientation_metrics(th[contact & win], ref[contact & win])
             out.update({f"{k}{suffix}": v for k, v in m.items()})
         rel = np.degrees(np.asarray(wrap_angle(truth[:, 2] - rec.column(f"{key}_pose")[:, 2])))
         rel = rel[contact]
