@@ -296,3 +296,14 @@ def test_normalize_axis_rejects_non_numeric_input_with_config_error(bad: object)
 def test_callers_see_the_bad_axis_name() -> None:
     with pytest.raises(ConfigError, match="z_axis"):
         orthonormal_basis([0.0, 0.0, 0.0])
+
+
+@given(unit_vectors(), unit_vectors(), st.floats(math.radians(150), MAX_ANGLE))
+def test_swing_twist_agrees_with_the_quaternion_form_on_both_sides_of_its_fast_path(
+    a: FloatArray, u: FloatArray, theta: float
+) -> None:
+    """Near 168 deg swing_twist switches from reading R directly to its quaternion."""
+    R = axis_angle_to_matrix(a, theta)
+    w, *v = Rotation.from_rotvec(a * theta).as_quat(scalar_first=True)
+    expected = 2.0 * math.atan2(float(np.dot(v, u)), w)  # w = cos(theta / 2) > 0
+    assert swing_twist(R, u)[0] == pytest.approx(expected, abs=1e-9)

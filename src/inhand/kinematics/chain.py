@@ -95,8 +95,16 @@ def _check_q(chain: SerialChain, q: NDArray[np.float64]) -> FloatArray:
 
 
 def joint_frames(chain: SerialChain, q: NDArray[np.float64]) -> list[FloatArray]:
-    """Poses X_BLi (4x4) of every link frame after its joint rotation, base to tip."""
+    """Poses X_BLi (4x4) of every link frame after its joint rotation, base to tip.
+
+    The chain keeps its last result (a control tick asks several times for one finger at the
+    same joints: its contact, its odometry, its force gain); callers always get copies.
+    """
     q = _check_q(chain, q)
+    key = q.tobytes()
+    last = getattr(chain, "_last_frames", None)
+    if last is not None and last[0] == key:
+        return [X.copy() for X in last[1]]
     X = np.eye(4)
     frames = []
     for joint, qi in zip(chain.joints, q.tolist(), strict=True):
@@ -104,6 +112,7 @@ def joint_frames(chain: SerialChain, q: NDArray[np.float64]) -> list[FloatArray]
         T[:3, :3] = joint.X_PJ[:3, :3] @ joint.rotation(qi)
         X = X @ T
         frames.append(X)
+    object.__setattr__(chain, "_last_frames", (key, [X.copy() for X in frames]))
     return frames
 
 

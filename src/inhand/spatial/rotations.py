@@ -29,6 +29,8 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 _EPS = 1e-12
+#: 1 + trace(R) = 4 w^2 above which swing_twist reads the twist from R directly (w^2 >= 0.01)
+_FAST_TWIST_MIN = 0.04
 
 
 def normalize_axis(axis: ArrayLike, *, name: str = "axis") -> FloatArray:
@@ -134,18 +136,26 @@ def swing_twist(R: ArrayLike, axis: ArrayLike) -> tuple[float, float]:
         the unsigned swing angle (the off-axis part) in [0, pi].
     """
     u = normalize_axis(axis)
-    q = matrix_to_quat(R)
-    w, v = q[0], q[1:]
-    proj = float(np.dot(v, u))
-    norm = float(np.hypot(w, proj))
-    if norm < _EPS:  # a 180 deg swing exactly: the twist is undefined, take zero
-        return 0.0, float(np.pi)
-    tw, tp = w / norm, proj / norm
-    twist = 2.0 * float(np.arctan2(tp, tw))
+    M = np.asarray(R, dtype=float)
+    one_plus_trace = 1.0 + float(M[0, 0] + M[1, 1] + M[2, 2])  # 4 w^2 of R's quaternion
+    if one_plus_trace > _FAST_TWIST_MIN:
+        # q = (w, v) with w > 0: 4 w v = vee(R - R^T), so twist = 2 atan2(v.u, w) =
+        # 2 atan2(vee(R - R^T).u, 4 w^2); exact to ~1e-15 rad while w^2 >= 0.01 (angle <= 168 deg)
+        vee_u = (M[2, 1] - M[1, 2]) * u[0] + (M[0, 2] - M[2, 0]) * u[1] + (M[1, 0] - M[0, 1]) * u[2]
+        twist = 2.0 * math.atan2(float(vee_u), one_plus_trace)
+    else:
+        q = matrix_to_quat(M)
+        w, v = q[0], q[1:]
+        proj = float(np.dot(v, u))
+        norm = float(np.hypot(w, proj))
+        if norm < _EPS:  # a 180 deg swing exactly: the twist is undefined, take zero
+            return 0.0, float(np.pi)
+        tw, tp = w / norm, proj / norm
+        twist = 2.0 * float(np.arctan2(tp, tw))
     if twist > np.pi:
         twist -= 2.0 * np.pi
     elif twist <= -np.pi:
         twist += 2.0 * np.pi
     R_twist = axis_angle_to_matrix(u, twist)
-    R_swing = np.asarray(R, dtype=float) @ R_twist.T
+    R_swing = M @ R_twist.T
     return twist, rotation_angle(R_swing)
