@@ -1,5 +1,6 @@
 """The s5 haptic experiments, smoke-run short: tracking accuracy, slip reporting, CLI inputs."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -16,6 +17,8 @@ from inhand.experiments.haptic.run import (
     run_trial,
     write_outputs,
 )
+from inhand.models.arms.planar_dual_arm import FT_FORCE_SENSORS, FT_TORQUE_SENSORS
+from inhand.sensors.wrist_ft import WristFTSensor
 
 SHORT = {"close_s": 0.4, "settle_s": 0.3, "leg_s": 0.3, "roll_s": 0.4}
 
@@ -150,3 +153,18 @@ def test_the_bench_times_the_trials_own_tracker_once_per_fused_update():
     config = HapticConfig(mode="dual", seed=3, **SHORT)
     expected = (config.duration_s - config.t0_s) / config.control_dt
     assert figures["updates"] == pytest.approx(expected, abs=2)
+
+
+def test_each_wrist_sensor_reads_the_opposite_of_mujocos_own_sensors_while_squeezing(
+    dual_outcome,
+):
+    """The arm model's MuJoCo force / torque sensors are an independent check of the sign and
+    frame of the F/T chain, on the real arm in contact with the object (not a test rig)."""
+    world = dual_outcome.world
+    model, data = world.model, world.plant.data
+    for i, cfg in enumerate(world.ft_configs):
+        raw = WristFTSensor(dataclasses.replace(cfg, compensate_inertia=False), model)
+        w_S = raw.ideal_wrench_S(data)
+        assert np.linalg.norm(w_S[:3]) > 1.0  # squeezing the object
+        np.testing.assert_allclose(w_S[:3], -data.sensor(FT_FORCE_SENSORS[i]).data, atol=1e-9)
+        np.testing.assert_allclose(w_S[3:], -data.sensor(FT_TORQUE_SENSORS[i]).data, atol=1e-9)
