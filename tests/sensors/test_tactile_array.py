@@ -8,7 +8,12 @@ import pytest
 
 from inhand.errors import ConfigError, SensorError
 from inhand.models.sensor_mounts import add_tactile_dome, add_tactile_pad
-from inhand.sensors.tactile_array import FoamSpreading, TactileArrayConfig, TactileArraySensor
+from inhand.sensors.skin_area import grid_vertex_areas_m2
+from inhand.sensors.tactile_array import (
+    FoamSpreading,
+    TactileArrayConfig,
+    TactileArraySensor,
+)
 from inhand.sim.probe import PAD_NAME, ProbeRig, ProbeRigConfig, build_probe_rig
 
 IDEAL = {"noise_std_n": 0.0, "threshold_n": 0.0, "delay_s": 0.0}
@@ -134,6 +139,32 @@ def test_dome_reads_with_taxel_positions_and_the_solver_force() -> None:
     assert s.normal_force_n(data) == pytest.approx(0.2 * 9.81, rel=0.05)
     top = np.unravel_index(np.argmax(img.force_n), img.force_n.shape)
     assert img.taxel_p_P[top][2] > 0.009  # the load sits on the pole
+
+
+def test_grid_vertex_areas_are_quarters_of_the_cells_around_each_vertex() -> None:
+    x, y = np.meshgrid([0.0, 1.0, 3.0], [0.0, 2.0])  # cells 1 x 2 and 2 x 2
+    p = np.stack([x, y, np.zeros_like(x)], axis=-1)
+    np.testing.assert_allclose(grid_vertex_areas_m2(p), [[0.5, 1.5, 1.0], [0.5, 1.5, 1.0]])
+    with pytest.raises(ConfigError, match=r"\(3, 3\)"):
+        grid_vertex_areas_m2(np.zeros((3, 3)))
+
+
+def _dome_vertex_areas(resolution: int) -> np.ndarray:
+    spec = mujoco.MjSpec()
+    add_tactile_dome(spec.worldbody.add_body(name="tip"), name="d", radius_m=0.01,
+                     resolution=(resolution, resolution))  # fmt: skip
+    model = spec.compile()
+    cfg = TactileArrayConfig(name="d", rows=resolution, cols=resolution, pitch_m=0.002, **IDEAL)
+    return TactileArraySensor(cfg, model)._vertex_area_m2
+
+
+def test_dome_vertices_weigh_by_the_skin_area_they_stand_for() -> None:
+    totals = [float(_dome_vertex_areas(n).sum()) for n in (9, 17, 33)]
+    # finer grids of the same patch: flat cells under the sphere, converging from below
+    assert totals[0] < totals[1] < totals[2]
+    assert totals[2] - totals[1] < 0.6 * (totals[1] - totals[0])
+    coarse = _dome_vertex_areas(9)
+    assert coarse.max() > 3.0 * coarse.min()  # the wedge's cells are far from equal
 
 
 def test_configuration_errors() -> None:

@@ -10,12 +10,12 @@ The footprint comes from MuJoCo's built-in ``tactile`` sensor on the dome's wedg
 :mod:`inhand.models.sensor_domes`): each taxel i reports the penetration depth d_i of what
 touches the pad. Under an elastic-foundation (Winkler) skin the pressure is proportional to the
 local depth, so a contact's force is shared over the taxels in proportion to d_i A_i (A_i the
-taxel's share of the mesh area), and each element collects the taxels nearest to it (by
-direction from the dome centre). The shares sum to one, so the element forces sum exactly to the
-solver's contact force (``mj_contactForce``), shear included. With several contacts on the pad
-each lit taxel goes to the nearest contact point. A contact that lights no taxel (shallower than
-the taxel spacing resolves, or a mesh object without an SDF) goes wholly to the element nearest
-its contact point.
+skin area around taxel i, :mod:`inhand.sensors.skin_area`), and each element collects the
+taxels nearest to it (by direction from the dome centre). The shares sum to one, so the element
+forces sum exactly to the solver's contact force (``mj_contactForce``), shear included. With
+several contacts on the pad each lit taxel goes to the nearest contact point. A contact that
+lights no taxel (shallower than the taxel spacing resolves, or a mesh object without an SDF)
+goes wholly to the element nearest its contact point.
 
 The layout and the transduction live in :mod:`inhand.sensors.dome_layout` and
 :mod:`inhand.sensors.dome_transduction`; they are re-exported here.
@@ -23,6 +23,7 @@ The layout and the transduction live in :mod:`inhand.sensors.dome_layout` and
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import mujoco
@@ -34,6 +35,7 @@ from inhand.models.sensor_domes import dome_names
 from inhand.sensors.dome_layout import DomeLayout, direction_cosines_W
 from inhand.sensors.dome_transduction import BilinearCurve, DomeImage, DomeTransduction
 from inhand.sensors.readings import OpticalDomeReading
+from inhand.sensors.skin_area import grid_vertex_areas_m2
 from inhand.sensors.stages import Sample, SampleAndDelay, check_rate, unknown_name_error
 
 __all__ = [
@@ -132,11 +134,6 @@ class OpticalDomeSensor:
             )
         nvert, adr = int(model.mesh_vertnum[mesh]), int(model.mesh_vertadr[mesh])
         v_G = np.asarray(model.mesh_vert[adr : adr + nvert], dtype=float)
-        faces = np.asarray(
-            model.mesh_face[
-                model.mesh_faceadr[mesh] : model.mesh_faceadr[mesh] + model.mesh_facenum[mesh]
-            ]
-        )
         # taxels in S: body frame B holds both the skin geom G and the site S
         R_BG, p_BG = _quat_to_mat(model.geom_quat[skin]), np.asarray(model.geom_pos[skin])
         R_BS, p_BS = (
@@ -145,14 +142,10 @@ class OpticalDomeSensor:
         )
         self.R_BS = R_BS
         self.taxel_p_S = (v_G @ R_BG.T + p_BG - p_BS) @ R_BS
-        tri = self.taxel_p_S[faces]  # (nf, 3 vertices, 3)
-        # the wedge also holds faces closing its base across the inside: keep surface faces only
-        on_surface = np.linalg.norm(tri.mean(axis=1), axis=1) > 0.9 * self.layout.radius_m
-        faces, tri = faces[on_surface], tri[on_surface]
-        area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
-        self.taxel_area = np.bincount(
-            faces.ravel(), weights=np.repeat(area / 3.0, 3), minlength=nvert
-        )
+        res = math.isqrt(nvert)
+        if res * res != nvert:
+            raise ModelError(f"{config.name}: the skin has {nvert} vertices, not a square grid")
+        self.taxel_area = grid_vertex_areas_m2(self.taxel_p_S.reshape(res, res, 3)).reshape(-1)
         self.taxel_element = self.layout.nearest_element(self.taxel_p_S)
         self._depth_adr = int(model.sensor_adr[sensor])
         self._n_taxels = nvert

@@ -5,8 +5,10 @@ Pipeline, one sample:
 1. **footprint**: MuJoCo's built-in ``tactile`` depths on the skin vertices (a soft pad contact
    interpenetrates, so a contact lights every vertex inside the contacting body; a flat object
    on the flat pad lights its whole overlap although the solver reports one contact point per
-   geom pair, MuJoCo issue 1922). Weights w_k = d_k / sum(d) (pressure proportional to local
-   indentation, a Winkler foundation). If the solver reports force but no vertex is inside the
+   geom pair, MuJoCo issue 1922). Weights w_k = d_k A_k / sum(d A): pressure proportional to
+   local indentation (a Winkler foundation) times the skin area A_k the vertex stands for
+   (equal on the plate; a quarter of each adjacent grid cell on a dome, whose ``wedge`` cells
+   differ up to 5x in area). If the solver reports force but no vertex is inside the
    other body (a footprint smaller than the vertex spacing, or a mesh without an SDF, which the
    sensor ignores), the footprint falls back to the solver's contact points weighted by their
    normal forces.
@@ -47,6 +49,7 @@ from numpy.typing import NDArray
 from inhand.errors import ConfigError, SensorError
 from inhand.models.sensor_mounts import tactile_element_names
 from inhand.sensors.readings import TactileImage
+from inhand.sensors.skin_area import grid_vertex_areas_m2
 from inhand.sensors.stages import (
     GaussianNoise,
     Quantize,
@@ -277,6 +280,7 @@ class TactileArraySensor:
                 [(jj - (cols - 1) / 2) * pitch, (ii - (rows - 1) / 2) * pitch, 0 * jj], axis=-1
             ).astype(float)
             self.taxel_p_P, self.taxel_n_P = None, None
+            self._vertex_area_m2 = np.full(nvert, (pitch / os) ** 2)
         else:
             if nvert != rows * cols:
                 raise SensorError(
@@ -284,6 +288,7 @@ class TactileArraySensor:
                     f"= {rows} x {cols} = {rows * cols} (one taxel per vertex)"
                 )
             centres = self.vertex_p_P.reshape(rows, cols, 3)
+            self._vertex_area_m2 = grid_vertex_areas_m2(centres).reshape(-1)
             norms = np.linalg.norm(centres, axis=-1, keepdims=True)
             self.taxel_p_P = centres.copy()
             self.taxel_n_P = centres / np.maximum(norms, 1e-12)
@@ -349,8 +354,9 @@ class TactileArraySensor:
             return np.zeros(shape)
         depth = self.depths_m(data)
         lit = np.flatnonzero(depth > 0.0)
-        if lit.size:
-            w = depth[lit] * (total / float(np.sum(depth[lit])))
+        if lit.size:  # Winkler: pressure ~ depth, a vertex's force ~ pressure x its area
+            load = depth[lit] * self._vertex_area_m2[lit]
+            w = load * (total / float(np.sum(load)))
             img = w @ self._vertex_weights[lit]
         else:  # footprint below the vertex spacing: the solver's contact points
             img = self._spread(p_P, f_c)
