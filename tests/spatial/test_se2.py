@@ -26,6 +26,11 @@ def test_wrap_angle_lands_in_the_half_open_interval_and_keeps_the_direction(a: f
     assert k == pytest.approx(round(k), abs=1e-9)
 
 
+@given(st.floats(-1e3, 1e3, allow_nan=False) | st.sampled_from([math.pi, -math.pi, -1e-300]))
+def test_wrap_angle_of_a_float_is_the_array_result_bit_for_bit(a: float) -> None:
+    assert float(wrap_angle(a)) == float(wrap_angle(np.array([a]))[0])
+
+
 def test_wrap_angle_edges_and_arrays() -> None:
     assert float(wrap_angle(math.pi)) == math.pi
     assert float(wrap_angle(-math.pi)) == math.pi

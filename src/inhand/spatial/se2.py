@@ -12,6 +12,8 @@ docs/conventions.md). Angles returned by this module are wrapped to (-pi, pi].
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -31,6 +33,11 @@ def wrap_angle(a: ArrayLike) -> FloatArray:
     as a float (use ``float(wrap_angle(a))`` for a Python float). Angles already in the interval
     come back unchanged.
     """
+    if isinstance(a, float):  # the hot path of the trackers: a Python float
+        if -math.pi < a <= math.pi:
+            return np.asarray(a)
+        w_s = math.pi - (math.pi - a) % _TWO_PI  # Python's % is numpy's mod, bit for bit
+        return np.asarray(math.pi if w_s <= -math.pi else w_s)
     x = np.asarray(a, dtype=float)
     w = np.pi - np.mod(np.pi - x, _TWO_PI)
     # np.mod may round up to exactly 2 pi for a tiny negative argument: that is +pi.
@@ -71,9 +78,16 @@ def _check_se2(T: ArrayLike, name: str) -> FloatArray:
     M = np.asarray(T, dtype=float)
     if M.shape != (3, 3) or not np.all(np.isfinite(M)):
         raise ConfigError(f"{name} must be a finite 3x3 SE(2) matrix, got {T!r}")
-    R = M[:2, :2]
-    ok_rotation = np.allclose(R.T @ R, np.eye(2), atol=1e-9) and np.linalg.det(R) > 0.0
-    if not ok_rotation or not np.allclose(M[2], (0.0, 0.0, 1.0), atol=1e-12):
+    (a, b, _), (c, d, _), (e, f, g) = M.tolist()
+    # R^T R = I to 1e-9 (+ 1e-5 relative on the diagonal, as np.allclose), det R > 0
+    ok_rotation = (
+        abs(a * a + c * c - 1.0) <= 1e-9 + 1e-5
+        and abs(b * b + d * d - 1.0) <= 1e-9 + 1e-5
+        and abs(a * b + c * d) <= 1e-9
+        and a * d - b * c > 0.0
+    )
+    ok_row = abs(e) <= 1e-12 and abs(f) <= 1e-12 and abs(g - 1.0) <= 1e-12 + 1e-5
+    if not (ok_rotation and ok_row):
         raise ConfigError(
             f"{name} must be [[R, p], [0, 0, 1]] with R a proper 2x2 rotation, got {M.tolist()}"
         )

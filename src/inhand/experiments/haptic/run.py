@@ -216,8 +216,15 @@ class _Tracker:
             return X_now
         t_prev, X_prev = self.prev[0], self.prev[1 + which]
         lag = self.state_lag_s if which == 2 else 0.0
-        rows = np.array([t_prev - lag, t - lag])
-        return interpolate_poses(rows, np.stack([X_prev, X_now]), np.array([t_q]))[0]
+        t0, t1 = t_prev - lag, t - lag
+        # interpolate_poses on these two rows, in floats (the tracker's hot path)
+        s = min(max((t_q - t0) / (t1 - t0), 0.0), 1.0) if t1 > t0 else 1.0
+        x0, y0, th0 = np.asarray(X_prev, dtype=float).tolist()
+        x1, y1, th1 = np.asarray(X_now, dtype=float).tolist()
+        th1 = th0 + float(wrap_angle(th1 - th0))  # unwrapped
+        return np.array(
+            [x0 + s * (x1 - x0), y0 + s * (y1 - y0), float(wrap_angle(th0 + s * (th1 - th0)))]
+        )
 
     def __call__(self, tick: TickRecord) -> None:
         cfg, plant = self.config, self.world.plant
