@@ -24,7 +24,7 @@ from inhand.control.interface import ControlStatus, Observation, Status
 from inhand.control.tasks import GraspTask, ReorientTask
 from inhand.errors import ConfigError
 from inhand.kinematics.chain import forward_kinematics, point_jacobian
-from inhand.kinematics.finger_ik import solve_finger_ik
+from inhand.kinematics.finger_ik import IkResult, solve_finger_ik
 from inhand.kinematics.hand import FingerKind
 from inhand.models.hands.allegro import KP, TIP_COMPLIANCE_M_PER_N, allegro_kinematics
 from inhand.sensors.readings import Force3, JointState
@@ -521,3 +521,31 @@ def test_reorient_task_normalises_the_axis_and_accepts_180_deg() -> None:
 def test_reorient_config_rejects_bad_values_naming_them(kwargs: dict, needle: str) -> None:
     with pytest.raises(ConfigError, match=needle):
         ReorientConfig(**kwargs)
+
+
+def test_the_tip_turn_is_learnt_from_full_steps_only_and_stays_bounded() -> None:
+    """A step cut to a sliver (start ramp, joint-step limit) turns the tip by the force
+    adjustment, not the rotation: dividing by the sliver gave 5e5 rad/rad and a 5.8 m rolling
+    compensation target on the next full step (reorient-suite seed 1)."""
+    cfg = ReorientConfig(feedback=FeedbackMode.NONE, control_dt=DT)
+    ctrl = CircularReorientation(cfg, HAND)
+    axis = np.array([1.0, 0.0, 0.0])
+    ctrl.reset(_obs(0.0, Q_GRASP), ReorientTask(axis_W=axis, angle_rad=0.5))
+    before = {f.name: ctrl._plans[f.name].tip_turn_W.copy() for f in HAND.fingers}
+    # every distal link turns by 0.01 rad (a force adjustment's IK change)
+    q_new = Q_GRASP.copy()
+    for f in HAND.fingers:
+        q_new[f.joint_indices[-1]] += 0.01
+    solved = {
+        f.name: IkResult(q=q_new[list(f.joint_indices)], reachable=True, position_error_m=0.0,
+                         orientation_error_rad=0.0)
+        for f in HAND.fingers
+    }  # fmt: skip
+    ctrl._commit(solved, axis, 1e-7)  # a sliver of a step: nothing learnt
+    for f in HAND.fingers:
+        np.testing.assert_array_equal(ctrl._plans[f.name].tip_turn_W, before[f.name])
+    q_back = {n: IkResult(Q_GRASP[list(HAND.finger(n).joint_indices)], True, 0.0, 0.0)
+              for n in before}  # fmt: skip
+    ctrl._commit(q_back, axis, math.radians(cfg.step_deg))  # a full step turning 0.01 rad
+    for f in HAND.fingers:
+        assert 1.0 < float(np.linalg.norm(ctrl._plans[f.name].tip_turn_W)) <= 2.0 + 1e-12

@@ -51,6 +51,14 @@ FloatArray = NDArray[np.float64]
 
 _IK_TOL_M = 1e-4  # a fingertip within 0.1 mm of its target has reached it
 _RAMP_DOWN_SHARE = 2.0 / 3.0  # the ramp-down slows at most this share of the task's angle
+#: The distal link's turn per radian of a step is learnt only from steps of at least this share
+#: of the full step: in a smaller one (the start ramp, a step cut by the joint-step limit) the
+#: tip's turn is the force adjustment's, and dividing it by the tiny angle gave 5e5 rad/rad,
+#: a 5.8 m rolling-compensation target on the next full step (reorient-suite seed 1, trial 6).
+_TIP_TURN_MIN_STEP_SHARE = 0.25
+#: Bound on that turn, rad per rad: a finger asked for half the object's turn (orientation_weight
+#: 0.5) turns about that much; rolling compensation must never ask for many times the step.
+_TIP_TURN_MAX = 2.0
 
 
 class FeedbackMode(enum.Enum):
@@ -511,15 +519,18 @@ class CircularReorientation:
         """Send the IK solutions; the commanded {F} becomes what the finger can actually reach.
 
         Also keeps, per finger, how far its distal link turned per radian of this step (about
-        ``axis_W``), which predicts the dome's rolling in the next step.
+        ``axis_W``), which predicts the dome's rolling in the next step: learnt from steps of at
+        least a quarter of the full step only, and bounded to 2 rad/rad.
         """
         for f in self.hand.fingers:
             q_f = solutions[f.name].q
             self._q_cmd[list(f.joint_indices)] = q_f
             plan = self._plans[f.name]
             X_new = forward_kinematics(f.chain, q_f)
-            if abs(theta) > 1e-9:
-                plan.tip_turn_W = so3_log(X_new[:3, :3] @ plan.X_WL[:3, :3].T) / theta
+            if abs(theta) >= _TIP_TURN_MIN_STEP_SHARE * np.radians(self.config.step_deg):
+                turn = so3_log(X_new[:3, :3] @ plan.X_WL[:3, :3].T) / theta
+                n = float(np.linalg.norm(turn))
+                plan.tip_turn_W = turn * min(1.0, _TIP_TURN_MAX / n) if n > 0 else turn
             plan.X_WL = X_new
 
     def _hold(self) -> Command:
