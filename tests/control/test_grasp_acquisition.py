@@ -267,6 +267,9 @@ def test_fingers_without_contact_have_no_target_and_report_zero_force() -> None:
     for f in ("index", "middle", "ring"):
         assert f"{f}_target_n" not in tel
         assert tel[f"{f}_force_n"] == 0.0
+    assert tel["fingers_in_contact"] == 1.0
+    below = dict(BALANCED, ring=0.2)  # under the 0.3 N contact threshold
+    assert ctrl.step(_obs(DT, Q_OPEN, _pressing(below)))[1].telemetry["fingers_in_contact"] == 3.0
 
 
 def test_wrong_task_type_raises_config_error() -> None:

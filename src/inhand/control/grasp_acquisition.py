@@ -56,7 +56,8 @@ class GraspConfig:
             commanded fingertip moves back against the drift of the measured fingertip centroid
             from where it was at first full contact (beyond s1: force control alone leaves the
             object's position unregulated). 0 disables it.
-        settle_time_s: every finger settled this long -> HOLDING, s.
+        settle_time_s: every finger settled this long -> HOLDING, s. (The telemetry's
+            ``fingers_in_contact`` counts the fingers touching, settled or not.)
         control_dt: control period, s.
     """
 
@@ -163,6 +164,7 @@ class GraspAcquisition:
             X_WL = forward_kinematics(f.chain, q_f)
             self._p_cmd[f.name] = X_WL[:3, :3] @ f.tip_center_L + X_WL[:3, 3]
         self._q_cmd = q_new
+        telemetry["fingers_in_contact"] = float(sum(t.contact.valid for t in tips.values()))
         self._settled_ticks = self._settled_ticks + 1 if all_settled else 0
         needed = math.ceil(cfg.settle_time_s / cfg.control_dt - 1e-9)
         code = Status.HOLDING if self._settled_ticks >= needed else Status.OK

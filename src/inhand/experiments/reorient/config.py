@@ -70,6 +70,10 @@ class ReorientExperimentConfig:
         grasp_center_W: where the object is held out to the hand, {W}, m.
         opening_m: how far beyond the grasp centre the fingertips wait before closing, m.
         grasp_time_limit_s: time allowed to reach a settled grasp, s.
+        release_at_time_limit: a grasp that has not settled by the time limit is let go anyway
+            when every finger reports contact (a person handing an object over lets go after a
+            while), and the release check below judges it; False: such a trial fails with "no
+            settled grasp". Results say which happened (``grasp_settled``).
         release_settle_s: time the grasp must hold alone after the handover is released, s.
         release_max_motion_m: the object may move at most this much while settling, m.
         final_hold_s: time held after the rotation before "dropped" is judged, s.
@@ -100,6 +104,7 @@ class ReorientExperimentConfig:
     grasp_center_W: tuple[float, float, float] = (0.08, 0.01, 0.025)
     opening_m: float = 0.065
     grasp_time_limit_s: float = 4.0
+    release_at_time_limit: bool = True
     release_settle_s: float = 0.5
     release_max_motion_m: float = 0.01
     final_hold_s: float = 0.5

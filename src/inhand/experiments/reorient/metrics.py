@@ -64,6 +64,9 @@ class ReorientMetrics:
         wall_time_s: wall-clock time of the whole trial.
         rotation_time_s: simulated time of the rotation phase.
         controller_status: the controller's last status in the rotation phase.
+        grasp_settled: the grasp met its settle criterion before the hand-over was released;
+            False: it was let go at the grasp time limit with every finger touching
+            (``ReorientExperimentConfig.release_at_time_limit``) and held.
         achieved_fraction: achieved / commanded.
         success: 80-120 % of gamma, off-axis <= 10 deg, not dropped, not broken (the suite's
             criterion).
@@ -84,6 +87,7 @@ class ReorientMetrics:
     wall_time_s: float
     rotation_time_s: float
     controller_status: str
+    grasp_settled: bool
     achieved_fraction: float
     success: bool
 

@@ -69,6 +69,7 @@ class _Trial:
         self.phase = ""
         self.R_PO_0 = np.eye(3)
         self.tick_walls: list[float] = []
+        self.grasp_settled = False
 
     def run(
         self,
@@ -178,8 +179,9 @@ def run_trial(
     plant, hand = world.plant, world.hand
     grasp = GraspAcquisition(config.grasp, hand)
     # (a grasp without the centroid hold while the hand-over weld still holds the object settles
-    # the 4 random hulls of the suite that otherwise never settle, but it lost 7 of the 17
-    # suite successes with touch feedback and won none: reorient-suite --trials 30 --seed 0)
+    # 4 random hulls of the suite that otherwise never settle, but it lost 7 of the 17 suite
+    # successes with touch feedback and won none: reorient-suite --trials 30 --seed 0; letting
+    # go at the time limit instead (release_at_time_limit) keeps them, see docs/reorient.md)
     reorient = CircularReorientation(config.controller, hand)
     failure = ""
     final_status = ""
@@ -198,12 +200,16 @@ def run_trial(
             config.grasp_time_limit_s,
             until=lambda s: s.code is Status.HOLDING,
         )
+        trial.grasp_settled = r.status.code is Status.HOLDING
+        touching = r.status.telemetry.get("fingers_in_contact", 0.0) >= len(hand.fingers)
         if r.failure:
             fail(f"simulation failed while grasping: {r.failure}")
-        elif r.status.code is not Status.HOLDING:
+        elif not trial.grasp_settled and not (config.release_at_time_limit and touching):
+            n_touching = int(r.status.telemetry.get("fingers_in_contact", 0.0))
             fail(
                 f"no settled grasp within {config.grasp_time_limit_s:g} s "
-                f"({r.status.reason or r.status.code.value})"
+                f"({n_touching} of {len(hand.fingers)} fingers touching; "
+                f"{r.status.reason or r.status.code.value})"
             )
         if not failure:
             p_before = plant.truth().X_PO[:3, 3].copy()
@@ -333,6 +339,7 @@ def _metrics(
         wall_time_s=wall_s,
         rotation_time_s=rotation_time,
         controller_status=final_status,
+        grasp_settled=trial.grasp_settled,
         achieved_fraction=achieved_deg / config.angle_deg,
         success=success(config.angle_deg, achieved_deg, off_deg, dropped, broken),
     )

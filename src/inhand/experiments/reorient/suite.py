@@ -100,6 +100,7 @@ def run_suite(config: SuiteConfig, out_dir: Path, show_progress: bool) -> Experi
                         "broken": m.get("broken"),
                         "force_rms_error_n": m.get("force_rms_error_n", float("nan")),
                         "controller_status": m.get("controller_status", ""),
+                        "grasp_settled": m.get("grasp_settled"),  # False: let go at the limit
                     }
                 )
                 _write_csv(csv_path, rows)  # nothing lost if a later trial dies
@@ -120,6 +121,7 @@ def run_suite(config: SuiteConfig, out_dir: Path, show_progress: bool) -> Experi
             "wilson95_high": hi,
             "dropped": sum(r["dropped"] is True for r in mine),
             "not_grasped": sum(r["dropped"] is None for r in mine),
+            "released_unsettled": sum(r["grasp_settled"] is False for r in mine),
             "median_achieved_fraction": float(
                 np.nanmedian([r["achieved_angle_deg"] / config.angle_deg for r in mine])
             )
@@ -133,6 +135,7 @@ def run_suite(config: SuiteConfig, out_dir: Path, show_progress: bool) -> Experi
                 k / max(1, len(mine)),
                 f"[{lo:.2f}, {hi:.2f}]",
                 metrics[mode.value]["not_grasped"],
+                metrics[mode.value]["released_unsettled"],
                 metrics[mode.value]["dropped"],
                 metrics[mode.value]["median_achieved_fraction"],
             ]
@@ -146,6 +149,7 @@ def run_suite(config: SuiteConfig, out_dir: Path, show_progress: bool) -> Experi
                 "rate",
                 "wilson 95 %",
                 "not grasped",
+                "let go unsettled",
                 "dropped",
                 "median achieved/cmd",
             ],
