@@ -7,11 +7,11 @@ Pipeline, one sample:
    on the flat pad lights its whole overlap although the solver reports one contact point per
    geom pair, MuJoCo issue 1922). Weights w_k = d_k A_k / sum(d A): pressure proportional to
    local indentation (a Winkler foundation) times the skin area A_k the vertex stands for
-   (equal on the plate; a quarter of each adjacent grid cell on a dome, whose ``wedge`` cells
-   differ up to 5x in area). If the solver reports force but no vertex is inside the
-   other body (a footprint smaller than the vertex spacing, or a mesh without an SDF, which the
-   sensor ignores), the footprint falls back to the solver's contact points weighted by their
-   normal forces.
+   (equal on the plate; a quarter of each adjacent grid cell on a dome, where the ``wedge``
+   mesh's vertex areas differ about 10x at 9 x 9). If the solver reports force but no vertex
+   is inside the other body (a footprint smaller than the vertex spacing, or a mesh without an
+   SDF, which the sensor ignores), the footprint falls back to the solver's contact points
+   weighted by their normal forces.
 2. **physical normal force**: F = sum of the solver's normal forces (``mj_contactForce``, first
    component) over the pad geom's active contacts; the vertex forces F w_k sum to F.
 3. **spreading** (:class:`FoamSpreading`): the conductive foam spreads each surface load onto the

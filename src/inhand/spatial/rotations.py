@@ -140,7 +140,8 @@ def swing_twist(R: ArrayLike, axis: ArrayLike) -> tuple[float, float]:
     one_plus_trace = 1.0 + float(M[0, 0] + M[1, 1] + M[2, 2])  # 4 w^2 of R's quaternion
     if one_plus_trace > _FAST_TWIST_MIN:
         # q = (w, v) with w > 0: 4 w v = vee(R - R^T), so twist = 2 atan2(v.u, w) =
-        # 2 atan2(vee(R - R^T).u, 4 w^2); exact to ~1e-15 rad while w^2 >= 0.01 (angle <= 168 deg)
+        # 2 atan2(vee(R - R^T).u, 4 w^2): the quaternion form's value to ~1e-14 while w^2 >= 0.01
+        # (rotation angle <= 168 deg); near a half turn both parts vanish, so use the quaternion
         vee_u = (M[2, 1] - M[1, 2]) * u[0] + (M[0, 2] - M[2, 0]) * u[1] + (M[1, 0] - M[0, 1]) * u[2]
         twist = 2.0 * math.atan2(float(vee_u), one_plus_trace)
     else:
