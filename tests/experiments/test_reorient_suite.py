@@ -1,0 +1,55 @@
+"""reorient-suite's bookkeeping on stand-in trials: counts, rates, rows written as it goes."""
+
+from __future__ import annotations
+
+import csv
+import json
+from types import SimpleNamespace
+
+import pytest
+
+import inhand.experiments.reorient.suite as suite
+from inhand.control.circular_reorientation import FeedbackMode
+from inhand.experiments.reorient.suite import SuiteConfig, run_suite
+from inhand.experiments.results import ExperimentResult, wilson_interval
+
+#: per trial index: (success, grasp_settled, reached the rotation) for either mode
+PLAN = {0: (True, True, True), 1: (True, False, True), 2: (False, True, True), 3: (False, None, False)}
+
+
+def _fake_trial(cfg):  # type: ignore[no-untyped-def]
+    i = cfg.seed % 1000
+    ok, settled, rotated = PLAN[i]
+    metrics = (
+        {"success": ok, "achieved_angle_deg": 20.0 if ok else 10.0, "off_axis_deg": 1.0,
+         "estimated_angle_deg": 20.0, "dropped": False, "broken": False,
+         "force_rms_error_n": 0.4, "controller_status": "done", "grasp_settled": settled}
+        if rotated
+        else {}
+    )  # fmt: skip
+    result = ExperimentResult(
+        experiment="reorient", status="ok" if ok else "failed",
+        failure_reason="" if ok else ("goal missed" if rotated else "grasp unstable after release"),
+        seed=cfg.seed, config=cfg, object={"shape": "box"}, metrics=metrics,
+    )  # fmt: skip
+    return SimpleNamespace(result=result)
+
+
+def test_the_suite_counts_successes_unsettled_grasps_and_never_grasped_per_mode(
+    monkeypatch, tmp_path
+):
+    monkeypatch.setattr(suite, "run_trial", _fake_trial)
+    result = run_suite(SuiteConfig(trials=4, angle_deg=20.0, seed=2), tmp_path, False)
+    for mode in (FeedbackMode.TOUCH, FeedbackMode.NONE):
+        m = result.metrics[mode.value]
+        assert (m["trials"], m["successes"]) == (4, 2)
+        assert (m["wilson95_low"], m["wilson95_high"]) == pytest.approx(wilson_interval(2, 4))
+        assert m["not_grasped"] == 1  # trial 3 never rotated
+        assert m["released_unsettled"] == 1  # trial 1: let go at the limit, held
+        assert m["dropped"] == 0
+        assert m["median_achieved_fraction"] == pytest.approx(1.0)  # 20, 20, 10 of 20
+    with (tmp_path / "trials.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 8 and {r["feedback"] for r in rows} == {"touch", "none"}
+    assert [r["grasp_settled"] for r in rows[:8:2]] == ["True", "False", "True", ""]
+    assert json.loads((tmp_path / "results.json").read_text())["experiment"] == "reorient-suite"
