@@ -14,7 +14,12 @@ from inhand.experiments.reorient.suite import SuiteConfig, run_suite
 from inhand.experiments.results import ExperimentResult, wilson_interval
 
 #: per trial index: (success, grasp_settled, reached the rotation) for either mode
-PLAN = {0: (True, True, True), 1: (True, False, True), 2: (False, True, True), 3: (False, None, False)}
+PLAN = {
+    0: (True, True, True),
+    1: (True, False, True),
+    2: (False, True, True),
+    3: (False, None, False),
+}
 
 
 def _fake_trial(cfg):  # type: ignore[no-untyped-def]
