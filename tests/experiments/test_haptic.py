@@ -14,6 +14,7 @@ from inhand.experiments.haptic.run import (
     build_task,
     contact_model_residuals,
     interpolate_poses,
+    pose_between,
     run_trial,
     write_outputs,
 )
@@ -76,6 +77,17 @@ def test_interpolate_poses_unwraps_the_angle():
     mid = interpolate_poses(rows, poses, np.array([0.5]))[0]
     assert mid[:2] == pytest.approx([0.5, 1.0])
     assert abs(mid[2]) == pytest.approx(np.pi)
+
+
+def test_the_tracker_s_two_row_interpolation_is_interpolate_poses():
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        t0 = float(rng.uniform(0, 1))
+        t1 = t0 + float(rng.uniform(1e-4, 0.01))
+        X0, X1 = rng.uniform(-4, 4, 3), rng.uniform(-4, 4, 3)
+        t_q = float(rng.uniform(t0 - 0.005, t1 + 0.005))  # clamped outside the rows
+        expected = interpolate_poses(np.array([t0, t1]), np.stack([X0, X1]), np.array([t_q]))[0]
+        np.testing.assert_allclose(pose_between(t0, X0, t1, X1, t_q), expected, atol=1e-12)
 
 
 def test_rolling_orientation_from_one_hand_follows_truth(tmp_path):

@@ -77,6 +77,7 @@ __all__ = [
     "build_task",
     "contact_model_residuals",
     "interpolate_poses",
+    "pose_between",
     "run_trial",
     "write_outputs",
 ]
@@ -175,6 +176,18 @@ def interpolate_poses(t_rows: np.ndarray, poses: np.ndarray, t_query: np.ndarray
     return out
 
 
+def pose_between(t0: float, X0: np.ndarray, t1: float, X1: np.ndarray, t_q: float) -> np.ndarray:
+    """:func:`interpolate_poses` for two rows and one query, in floats (the tracker's hot
+    path: it pairs every wrench with the hand pose at its state time)."""
+    s = min(max((t_q - t0) / (t1 - t0), 0.0), 1.0) if t1 > t0 else 1.0
+    x0, y0, th0 = np.asarray(X0, dtype=float).tolist()
+    x1, y1, th1 = np.asarray(X1, dtype=float).tolist()
+    th1 = th0 + float(wrap_angle(th1 - th0))  # unwrapped
+    return np.array(
+        [x0 + s * (x1 - x0), y0 + s * (y1 - y0), float(wrap_angle(th0 + s * (th1 - th0)))]
+    )
+
+
 class _Tracker:
     """Per tick: the haptic estimates from readings + encoders; the truth row beside them."""
 
@@ -216,15 +229,7 @@ class _Tracker:
             return X_now
         t_prev, X_prev = self.prev[0], self.prev[1 + which]
         lag = self.state_lag_s if which == 2 else 0.0
-        t0, t1 = t_prev - lag, t - lag
-        # interpolate_poses on these two rows, in floats (the tracker's hot path)
-        s = min(max((t_q - t0) / (t1 - t0), 0.0), 1.0) if t1 > t0 else 1.0
-        x0, y0, th0 = np.asarray(X_prev, dtype=float).tolist()
-        x1, y1, th1 = np.asarray(X_now, dtype=float).tolist()
-        th1 = th0 + float(wrap_angle(th1 - th0))  # unwrapped
-        return np.array(
-            [x0 + s * (x1 - x0), y0 + s * (y1 - y0), float(wrap_angle(th0 + s * (th1 - th0)))]
-        )
+        return pose_between(t_prev - lag, np.asarray(X_prev), t - lag, X_now, t_q)
 
     def __call__(self, tick: TickRecord) -> None:
         cfg, plant = self.config, self.world.plant

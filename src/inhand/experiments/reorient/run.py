@@ -201,11 +201,11 @@ def run_trial(
             until=lambda s: s.code is Status.HOLDING,
         )
         trial.grasp_settled = r.status.code is Status.HOLDING
-        touching = r.status.telemetry.get("fingers_in_contact", 0.0) >= len(hand.fingers)
+        n_touching = int(r.status.telemetry.get("fingers_in_contact", 0.0))
+        touching = n_touching == len(hand.fingers)
         if r.failure:
             fail(f"simulation failed while grasping: {r.failure}")
         elif not trial.grasp_settled and not (config.release_at_time_limit and touching):
-            n_touching = int(r.status.telemetry.get("fingers_in_contact", 0.0))
             fail(
                 f"no settled grasp within {config.grasp_time_limit_s:g} s "
                 f"({n_touching} of {len(hand.fingers)} fingers touching; "
