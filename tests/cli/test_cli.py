@@ -64,7 +64,8 @@ def test_fingertip_sensor_option_reaches_each_config():
     for name in ("reorient", "reorient-paper", "reorient-suite"):
         entry = get_experiment(name)
         parser = argparse.ArgumentParser()
+        parser.add_argument("--seed", type=int, default=0)
         entry.add_arguments(parser)
-        assert entry.from_args(parser.parse_args([])).fingertip_sensor == "force"
+        assert entry.config_from_args(parser.parse_args([])).fingertip_sensor == "force"
         args = parser.parse_args(["--fingertip-sensor", "tactile"])
-        assert entry.from_args(args).fingertip_sensor == "tactile", name
+        assert entry.config_from_args(args).fingertip_sensor == "tactile", name

@@ -12,7 +12,7 @@ import pytest
 
 from inhand.cli.main import main
 from inhand.errors import ConfigError
-from inhand.experiments.registry import BENCHMARKS, get_experiment
+from inhand.experiments.registry import get_experiment
 from inhand.experiments.sensing.pose_filter import (
     AXES,
     PoseFilterConfig,
@@ -61,13 +61,12 @@ def test_the_numbers_behave_like_a_camera(outcome) -> None:
     assert all(0.4 * raw[k] < fast[k] < 2.5 * raw[k] for k in AXES), (fast, raw)
 
 
-def test_registered_with_a_benchmark_function() -> None:
+def test_registered_and_its_bench_times_the_camera_above_the_fast_sensor() -> None:
     entry = get_experiment("pose-filter")
     assert entry.default_config().window == 10
     figures = bench_fiducial_camera(PoseFilterConfig(frames=6, window=4))
     assert figures["camera_sample_us"] > figures["fast_sensor_sample_us"] > 0
     assert figures["bare_step_us"] > 0
-    assert "pose-filter" not in BENCHMARKS or ":" in BENCHMARKS["pose-filter"]
 
 
 @pytest.mark.parametrize(

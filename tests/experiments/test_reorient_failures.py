@@ -29,8 +29,9 @@ def test_the_cli_writes_what_it_had_then_exits_1(monkeypatch, tmp_path, capsys):
     monkeypatch.setattr(reorient_run, "CircularReorientation", _Boom)
     assert main(["run", "reorient", "--angle", "5", "--out", str(tmp_path)]) == 1
     data = json.loads((tmp_path / "results.json").read_text())
-    assert data["status"] == "failed"
-    assert "controller exploded" in data["failure_reason"]
+    assert data["status"] == "error"
+    assert data["failure_reason"] == "internal error: RuntimeError: controller exploded"
+    assert data["metrics"] == {}  # it never finished a rotation: no figures to report
     assert (tmp_path / "trajectory.npz").exists()
     assert "RuntimeError" in (tmp_path / "error.log").read_text()
     assert "internal error" in capsys.readouterr().err

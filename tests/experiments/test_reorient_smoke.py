@@ -39,12 +39,13 @@ def test_result_document_has_every_required_key(outcome: TrialOutcome) -> None:
     doc = outcome.result.to_dict()
     assert doc.keys() >= TOP_KEYS
     assert doc["experiment"] == "reorient"
-    assert doc["status"] in ("ok", "failed")
+    # the trial's own verdict is the suite's success criterion on its metrics
+    assert doc["status"] == ("ok" if doc["metrics"]["success"] else "failed")
     assert (doc["failure_reason"] == "") == (doc["status"] == "ok"), doc["failure_reason"]
     assert doc["seed"] == CONFIG.seed == 0
     assert doc["config"]["angle_deg"] == 5.0
     assert doc["config"]["axis_W"] == [1.0, 0.0, 0.0]
-    assert doc["config"]["feedback"] == "touch"
+    assert doc["config"]["controller"]["feedback"] == "touch"
     assert doc["object"]["name"] == "cube_50"
     assert {"python", "mujoco", "numpy"} <= doc["versions"].keys()
     metrics = doc["metrics"]
@@ -92,19 +93,13 @@ def test_the_grasp_was_acquired_and_the_object_turned_about_the_axis(
     assert m["wall_time_s"] > 0.0
 
 
-def test_write_outputs_writes_results_trajectory_and_plots(
+def test_write_outputs_writes_the_trajectory_and_plots(
     outcome: TrialOutcome, tmp_path: Path
 ) -> None:
     artifacts = write_outputs(outcome, tmp_path)
-    for name in ("results.json", "trajectory.npz", "forces.png", "rotation.png"):
+    assert artifacts == ["trajectory.npz", "forces.png", "rotation.png"]
+    for name in artifacts:
         assert (tmp_path / name).is_file(), name
-    assert {"trajectory.npz", "forces.png", "rotation.png"} <= set(artifacts)
-    doc = json.loads((tmp_path / "results.json").read_text())
-    assert doc["status"] == outcome.result.status
-    assert doc["metrics"]["achieved_angle_deg"] == pytest.approx(
-        outcome.result.metrics["achieved_angle_deg"]
-    )
-    assert set(artifacts) <= set(doc["artifacts"])
     for png in ("forces.png", "rotation.png"):
         data = (tmp_path / png).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000, png
@@ -131,7 +126,13 @@ def test_cli_runs_a_short_reorientation(tmp_path: Path, capsys: pytest.CaptureFi
     # the rotation time limit follows from the angle: 3 x 5 deg / (0.05 deg x 100 Hz) + 2 s = 5 s
     assert main(["run", "reorient", "--angle", "5", "--out", str(tmp_path)]) == 0
     doc = json.loads((tmp_path / "results.json").read_text())
-    assert doc["status"] in ("ok", "failed")
+    # ok exactly when every criterion passed; each criterion judges the metric of its name
+    assert doc["status"] == ("ok" if all(c["passed"] for c in doc["criteria"]) else "failed")
+    by_name = {c["name"]: c for c in doc["criteria"]}
+    assert by_name["achieved_fraction"]["value"] == doc["metrics"]["achieved_fraction"]
+    assert by_name["off_axis_deg"]["value"] == doc["metrics"]["off_axis_deg"]
+    assert by_name["not_dropped"]["value"] is (not doc["metrics"]["dropped"])
+    assert {"trajectory.npz", "forces.png", "rotation.png"} <= set(doc["artifacts"])
     assert doc["experiment"] == "reorient"
     assert doc["config"]["angle_deg"] == 5.0
     assert doc["metrics"].keys() >= METRIC_KEYS

@@ -10,8 +10,9 @@ import pytest
 
 import inhand.experiments.reorient.suite as suite
 from inhand.control.circular_reorientation import FeedbackMode
-from inhand.experiments.reorient.suite import SuiteConfig, run_suite
+from inhand.experiments.reorient.suite import ReorientSuiteExperiment, SuiteConfig
 from inhand.experiments.results import ExperimentResult, wilson_interval
+from inhand.experiments.skeleton import run_experiment
 
 #: per trial index: (success, grasp_settled, reached the rotation) for either mode
 PLAN = {
@@ -44,7 +45,10 @@ def test_the_suite_counts_successes_unsettled_grasps_and_never_grasped_per_mode(
     monkeypatch, tmp_path
 ):
     monkeypatch.setattr(suite, "run_trial", _fake_trial)
-    result = run_suite(SuiteConfig(trials=4, angle_deg=20.0, seed=2), tmp_path, False)
+    report = run_experiment(
+        ReorientSuiteExperiment(), SuiteConfig(trials=4, angle_deg=20.0, seed=2), tmp_path
+    )
+    result = report.result
     for mode in (FeedbackMode.TOUCH, FeedbackMode.NONE):
         m = result.metrics[mode.value]
         assert (m["trials"], m["successes"]) == (4, 2)
@@ -57,4 +61,9 @@ def test_the_suite_counts_successes_unsettled_grasps_and_never_grasped_per_mode(
         rows = list(csv.DictReader(fh))
     assert len(rows) == 8 and {r["feedback"] for r in rows} == {"touch", "none"}
     assert [r["grasp_settled"] for r in rows[:8:2]] == ["True", "False", "True", ""]
-    assert json.loads((tmp_path / "results.json").read_text())["experiment"] == "reorient-suite"
+    doc = json.loads((tmp_path / "results.json").read_text())
+    assert doc["experiment"] == "reorient-suite"
+    # 2 of 4 with touch feedback: below the 80 % aim, so the suite's criterion fails
+    assert doc["criteria"][0]["name"] == "touch_success_rate"
+    assert doc["criteria"][0]["value"] == pytest.approx(0.5)
+    assert (doc["status"], doc["criteria"][0]["passed"]) == ("failed", False)

@@ -4,7 +4,6 @@ rotation run on taxel-dome readings, and those readings agree with the simulator
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -13,7 +12,7 @@ import pytest
 from inhand.control.fingertips import read_fingertips
 from inhand.errors import ConfigError
 from inhand.experiments.reorient.config import ReorientExperimentConfig
-from inhand.experiments.reorient.run import TrialOutcome, run_trial, write_outputs
+from inhand.experiments.reorient.run import TrialOutcome, run_trial
 from inhand.experiments.reorient.world import ReorientWorld
 from inhand.models.hands.allegro import tip_geom_name
 from inhand.sensors.readings import TactileImage
@@ -135,12 +134,9 @@ def test_tactile_estimates_match_the_simulated_contacts(
     assert np.median(err) < 0.003, np.median(err)
 
 
-def test_results_echo_the_fingertip_sensor(
-    probed: tuple[TrialOutcome, _Probe], tmp_path: Path
-) -> None:
+def test_results_echo_the_fingertip_sensor(probed: tuple[TrialOutcome, _Probe]) -> None:
     outcome, _ = probed
-    write_outputs(outcome, tmp_path)
-    doc = json.loads((tmp_path / "results.json").read_text())
+    doc = json.loads(json.dumps(outcome.result.to_dict()))
     assert doc["config"]["fingertip_sensor"] == "tactile"
     assert doc["config"]["tactile_rate_hz"] == 250.0
 

@@ -2,17 +2,19 @@
 
 Exit status: 0 when a run completed and wrote its results (even if the trial missed its goal),
 2 for bad input (the message names the bad value and what is allowed), 1 for an internal error
-(after writing what it had).
+(after writing results.json with what it had and error.log), 130 when interrupted (Ctrl-C; the
+same files written).
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import re
 import sys
-import traceback
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -21,20 +23,33 @@ from inhand.errors import ConfigError, SensorError
 __all__ = ["main"]
 
 
+#: What argparse should read as a value although it starts with '-': negative numbers and
+#: comma lists of numbers (``--axis -1,2,0``, ``--point -0.01,0,0.03``, ``--seed -3``).
+_NUMBER = r"(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?"
+_NEGATIVE_VALUE = re.compile(rf"^-{_NUMBER}(,\s*[-+]?{_NUMBER})*$")
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse that exits 2 with a one-line message (its default status for usage errors)."""
+    """argparse that exits 2 with a one-line message and takes negative numbers as values."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_VALUE
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(2, f"inhand: error: {message}\n")
 
 
 def _cmd_list(_: argparse.Namespace) -> int:
-    from inhand.experiments.registry import REGISTRY, _load_builtin
+    from inhand.experiments.registry import BENCHMARKS, EXPERIMENTS, load_builtin
     from inhand.models.objects import CATALOG
 
-    _load_builtin()
-    print("experiments:")
-    for name, entry in sorted(REGISTRY.items()):
+    load_builtin()
+    print("experiments (inhand run NAME):")
+    for name, entry in sorted(EXPERIMENTS.items()):
+        print(f"  {name:<16} {entry.summary}")
+    print("benchmarks (inhand bench NAME):")
+    for name, entry in sorted(BENCHMARKS.items()):
         print(f"  {name:<16} {entry.summary}")
     print("hands:")
     print(
@@ -54,59 +69,81 @@ def _cmd_list(_: argparse.Namespace) -> int:
     return 0
 
 
+def _parse_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[Any, argparse.Namespace]:
+    """The entry's config from its options, with the skeleton's ``--seed`` and ``--out``."""
+    sub = _Parser(prog=prog, description=entry.summary)
+    sub.add_argument("--seed", type=int, default=0, help="seed of every random draw (>= 0)")
+    sub.add_argument("--out", default=f"out/{entry.name}", help="output folder")
+    sub.add_argument(
+        "--smoke",
+        action="store_true",
+        help="a short setting that checks the installation (other options are ignored)",
+    )
+    entry.add_arguments(sub)
+    opts = sub.parse_args(list(rest))
+    if opts.smoke:
+        return entry.fast_config(), opts
+    return entry.config_from_args(opts), opts
+
+
+def _run_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[int, Any]:
+    from inhand.experiments.skeleton import run_experiment
+
+    config, opts = _parse_entry(entry, prog, rest)
+    report = run_experiment(entry, config, opts.out, show_progress=sys.stderr.isatty())
+    return report.exit_code, report
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from inhand.experiments.registry import get_experiment
-    from inhand.experiments.results import ExperimentResult, ensure_out_dir
 
     entry = get_experiment(args.name)
-    sub = _Parser(prog=f"inhand run {args.name}", description=entry.summary)
-    entry.add_arguments(sub)
-    opts = sub.parse_args(args.rest)
-    config = entry.from_args(opts)
-    out_dir = ensure_out_dir(opts.out)
-    try:
-        entry.run(config, out_dir, sys.stderr.isatty())
-    except (ConfigError, SensorError):
-        raise
-    except Exception as exc:  # an internal error: keep what we know, then exit 1
-        log = out_dir / "error.log"
-        log.write_text(traceback.format_exc())
-        if not (out_dir / "results.json").exists():
-            ExperimentResult(
-                experiment=args.name,
-                status="failed",
-                failure_reason=f"internal error: {type(exc).__name__}: {exc}",
-                seed=getattr(config, "seed", 0),
-                config=config,
-            ).write(out_dir)
-        print(f"inhand: internal error: {exc} (traceback in {log})", file=sys.stderr)
-        return 1
-    return 0
+    return _run_entry(entry, f"inhand run {args.name}", args.rest)[0]
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from inhand.experiments.bench import run_bench
+    import json
 
-    return run_bench(args.name, json_path=Path(args.json) if args.json else None)
+    from inhand.experiments.registry import get_benchmark
+
+    entry = get_benchmark(args.name)
+    code, report = _run_entry(entry, f"inhand bench {args.name}", args.rest)
+    if args.json:  # the figures alone, as earlier versions wrote them
+        path = Path(args.json)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(report.result.to_dict()["metrics"], indent=2) + "\n")
+        print(f"wrote {path}")
+    return int(code)
+
+
+def _cmd_schema(_: argparse.Namespace) -> int:
+    from inhand.experiments.schema import schema_text
+
+    sys.stdout.write(schema_text())
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The top-level parser."""
-    from inhand.experiments.registry import BENCHMARKS
-
     parser = _Parser(
         prog="inhand", description="Touch-driven in-hand manipulation of unknown objects."
     )
     subs = parser.add_subparsers(dest="command", required=True)
-    subs.add_parser("list", help="experiments, hands and objects")
+    subs.add_parser("list", help="experiments, benchmarks, robots, sensors and objects")
+    subs.add_parser("schema", help="print the JSON schema of results.json")
     run = subs.add_parser(
         "run", help="run an experiment (inhand run NAME --help for its options)", add_help=False
     )
     run.add_argument("name", help="experiment name (see inhand list)")
     run.add_argument("rest", nargs=argparse.REMAINDER)
-    bench = subs.add_parser("bench", help="benchmarks: ratios measured side by side in one run")
-    bench.add_argument("name", help="what to benchmark: " + ", ".join(sorted(BENCHMARKS)))
+    bench = subs.add_parser(
+        "bench",
+        help="benchmarks: ratios measured side by side in one run (inhand list names them)",
+        add_help=False,
+    )
+    bench.add_argument("name", help="benchmark name (see inhand list)")
     bench.add_argument("--json", default=None, help="also write the figures to this JSON file")
+    bench.add_argument("rest", nargs=argparse.REMAINDER)
     return parser
 
 
@@ -114,15 +151,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``inhand`` command."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    commands = {"list": _cmd_list, "run": _cmd_run, "bench": _cmd_bench, "schema": _cmd_schema}
     try:
-        if args.command == "list":
-            return _cmd_list(args)
-        if args.command == "run":
-            return _cmd_run(args)
-        return _cmd_bench(args)
+        return commands[args.command](args)
     except (ConfigError, SensorError) as exc:  # bad input: the message names the value
         print(f"inhand: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("inhand: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

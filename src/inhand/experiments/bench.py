@@ -2,22 +2,24 @@
 
 from __future__ import annotations
 
-import json
+import argparse
 import time
-from pathlib import Path
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 
 from inhand.errors import ConfigError
-from inhand.experiments.registry import get_benchmark
+from inhand.experiments.criteria import Criterion, at_most
+from inhand.experiments.legacy import register_benchmark_function
+from inhand.experiments.registry import register
 from inhand.experiments.reorient.config import ReorientExperimentConfig
 from inhand.experiments.reorient.run import run_trial
 from inhand.experiments.reorient.world import ReorientWorld
-from inhand.experiments.table import format_table
+from inhand.experiments.skeleton import Experiment, Outcome, RunContext
 from inhand.sim.timing import bare_step_times_us
 
-__all__ = ["bench_reorient", "run_bench"]
+__all__ = ["ReorientBench", "ReorientBenchConfig", "bench_reorient"]
 
 
 def bench_reorient(config: ReorientExperimentConfig | None = None) -> dict[str, float]:
@@ -62,12 +64,58 @@ def bench_reorient(config: ReorientExperimentConfig | None = None) -> dict[str, 
     }
 
 
-def run_bench(name: str, *, json_path: Path | None = None) -> int:
-    """Run a named benchmark, print its figures, optionally write them as JSON."""
-    figures = get_benchmark(name)()
-    print(format_table(["figure", "value"], [[k, v] for k, v in figures.items()]))
-    if json_path is not None:
-        json_path.parent.mkdir(parents=True, exist_ok=True)
-        json_path.write_text(json.dumps(figures, indent=2) + "\n")
-        print(f"wrote {json_path}")
-    return 0
+@dataclass(frozen=True, kw_only=True)
+class ReorientBenchConfig:
+    """The reorientation benchmark: the default trial (``trial``), its seed."""
+
+    seed: int = 0
+    trial: ReorientExperimentConfig = field(default_factory=ReorientExperimentConfig)
+
+
+#: The s1 tick budget at 100 Hz (docs/performance.md): p99 of one controller tick, us.
+S1_TICK_P99_BUDGET_US = 1000.0
+
+
+class ReorientBench(Experiment[ReorientBenchConfig]):
+    """Bare physics vs the full closed loop of the s1 trial, side by side in one process."""
+
+    name = "reorient"
+    summary = "s1 closed loop vs the bare physics step; controller tick p50 / p99"
+    kind = "benchmark"
+
+    def config_from_args(self, args: argparse.Namespace) -> ReorientBenchConfig:
+        return ReorientBenchConfig(seed=args.seed, trial=ReorientExperimentConfig(seed=args.seed))
+
+    def default_config(self) -> ReorientBenchConfig:
+        return ReorientBenchConfig()
+
+    def fast_config(self) -> ReorientBenchConfig:
+        return ReorientBenchConfig(
+            trial=ReorientExperimentConfig(angle_deg=3.0, rotation_time_limit_s=0.5)
+        )
+
+    def run(self, config: ReorientBenchConfig, ctx: RunContext) -> Outcome:
+        return Outcome(metrics=bench_reorient(config.trial))
+
+    def criteria(self, config: ReorientBenchConfig, outcome: Outcome) -> list[Criterion]:
+        return [
+            at_most(
+                "controller_tick_p99_us",
+                outcome.metrics.get("controller_tick_p99_us"),
+                S1_TICK_P99_BUDGET_US,
+                "s1 at 100 Hz: a tick within 1 ms",
+            ),
+        ]
+
+
+register(ReorientBench())
+register_benchmark_function(
+    "haptic",
+    "s5 tracker cost per update vs the bare physics step",
+    "inhand.experiments.haptic.bench:bench_haptic",
+)
+register_benchmark_function(
+    "sensors",
+    "each sensor model's cost beside the bare physics step of its world",
+    "inhand.experiments.sensing.bench:bench_sensors",
+)

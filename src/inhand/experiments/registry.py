@@ -1,67 +1,33 @@
-"""The experiment registry: name -> how to configure it from the command line and run it."""
+"""The experiment and benchmark registries: name -> a skeleton :class:`Experiment`.
+
+Built-in experiments register themselves when their module is imported; the modules are listed in
+:data:`BUILTIN_MODULES` and imported on first look-up, so ``import inhand`` stays light. A user's
+own experiment is one :func:`register` call.
+"""
 
 from __future__ import annotations
 
-import argparse
 import importlib
-from collections.abc import Callable
-from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 from inhand.errors import ConfigError
-from inhand.experiments.results import ExperimentResult
+from inhand.experiments.skeleton import Experiment
 
 __all__ = [
     "BENCHMARKS",
-    "REGISTRY",
-    "ExperimentEntry",
+    "BUILTIN_MODULES",
+    "EXPERIMENTS",
     "get_benchmark",
     "get_experiment",
+    "load_builtin",
     "register",
+    "unregister",
 ]
 
-
-@dataclass(frozen=True)
-class ExperimentEntry:
-    """One registered experiment.
-
-    Attributes:
-        name: the name users type (``inhand run NAME``).
-        summary: one line for ``inhand list``.
-        add_arguments: adds the experiment's options to an argparse parser.
-        from_args: builds the validated config from parsed options (raises ConfigError).
-        run: runs a config into an output folder, showing progress when asked; returns the
-            result that was written.
-        default_config: the config used when no option is given.
-    """
-
-    name: str
-    summary: str
-    add_arguments: Callable[[argparse.ArgumentParser], None]
-    from_args: Callable[[argparse.Namespace], Any]
-    run: Callable[[Any, Path, bool], ExperimentResult]
-    default_config: Callable[[], Any]
-
-
-REGISTRY: dict[str, ExperimentEntry] = {}
-
-
-def register(entry: ExperimentEntry) -> ExperimentEntry:
-    """Add an experiment to the registry (names are unique)."""
-    if entry.name in REGISTRY:
-        raise ConfigError(f"experiment {entry.name!r} is registered twice")
-    REGISTRY[entry.name] = entry
-    return entry
-
-
-def get_experiment(name: str) -> ExperimentEntry:
-    """The experiment called ``name``; ConfigError listing the ones that exist."""
-    _load_builtin()
-    if name not in REGISTRY:
-        raise ConfigError(f"unknown experiment {name!r}; available: {', '.join(sorted(REGISTRY))}")
-    return REGISTRY[name]
-
+EXPERIMENTS: dict[str, Experiment[Any]] = {}
+"""Registered experiments (``inhand run NAME``)."""
+BENCHMARKS: dict[str, Experiment[Any]] = {}
+"""Registered benchmarks (``inhand bench NAME``); their ``kind`` is "benchmark"."""
 
 BUILTIN_MODULES: tuple[str, ...] = (
     "inhand.experiments.reorient.cli",
@@ -70,28 +36,51 @@ BUILTIN_MODULES: tuple[str, ...] = (
     "inhand.experiments.sensing.tactile_probe",
     "inhand.experiments.haptic.cli",
     "inhand.experiments.haptic.ft_calibration",
+    "inhand.experiments.bench",
 )
-"""Modules that register the built-in experiments when imported (one line per experiment family)."""
+"""Modules that register the built-in experiments and benchmarks when imported."""
 
 
-def _load_builtin() -> None:
+def _table(experiment: Experiment[Any]) -> dict[str, Experiment[Any]]:
+    if experiment.kind not in ("experiment", "benchmark"):
+        raise ConfigError(
+            f"{experiment.name}: kind {experiment.kind!r} is not experiment/benchmark"
+        )
+    return BENCHMARKS if experiment.kind == "benchmark" else EXPERIMENTS
+
+
+def register(experiment: Experiment[Any]) -> Experiment[Any]:
+    """Add an experiment (or benchmark, by its ``kind``); a name may be registered once."""
+    table = _table(experiment)
+    if experiment.name in table:
+        raise ConfigError(f"{experiment.kind} {experiment.name!r} is registered twice")
+    table[experiment.name] = experiment
+    return experiment
+
+
+def unregister(name: str, kind: str = "experiment") -> None:
+    """Remove a registered entry (tests and notebooks that register their own)."""
+    (BENCHMARKS if kind == "benchmark" else EXPERIMENTS).pop(name, None)
+
+
+def load_builtin() -> None:
     """Import the built-in experiments (each registers itself on import)."""
     for module in BUILTIN_MODULES:
         importlib.import_module(module)
 
 
-BENCHMARKS: dict[str, str] = {
-    "reorient": "inhand.experiments.bench:bench_reorient",
-    "haptic": "inhand.experiments.haptic.bench:bench_haptic",
-    "sensors": "inhand.experiments.sensing.bench:bench_sensors",
-}
-"""Benchmark name -> ``module:function`` returning its figures; imported only when run."""
+def _get(table: dict[str, Experiment[Any]], name: str, what: str) -> Experiment[Any]:
+    load_builtin()
+    if name not in table:
+        raise ConfigError(f"unknown {what} {name!r}; available: {', '.join(sorted(table))}")
+    return table[name]
 
 
-def get_benchmark(name: str) -> Callable[[], dict[str, float]]:
-    """The benchmark function called ``name``; ConfigError listing those that exist."""
-    if name not in BENCHMARKS:
-        raise ConfigError(f"unknown benchmark {name!r}; available: {', '.join(sorted(BENCHMARKS))}")
-    module_name, func_name = BENCHMARKS[name].split(":")
-    func: Callable[[], dict[str, float]] = getattr(importlib.import_module(module_name), func_name)
-    return func
+def get_experiment(name: str) -> Experiment[Any]:
+    """The experiment called ``name``; ConfigError listing the ones that exist."""
+    return _get(EXPERIMENTS, name, "experiment")
+
+
+def get_benchmark(name: str) -> Experiment[Any]:
+    """The benchmark called ``name``; ConfigError listing the ones that exist."""
+    return _get(BENCHMARKS, name, "benchmark")

@@ -1,4 +1,6 @@
-"""Results of an experiment: one JSON file per run with config echo, seed, metrics and versions."""
+"""Results of an experiment: one JSON file per run with config echo, seed, metrics, criteria and
+versions, in the published schema (``docs/results.schema.json``, :mod:`inhand.experiments.schema`).
+"""
 
 from __future__ import annotations
 
@@ -17,7 +19,19 @@ import numpy as np
 
 from inhand.errors import ConfigError
 
-__all__ = ["ExperimentResult", "ensure_out_dir", "to_jsonable", "versions", "wilson_interval"]
+__all__ = [
+    "STATUSES",
+    "ExperimentResult",
+    "ensure_out_dir",
+    "to_jsonable",
+    "versions",
+    "wilson_interval",
+]
+
+STATUSES: tuple[str, ...] = ("running", "ok", "failed", "error", "interrupted")
+"""A run's status: ``running`` (written at the start), ``ok`` (completed, every criterion met),
+``failed`` (completed, a criterion missed or the procedure failed with a reason), ``error`` (an
+internal error; partial results and error.log written), ``interrupted`` (Ctrl-C)."""
 
 
 def versions() -> dict[str, str]:
@@ -58,6 +72,8 @@ def to_jsonable(value: Any) -> Any:
 def ensure_out_dir(path: str | Path) -> Path:
     """Create the output folder (and parents); ConfigError naming it when it is not writable."""
     out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"output folder {str(out)!r} is not writable: it is a file")
     try:
         out.mkdir(parents=True, exist_ok=True)
         probe = out / ".write-test"
@@ -81,17 +97,20 @@ def wilson_interval(successes: int, trials: int, z: float = 1.959964) -> tuple[f
 
 @dataclass
 class ExperimentResult:
-    """What every experiment writes to ``results.json``.
+    """What every experiment writes to ``results.json`` (see :data:`STATUSES`).
 
     Attributes:
         experiment: registry name.
-        status: "ok" when the trial met its goal, "failed" otherwise.
+        status: one of :data:`STATUSES`.
         failure_reason: why it failed ("" when ok).
         seed: the seed everything random was drawn from.
         config: echo of the configuration.
         object: ground-truth description of the object (never shown to the controller).
         metrics: named figures, units in the names.
+        criteria: the pass/fail judgements (:meth:`Criterion.to_dict` form).
         artifacts: files written beside results.json (relative names).
+        kind: "experiment" or "benchmark".
+        wall_time_s: wall-clock time of the run, s.
     """
 
     experiment: str
@@ -101,24 +120,37 @@ class ExperimentResult:
     config: Any
     object: Mapping[str, Any] = field(default_factory=dict)
     metrics: Mapping[str, Any] = field(default_factory=dict)
+    criteria: list[dict[str, Any]] = field(default_factory=list)
     artifacts: list[str] = field(default_factory=list)
+    kind: str = "experiment"
+    wall_time_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.status not in STATUSES:
+            raise ConfigError(f"status {self.status!r} unknown; use one of {', '.join(STATUSES)}")
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON document."""
         return {
+            "schema_version": 1,
             "experiment": self.experiment,
+            "kind": self.kind,
             "status": self.status,
             "failure_reason": self.failure_reason,
             "seed": self.seed,
             "config": to_jsonable(self.config),
             "object": to_jsonable(self.object),
             "metrics": to_jsonable(self.metrics),
+            "criteria": to_jsonable(self.criteria),
             "artifacts": list(self.artifacts),
+            "wall_time_s": float(self.wall_time_s),
             "versions": versions(),
         }
 
     def write(self, out_dir: Path) -> Path:
-        """Write ``out_dir/results.json`` and return its path."""
+        """Write ``out_dir/results.json`` (atomically: a crash never leaves half a file)."""
         path = out_dir / "results.json"
-        path.write_text(json.dumps(self.to_dict(), indent=2) + "\n")
+        tmp = out_dir / ".results.json.tmp"
+        tmp.write_text(json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n")
+        tmp.replace(path)
         return path

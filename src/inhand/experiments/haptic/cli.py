@@ -10,7 +10,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from inhand.errors import ConfigError
-from inhand.experiments.registry import ExperimentEntry, register
+from inhand.experiments.legacy import ExperimentEntry, register
 from inhand.experiments.results import ExperimentResult
 from inhand.experiments.table import format_table
 

@@ -33,7 +33,7 @@ from inhand.estimation.ft_calibration import (
     ForceFitMethod,
     FTCalibration,
 )
-from inhand.experiments.registry import ExperimentEntry, register
+from inhand.experiments.legacy import ExperimentEntry, register
 from inhand.experiments.results import ExperimentResult
 from inhand.experiments.table import format_table
 from inhand.models.rigs.ft_calibration_rig import (

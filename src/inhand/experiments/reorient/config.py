@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import numbers
 from dataclasses import dataclass, field
 from typing import Literal, get_args
@@ -65,8 +66,6 @@ class ReorientExperimentConfig:
         point_W: a point c on the axis in {W}, m; None: centroid of the estimated contacts.
         object_name: catalog name, or "random" for a seeded random object.
         seed: seed of every random draw (object, sensor noise).
-        feedback: TOUCH (default) or NONE (the paper's orientation loop).
-        control_dt: control period, s.
         grasp_center_W: where the object is held out to the hand, {W}, m.
         opening_m: how far beyond the grasp centre the fingertips wait before closing, m.
         grasp_time_limit_s: time allowed to reach a settled grasp, s.
@@ -79,8 +78,10 @@ class ReorientExperimentConfig:
         final_hold_s: time held after the rotation before "dropped" is judged, s.
         rotation_time_limit_s: None: 3x the nominal time at the step rate plus 2 s.
         physics: MuJoCo options.
-        controller: the s1 controller's parameters (its ``feedback`` is overridden).
-        grasp: grasp acquisition parameters.
+        controller: the s1 controller's parameters; its ``feedback`` (TOUCH, the default, or
+            NONE: the paper's orientation loop) and ``control_dt`` are the trial's
+            (:attr:`feedback`, :attr:`control_dt`; :meth:`with_feedback` sets the former).
+        grasp: grasp acquisition parameters; its ``control_dt`` must be the controller's.
         force_noise_std_n: fingertip force sensor noise, N.
         force_rate_hz: fingertip force sensor output rate, Hz (OptoForce OMD: up to 1 kHz; the
             s1 controller runs at 100 Hz). At most the physics rate; samples are taken on physics
@@ -99,8 +100,6 @@ class ReorientExperimentConfig:
     point_W: tuple[float, float, float] | None = None
     object_name: str = "cube_50"
     seed: int = 0
-    feedback: FeedbackMode = FeedbackMode.TOUCH
-    control_dt: float = 0.01
     grasp_center_W: tuple[float, float, float] = (0.08, 0.01, 0.025)
     opening_m: float = 0.065
     grasp_time_limit_s: float = 4.0
@@ -136,7 +135,12 @@ class ReorientExperimentConfig:
             or self.seed < 0
         ):
             raise ConfigError(f"seed must be an integer >= 0, got {self.seed!r}")
-        positive = ("grasp_time_limit_s", "release_settle_s", "final_hold_s", "control_dt",
+        if self.grasp.control_dt != self.controller.control_dt:
+            raise ConfigError(
+                f"grasp.control_dt {self.grasp.control_dt} s differs from controller.control_dt "
+                f"{self.controller.control_dt} s: one trial runs one control period"
+            )
+        positive = ("grasp_time_limit_s", "release_settle_s", "final_hold_s",
                     "opening_m", "release_max_motion_m", "force_rate_hz",
                     "tactile_rate_hz")  # fmt: skip
         for name in positive:
@@ -153,6 +157,22 @@ class ReorientExperimentConfig:
         limit = self.rotation_time_limit_s
         if limit is not None and not (np.isfinite(limit) and limit > 0):
             raise ConfigError(f"rotation_time_limit_s must be None or > 0, got {limit}")
+
+    @property
+    def feedback(self) -> FeedbackMode:
+        """What closes the rotation loop (the controller's ``feedback``)."""
+        return self.controller.feedback
+
+    @property
+    def control_dt(self) -> float:
+        """Control period of every phase, s (the controller's and the grasp's)."""
+        return self.controller.control_dt
+
+    def with_feedback(self, feedback: FeedbackMode) -> ReorientExperimentConfig:
+        """This config with the controller's feedback set to ``feedback``."""
+        return dataclasses.replace(
+            self, controller=dataclasses.replace(self.controller, feedback=feedback)
+        )
 
     @property
     def time_limit_s(self) -> float:

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from inhand.experiments.criteria import Criterion, at_most, is_true, within
 from inhand.spatial.rotations import swing_twist
 
 __all__ = [
@@ -15,6 +16,7 @@ __all__ = [
     "ReorientMetrics",
     "rotation_about_axis",
     "success",
+    "trial_criteria",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -116,3 +118,26 @@ def success(
     lo, hi = SUCCESS_BAND
     ok = lo <= frac <= hi and off_axis_deg <= SUCCESS_OFF_AXIS_DEG
     return bool(ok and not dropped and not broken)
+
+
+def trial_criteria(metrics: ReorientMetrics | None) -> list[Criterion]:
+    """A trial's success as criteria (:func:`success`): each part judged on its own."""
+    lo, hi = SUCCESS_BAND
+    m = metrics
+    return [
+        within(
+            "achieved_fraction",
+            m.achieved_fraction if m else None,
+            lo,
+            hi,
+            "80-120 % of the commanded angle",
+        ),
+        at_most(
+            "off_axis_deg",
+            m.off_axis_deg if m else None,
+            SUCCESS_OFF_AXIS_DEG,
+            "rotation about other axes",
+        ),
+        is_true("not_dropped", (not m.dropped) if m else None, "object still held"),
+        is_true("not_broken", (not m.broken) if m else None, "crush force never exceeded"),
+    ]

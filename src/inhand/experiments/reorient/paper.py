@@ -1,25 +1,46 @@
-"""``reorient-paper``: the three cases of s1 Sec. III in both feedback modes, side by side."""
+"""``reorient-paper``: the three cases of s1 Sec. III in both feedback modes, side by side.
+
+Each (case, mode) runs the ``reorient`` experiment through the skeleton into its own folder
+(``x_touch/``, ...: results.json, trajectory, plots); this folder gets the table, the bar plot and
+the paper's bar as criteria: with touch feedback every case achieves within 10 % of gamma, at
+most 5 deg off-axis, not dropped, force RMS about the targets at most 1 N.
+"""
 
 from __future__ import annotations
 
-import dataclasses
+import argparse
 import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from tqdm import tqdm
 
 from inhand.control.circular_reorientation import FeedbackMode
 from inhand.errors import ConfigError
-from inhand.experiments.results import ExperimentResult
-from inhand.experiments.table import format_table
+from inhand.experiments.criteria import Criterion, at_most, is_true, within
+from inhand.experiments.skeleton import Experiment, Outcome, RunContext, check_seed, run_experiment
 
 from .config import FINGERTIP_SENSORS, PAPER_CASES, FingertipSensor, ReorientExperimentConfig
-from .run import run_trial, write_outputs
+from .experiment import ReorientExperiment
+from .options import add_fingertip_sensor, check_object, fingertip_sensor
 
-__all__ = ["PaperConfig", "run_paper_cases"]
+__all__ = ["PaperConfig", "ReorientPaperExperiment"]
+
+#: The s1 paper cases' bar (issue 2): |achieved / gamma - 1| <= 10 %, off-axis <= 5 deg, force RMS
+#: about the targets <= 1 N, with touch feedback.
+PAPER_FRACTION_BAND = (0.9, 1.1)
+PAPER_OFF_AXIS_DEG = 5.0
+PAPER_FORCE_RMS_N = 1.0
+
+_TABLE_KEYS = (
+    "achieved_angle_deg",
+    "estimated_angle_deg",
+    "off_axis_deg",
+    "dropped",
+    "force_rms_error_n",
+    "controller_status",
+)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -32,70 +53,139 @@ class PaperConfig:
         modes: feedback modes compared.
         fingertip_sensor: "force" (default) or "tactile" fingertips
             (:attr:`ReorientExperimentConfig.fingertip_sensor`).
+        cases: which of the paper's cases to run (``x``, ``y``, ``z``).
+        rotation_time_limit_s: None: each case's default limit; a number shortens every case
+            (smoke tests).
     """
 
     object_name: str = "cube_50"
     seed: int = 0
     modes: tuple[FeedbackMode, ...] = (FeedbackMode.TOUCH, FeedbackMode.NONE)
     fingertip_sensor: FingertipSensor = "force"
+    cases: tuple[str, ...] = tuple(PAPER_CASES)
+    rotation_time_limit_s: float | None = None
 
     def __post_init__(self) -> None:
-        if self.seed < 0:
-            raise ConfigError(f"seed must be >= 0, got {self.seed}")
+        check_seed(self.seed)
         if self.fingertip_sensor not in FINGERTIP_SENSORS:
             raise ConfigError(
                 f"fingertip sensor {self.fingertip_sensor!r} unknown; use one of "
                 f"{', '.join(FINGERTIP_SENSORS)}"
             )
+        unknown = [c for c in self.cases if c not in PAPER_CASES]
+        if unknown or not self.cases:
+            raise ConfigError(f"cases {list(self.cases)} must be some of {list(PAPER_CASES)}")
 
-
-def run_paper_cases(config: PaperConfig, out_dir: Path, show_progress: bool) -> ExperimentResult:
-    """Run every (case, mode); each writes its own folder; a summary table and bar plot here."""
-    from inhand.viz.plots import plot_commanded_vs_achieved
-
-    rows: list[dict[str, Any]] = []
-    jobs = [(case, mode) for case in PAPER_CASES for mode in config.modes]
-    for case, mode in tqdm(jobs, unit="trial", disable=not show_progress):
+    def trial(self, case: str, mode: FeedbackMode) -> ReorientExperimentConfig:
+        """The ``reorient`` config of one (case, mode)."""
         axis, angle = PAPER_CASES[case]
-        cfg = dataclasses.replace(
-            ReorientExperimentConfig(),
+        return ReorientExperimentConfig(
             axis_W=axis,
             angle_deg=angle,
-            feedback=mode,
-            object_name=config.object_name,
-            seed=config.seed,
-            fingertip_sensor=config.fingertip_sensor,
+            object_name=self.object_name,
+            seed=self.seed,
+            fingertip_sensor=self.fingertip_sensor,
+            rotation_time_limit_s=self.rotation_time_limit_s,
+        ).with_feedback(mode)
+
+
+class ReorientPaperExperiment(Experiment[PaperConfig]):
+    """s1 Sec. III: x 35, y 15, z 50 deg, each in every feedback mode."""
+
+    name = "reorient-paper"
+    summary = "s1 Sec. III cases (x 35, y 15, z 50 deg) in both feedback modes, side by side"
+
+    def add_arguments(self, p: argparse.ArgumentParser) -> None:
+        p.add_argument("--object", default="cube_50", help="catalog object name")
+        add_fingertip_sensor(p)
+
+    def config_from_args(self, args: argparse.Namespace) -> PaperConfig:
+        return PaperConfig(
+            object_name=check_object(args.object, random_ok=False),
+            seed=args.seed,
+            fingertip_sensor=fingertip_sensor(args.fingertip_sensor),
         )
-        outcome = run_trial(cfg)
-        sub = out_dir / f"{case}_{mode.value}"
-        sub.mkdir(parents=True, exist_ok=True)
-        write_outputs(outcome, sub)
-        m = outcome.result.metrics
-        rows.append({"case": f"{case} {angle:g} deg", "feedback": mode.value,
-                     "status": outcome.result.status, **m})  # fmt: skip
-        (out_dir / "cases.json").write_text(json.dumps(rows, indent=1, default=str) + "\n")
-    keys = ("achieved_angle_deg", "estimated_angle_deg", "off_axis_deg", "dropped",
-            "force_rms_error_n", "controller_status")  # fmt: skip
-    table = [[r["case"], r["feedback"], *(r.get(k, float("nan")) for k in keys)] for r in rows]
-    print(format_table(["case", "feedback", "achieved", "estimated", "off-axis", "dropped",
-                        "force rms N", "controller"], table))  # fmt: skip
-    labels = [f"{r['case'].split()[0]} {r['feedback']}" for r in rows]
-    plot_commanded_vs_achieved(
-        labels,
-        [float(r.get("commanded_angle_deg", np.nan)) for r in rows],
-        [float(r.get("achieved_angle_deg", np.nan)) for r in rows],
-        [float(r.get("estimated_angle_deg", np.nan)) for r in rows],
-        out_dir / "commanded_vs_achieved.png",
-    )
-    result = ExperimentResult(
-        experiment="reorient-paper",
-        status="ok",
-        failure_reason="",
-        seed=config.seed,
-        config=config,
-        metrics={"cases": rows},
-        artifacts=["cases.json", "commanded_vs_achieved.png"],
-    )
-    result.write(out_dir)
-    print(f"wrote {out_dir / 'results.json'} and one folder per case")
-    return result
+
+    def default_config(self) -> PaperConfig:
+        return PaperConfig()
+
+    def fast_config(self) -> PaperConfig:
+        return PaperConfig(cases=("y",), rotation_time_limit_s=0.5)
+
+    def run(self, config: PaperConfig, ctx: RunContext) -> Outcome:
+        rows: list[dict[str, Any]] = []
+        outcome = Outcome(metrics={"cases": rows}, data=rows, artifacts=["cases.json"])
+        ctx.keep(outcome)
+        jobs = [(case, mode) for case in config.cases for mode in config.modes]
+        update = ctx.progress(len(jobs), "trial")
+        for case, mode in jobs:
+            trial = config.trial(case, mode)
+            sub = ctx.out_dir / f"{case}_{mode.value}"
+            report = run_experiment(ReorientExperiment(), trial, sub, echo=False)
+            if report.result.status == "error":
+                raise RuntimeError(f"case {case} {mode.value}: {report.result.failure_reason}")
+            rows.append(
+                {
+                    "case": f"{case} {trial.angle_deg:g} deg",
+                    "feedback": mode.value,
+                    "status": report.result.status,
+                    "failure_reason": report.result.failure_reason,
+                    **report.result.metrics,
+                }
+            )
+            (ctx.out_dir / "cases.json").write_text(json.dumps(rows, indent=1, default=str) + "\n")
+            update(1)
+        table = [
+            [r["case"], r["feedback"], *(r.get(k, float("nan")) for k in _TABLE_KEYS)] for r in rows
+        ]
+        header = [
+            "case",
+            "feedback",
+            "achieved",
+            "estimated",
+            "off-axis",
+            "dropped",
+            "force rms N",
+            "controller",
+        ]
+        outcome.tables.append(("", header, table))
+        return outcome
+
+    def criteria(self, config: PaperConfig, outcome: Outcome) -> list[Criterion]:
+        out: list[Criterion] = []
+        lo, hi = PAPER_FRACTION_BAND
+        for r in outcome.data:
+            if r["feedback"] != FeedbackMode.TOUCH.value:
+                continue
+            case = r["case"].split()[0]
+            frac = r.get("achieved_fraction")
+            dropped = r.get("dropped")
+            out += [
+                within(f"{case}_achieved_fraction", frac, lo, hi, "s1 case, within 10 %"),
+                at_most(f"{case}_off_axis_deg", r.get("off_axis_deg"), PAPER_OFF_AXIS_DEG),
+                is_true(f"{case}_not_dropped", None if dropped is None else not dropped),
+                at_most(f"{case}_force_rms_error_n", r.get("force_rms_error_n"), PAPER_FORCE_RMS_N),
+            ]
+        return out
+
+    def plots(self, config: PaperConfig, outcome: Outcome, out_dir: Path) -> list[str]:
+        from inhand.viz.plots import plot_commanded_vs_achieved
+
+        rows = outcome.data
+        if not rows:
+            return []
+        labels = [f"{r['case'].split()[0]} {r['feedback']}" for r in rows]
+        plot_commanded_vs_achieved(
+            labels,
+            [float(r.get("commanded_angle_deg", np.nan)) for r in rows],
+            [float(r.get("achieved_angle_deg", np.nan)) for r in rows],
+            [float(r.get("estimated_angle_deg", np.nan)) for r in rows],
+            out_dir / "commanded_vs_achieved.png",
+        )
+        return ["commanded_vs_achieved.png"]
+
+    def headline(self, config: PaperConfig) -> str:
+        return (
+            f"reorient-paper: {config.object_name}, cases {','.join(config.cases)}, seed "
+            f"{config.seed} (one folder per case)"
+        )

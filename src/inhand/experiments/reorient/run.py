@@ -40,6 +40,8 @@ class TrialOutcome:
     rotate_tick_wall_s: list[float]
     error: Exception | None = None
     """An unexpected exception inside the trial (its rows and result are kept)."""
+    procedure_failure: str = ""
+    """Why the trial's procedure failed ("" when it ran to the end; a missed goal is not one)."""
 
 
 class _Trial:
@@ -70,6 +72,8 @@ class _Trial:
         self.R_PO_0 = np.eye(3)
         self.tick_walls: list[float] = []
         self.grasp_settled = False
+        self.grasp = GraspAcquisition(config.grasp, world.hand)
+        self.reorient = CircularReorientation(config.controller, world.hand)
 
     def run(
         self,
@@ -163,109 +167,29 @@ def run_trial(
             time the closed loop without the recorder; the metrics are then missing).
     """
     wall0 = time.perf_counter()
-    # the configuration actually used, echoed as such: the experiment's feedback and control
-    # period override the sub-configs'
-    config = dataclasses.replace(
-        config,
-        controller=dataclasses.replace(
-            config.controller, feedback=config.feedback, control_dt=config.control_dt
-        ),
-        grasp=dataclasses.replace(config.grasp, control_dt=config.control_dt),
-    )
     object_seq, sensor_seq = np.random.SeedSequence(config.seed).spawn(2)
     obj = choose_object(config.object_name, np.random.default_rng(object_seq))
     world = build_world(config, obj, np.random.default_rng(sensor_seq))
     trial = _Trial(config, world, progress, frame_hook(world) if frame_hook else None, phase_hook)
-    plant, hand = world.plant, world.hand
-    grasp = GraspAcquisition(config.grasp, hand)
-    # (a grasp without the centroid hold while the hand-over weld still holds the object settles
-    # 4 random hulls of the suite that otherwise never settle, but it lost 7 of the 17 suite
-    # successes with touch feedback and won none: reorient-suite --trials 30 --seed 0; letting
-    # go at the time limit instead (release_at_time_limit) keeps them, see docs/reorient.md)
-    reorient = CircularReorientation(config.controller, hand)
     failure = ""
-    final_status = ""
     rotate: PhaseResult | None = None
-
-    def fail(reason: str) -> None:
-        nonlocal failure
-        failure = failure or reason
-
     error: Exception | None = None
     try:
-        r = trial.run(
-            grasp,
-            grasp_task(np.asarray(config.grasp_center_W)),
-            "grasp",
-            config.grasp_time_limit_s,
-            until=lambda s: s.code is Status.HOLDING,
-        )
-        trial.grasp_settled = r.status.code is Status.HOLDING
-        n_touching = int(r.status.telemetry.get("fingers_in_contact", 0.0))
-        touching = n_touching == len(hand.fingers)
-        if r.failure:
-            fail(f"simulation failed while grasping: {r.failure}")
-        elif not trial.grasp_settled and not (config.release_at_time_limit and touching):
-            fail(
-                f"no settled grasp within {config.grasp_time_limit_s:g} s "
-                f"({n_touching} of {len(hand.fingers)} fingers touching; "
-                f"{r.status.reason or r.status.code.value})"
-            )
+        failure = _grasp_and_release(trial)
         if not failure:
-            p_before = plant.truth().X_PO[:3, 3].copy()
-            plant.release_object()
-            r = trial.run(
-                grasp,
-                grasp_task(np.asarray(config.grasp_center_W)),
-                "settle",
-                config.release_settle_s,
-            )
-            moved = float(np.linalg.norm(plant.truth().X_PO[:3, 3] - p_before))
-            if r.failure:
-                fail(f"simulation failed after release: {r.failure}")
-            elif moved > config.release_max_motion_m:
-                fail(f"grasp unstable after release: the object moved {moved * 1e3:.1f} mm")
-        if not failure:
-            trial.R_PO_0 = plant.truth().X_PO[:3, :3].copy()
-            task = ReorientTask(
-                axis_W=np.asarray(config.axis_W),
-                angle_rad=np.radians(config.angle_deg),
-                point_W=None if config.point_W is None else np.asarray(config.point_W),
-            )
-            trial.record = record_rotation
-            rotate = trial.run(reorient, task, "rotate", config.time_limit_s)
-            trial.record = True
-            final_status = rotate.status.code.value
-            if rotate.failure:
-                fail(f"simulation failed while rotating: {rotate.failure}")
-            elif rotate.timed_out:
-                fail(f"rotation did not finish within {config.time_limit_s:.1f} s")
-            elif rotate.status.code is not Status.DONE:
-                fail(f"{rotate.status.code.value}: {rotate.status.reason}")
-            r = trial.run(
-                grasp,
-                grasp_task(np.asarray(config.grasp_center_W)),
-                "hold",
-                config.final_hold_s,
-            )
-            if r.failure:
-                fail(f"simulation failed in the final hold: {r.failure}")
+            failure, rotate = _rotate_and_hold(trial, record_rotation)
     except Exception as exc:  # keep what was recorded; the caller decides how to report it
         error = exc
-        fail(f"internal error: {type(exc).__name__}: {exc}")
-
+        failure = failure or f"internal error: {type(exc).__name__}: {exc}"
     if phase_hook is not None:
         phase_hook("end", world)
+    final_status = rotate.status.code.value if rotate is not None else ""
     metrics = _metrics(config, trial, rotate, final_status, time.perf_counter() - wall0)
-    if metrics is not None and not failure and not metrics.success:
-        fail(
-            f"goal missed: achieved {metrics.achieved_angle_deg:.1f} of {config.angle_deg:g} deg, "
-            f"off-axis {metrics.off_axis_deg:.1f} deg, dropped {metrics.dropped}"
-        )
+    goal = "" if failure or metrics is None or metrics.success else _goal_missed(config, metrics)
     result = ExperimentResult(
         experiment=EXPERIMENT,
-        status="failed" if failure else "ok",
-        failure_reason=failure,
+        status="failed" if failure or goal else "ok",
+        failure_reason=failure or goal,
         seed=config.seed,
         config=config,
         object=obj.describe(),
@@ -278,7 +202,79 @@ def run_trial(
         world=world,
         rotate_tick_wall_s=trial.tick_walls,
         error=error,
+        procedure_failure=failure,
     )
+
+
+def _goal_missed(config: ReorientExperimentConfig, metrics: ReorientMetrics) -> str:
+    return (
+        f"goal missed: achieved {metrics.achieved_angle_deg:.1f} of {config.angle_deg:g} deg, "
+        f"off-axis {metrics.off_axis_deg:.1f} deg, dropped {metrics.dropped}"
+    )
+
+
+def _grasp_and_release(trial: _Trial) -> str:
+    """Grasp the held-out object, let the hand-over go, check it holds; the failure or ""."""
+    config, plant, hand = trial.config, trial.world.plant, trial.world.hand
+    task = grasp_task(np.asarray(config.grasp_center_W))
+    r = trial.run(
+        trial.grasp,
+        task,
+        "grasp",
+        config.grasp_time_limit_s,
+        until=lambda s: s.code is Status.HOLDING,
+    )
+    trial.grasp_settled = r.status.code is Status.HOLDING
+    n_touching = int(r.status.telemetry.get("fingers_in_contact", 0.0))
+    touching = n_touching == len(hand.fingers)
+    if r.failure:
+        return f"simulation failed while grasping: {r.failure}"
+    if not trial.grasp_settled and not (config.release_at_time_limit and touching):
+        return (
+            f"no settled grasp within {config.grasp_time_limit_s:g} s "
+            f"({n_touching} of {len(hand.fingers)} fingers touching; "
+            f"{r.status.reason or r.status.code.value})"
+        )
+    p_before = plant.truth().X_PO[:3, 3].copy()
+    plant.release_object()
+    r = trial.run(trial.grasp, task, "settle", config.release_settle_s)
+    moved = float(np.linalg.norm(plant.truth().X_PO[:3, 3] - p_before))
+    if r.failure:
+        return f"simulation failed after release: {r.failure}"
+    if moved > config.release_max_motion_m:
+        return f"grasp unstable after release: the object moved {moved * 1e3:.1f} mm"
+    return ""
+
+
+def _rotate_and_hold(trial: _Trial, record_rotation: bool) -> tuple[str, PhaseResult]:
+    """The s1 rotation, then the final hold; the first failure (or "") and the rotation."""
+    config, plant = trial.config, trial.world.plant
+    trial.R_PO_0 = plant.truth().X_PO[:3, :3].copy()
+    task = ReorientTask(
+        axis_W=np.asarray(config.axis_W),
+        angle_rad=np.radians(config.angle_deg),
+        point_W=None if config.point_W is None else np.asarray(config.point_W),
+    )
+    trial.record = record_rotation
+    rotate = trial.run(trial.reorient, task, "rotate", config.time_limit_s)
+    trial.record = True
+    failure = ""
+    if rotate.failure:
+        failure = f"simulation failed while rotating: {rotate.failure}"
+    elif rotate.timed_out:
+        failure = f"rotation did not finish within {config.time_limit_s:.1f} s"
+    elif rotate.status.code is not Status.DONE:
+        failure = f"{rotate.status.code.value}: {rotate.status.reason}"
+    hold = trial.run(
+        trial.grasp, grasp_task(np.asarray(config.grasp_center_W)), "hold", config.final_hold_s
+    )
+    if hold.failure and not failure:
+        failure = f"simulation failed in the final hold: {hold.failure}"
+    return failure, rotate
+
+
+def _column_or_nan(rec: Recorder, key: str) -> np.ndarray:
+    return rec.column(key) if key in rec else np.full(len(rec), np.nan)
 
 
 def _metrics(
@@ -291,38 +287,23 @@ def _metrics(
     rec = trial.recorder
     if rotate is None or len(rec) == 0:
         return None
-    phase = np.array(rec.strings("phase"))
-    rot = phase == "rotate"
+    rot = np.array(rec.strings("phase")) == "rotate"
     if not rot.any():
         return None
     fingers = trial.world.hand.finger_names
     forces = np.column_stack([rec.column(f"force_{f}_n") for f in fingers])
-    targets = np.column_stack(
-        [
-            rec.column(f"target_{f}_n") if f"target_{f}_n" in rec else np.full(len(rec), np.nan)
-            for f in fingers
-        ]
-    )
+    targets = np.column_stack([_column_or_nan(rec, f"target_{f}_n") for f in fingers])
     slip = np.column_stack([rec.column(f"slip_speed_{f}_m_s") for f in fingers])
-    achieved = rec.column("achieved_deg")
-    off_axis = rec.column("off_axis_deg")
     t = rec.column("t")
-    last = len(rec) - 1
-    last_rot = int(np.flatnonzero(rot)[-1])
-    est = (
-        rec.column("estimated_angle_rad")
-        if "estimated_angle_rad" in rec
-        else np.full(len(rec), np.nan)
-    )
+    last, last_rot = len(rec) - 1, int(np.flatnonzero(rot)[-1])
     t_rot = t[rot]
     rotation_time = float(t_rot[-1] - t_rot[0]) if t_rot.size > 1 else 0.0
-    displacement = np.linalg.norm(
-        rec.column("object_pos_P")[last] - rec.column("object_pos_P")[last_rot]
-    )
+    pos = rec.column("object_pos_P")
+    displacement = np.linalg.norm(pos[last] - pos[last_rot])
     broken = bool(np.any(rec.column("broken") > 0))
     dropped = bool(rec.column("n_contacts")[last] < 2 or displacement > 0.03)
-    achieved_deg = float(achieved[last_rot])
-    off_deg = float(off_axis[last_rot])
+    achieved_deg = float(rec.column("achieved_deg")[last_rot])
+    off_deg = float(rec.column("off_axis_deg")[last_rot])
     return ReorientMetrics(
         commanded_angle_deg=config.angle_deg,
         achieved_angle_deg=achieved_deg,
@@ -331,7 +312,7 @@ def _metrics(
         broken=broken,
         force_rms_error_n=force_rms_error(forces[rot], targets[rot]),
         force_rms_error_nominal_n=force_rms_error(forces[rot], config.controller.f_desired_n),
-        estimated_angle_deg=float(np.degrees(est[last_rot])),
+        estimated_angle_deg=float(np.degrees(_column_or_nan(rec, "estimated_angle_rad")[last_rot])),
         rotation_rate_deg_s=achieved_deg / rotation_time if rotation_time > 0 else 0.0,
         peak_force_n=float(np.nanmax(forces)),
         max_slip_mm=float(np.max(np.sum(slip[rot], axis=0) * config.control_dt) * 1e3),
@@ -346,41 +327,55 @@ def _metrics(
 
 
 def write_outputs(outcome: TrialOutcome, out_dir: Path) -> list[str]:
-    """Write results.json, the recorded rows (.npz) and the plots into ``out_dir``."""
-    from inhand.viz.plots import plot_finger_forces, plot_rotation
+    """Write the recorded rows (``trajectory.npz``) and the plots into ``out_dir``; their names.
 
+    (``results.json`` is the skeleton's: :func:`~inhand.experiments.skeleton.run_experiment`.)
+    """
     rec = outcome.recorder
-    artifacts = []
-    if len(rec):
-        rec.save_npz(out_dir / "trajectory.npz")
-        artifacts.append("trajectory.npz")
-        t = rec.column("t")
-        phase = rec.strings("phase")
-        starts = [(p, float(t[i])) for i, p in enumerate(phase) if i == 0 or phase[i - 1] != p]
-        cfg = outcome.result.config
-        names = outcome.world.hand.finger_names
-        forces = {f: rec.column(f"force_{f}_n") for f in names}
-        targets = {f: rec.column(f"target_{f}_n") for f in names if f"target_{f}_n" in rec}
-        plot_finger_forces(
-            t,
-            forces,
-            cfg.controller.f_desired_n,
-            out_dir / "forces.png",
-            phases=starts,
-            targets_n=targets,
-        )
-        artifacts.append("forces.png")
-        rot = np.array(phase) == "rotate"
-        if rot.any():
-            series = {"achieved (truth)": np.where(rot, rec.column("achieved_deg"), np.nan)}
-            if "estimated_angle_rad" in rec:
-                series["estimated (touch odometry)"] = np.degrees(rec.column("estimated_angle_rad"))
-                series["commanded"] = np.degrees(rec.column("commanded_angle_rad"))
-            off_axis = {"off-axis (truth)": np.where(rot, rec.column("off_axis_deg"), np.nan)}
-            if "estimated_off_axis_rad" in rec:
-                off_axis["off-axis (estimated)"] = np.degrees(rec.column("estimated_off_axis_rad"))
-            plot_rotation(t, series, cfg.angle_deg, out_dir / "rotation.png", off_axis_deg=off_axis)
-            artifacts.append("rotation.png")
-    outcome.result.artifacts.extend(artifacts)
-    outcome.result.write(out_dir)
-    return artifacts
+    if not len(rec):
+        return []
+    rec.save_npz(out_dir / "trajectory.npz")
+    t = rec.column("t")
+    phase = rec.strings("phase")
+    starts = [(p, float(t[i])) for i, p in enumerate(phase) if i == 0 or phase[i - 1] != p]
+    rotation = _plot_rotation(outcome, t, np.array(phase) == "rotate", out_dir)
+    return ["trajectory.npz", _plot_forces(outcome, t, starts, out_dir), *rotation]
+
+
+def _plot_forces(
+    outcome: TrialOutcome, t: np.ndarray, starts: list[tuple[str, float]], out_dir: Path
+) -> str:
+    from inhand.viz.plots import plot_finger_forces
+
+    rec, cfg = outcome.recorder, outcome.result.config
+    names = outcome.world.hand.finger_names
+    forces = {f: rec.column(f"force_{f}_n") for f in names}
+    targets = {f: rec.column(f"target_{f}_n") for f in names if f"target_{f}_n" in rec}
+    plot_finger_forces(
+        t,
+        forces,
+        cfg.controller.f_desired_n,
+        out_dir / "forces.png",
+        phases=starts,
+        targets_n=targets,
+    )
+    return "forces.png"
+
+
+def _plot_rotation(
+    outcome: TrialOutcome, t: np.ndarray, rot: np.ndarray, out_dir: Path
+) -> list[str]:
+    from inhand.viz.plots import plot_rotation
+
+    rec, cfg = outcome.recorder, outcome.result.config
+    if not rot.any():
+        return []
+    series = {"achieved (truth)": np.where(rot, rec.column("achieved_deg"), np.nan)}
+    if "estimated_angle_rad" in rec:
+        series["estimated (touch odometry)"] = np.degrees(rec.column("estimated_angle_rad"))
+        series["commanded"] = np.degrees(rec.column("commanded_angle_rad"))
+    off_axis = {"off-axis (truth)": np.where(rot, rec.column("off_axis_deg"), np.nan)}
+    if "estimated_off_axis_rad" in rec:
+        off_axis["off-axis (estimated)"] = np.degrees(rec.column("estimated_off_axis_rad"))
+    plot_rotation(t, series, cfg.angle_deg, out_dir / "rotation.png", off_axis_deg=off_axis)
+    return ["rotation.png"]

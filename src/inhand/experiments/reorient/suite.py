@@ -2,25 +2,26 @@
 
 from __future__ import annotations
 
+import argparse
 import csv
-import dataclasses
 import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from tqdm import tqdm
 
 from inhand.control.circular_reorientation import FeedbackMode
 from inhand.errors import ConfigError
-from inhand.experiments.results import ExperimentResult, wilson_interval
-from inhand.experiments.table import format_table
+from inhand.experiments.criteria import Criterion, at_least
+from inhand.experiments.results import wilson_interval
+from inhand.experiments.skeleton import Experiment, Outcome, RunContext, check_seed
 
 from .config import FingertipSensor, ReorientExperimentConfig
-from .run import run_trial
+from .options import add_fingertip_sensor, fingertip_sensor
+from .run import TrialOutcome, run_trial
 
-__all__ = ["SuiteConfig", "run_suite", "suite_trials"]
+__all__ = ["ReorientSuiteExperiment", "SuiteConfig", "mode_counts", "suite_trials"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -46,8 +47,7 @@ class SuiteConfig:
     def __post_init__(self) -> None:
         if not 1 <= self.trials <= 1000:
             raise ConfigError(f"trials must be between 1 and 1000, got {self.trials}")
-        if self.seed < 0:
-            raise ConfigError(f"seed must be >= 0, got {self.seed}")
+        check_seed(self.seed)
         # validates the angle and the sensor
         ReorientExperimentConfig(angle_deg=self.angle_deg, fingertip_sensor=self.fingertip_sensor)
 
@@ -71,103 +71,144 @@ def suite_trials(config: SuiteConfig) -> list[ReorientExperimentConfig]:
     return out
 
 
-def run_suite(config: SuiteConfig, out_dir: Path, show_progress: bool) -> ExperimentResult:
-    """Run every trial in both modes; write rows (CSV + JSON) and the success rates."""
-    base = suite_trials(config)
-    rows: list[dict[str, Any]] = []
-    bar = tqdm(total=len(base) * len(config.modes), unit="trial", disable=not show_progress)
-    csv_path = out_dir / "trials.csv"
-    try:
-        for i, trial in enumerate(base):
+def _row(i: int, cfg: ReorientExperimentConfig, outcome: TrialOutcome) -> dict[str, Any]:
+    m = outcome.result.metrics
+    return {
+        "trial": i,
+        "feedback": cfg.feedback.value,
+        "seed": cfg.seed,
+        "object": outcome.result.object.get("shape", ""),
+        "axis": ",".join(f"{v:.3f}" for v in cfg.axis_W),
+        "status": outcome.result.status,
+        "failure_reason": outcome.result.failure_reason,
+        "success": bool(m.get("success", False)),
+        "achieved_angle_deg": m.get("achieved_angle_deg", float("nan")),
+        "off_axis_deg": m.get("off_axis_deg", float("nan")),
+        "estimated_angle_deg": m.get("estimated_angle_deg", float("nan")),
+        "dropped": m.get("dropped"),  # None: never grasped
+        "broken": m.get("broken"),
+        "force_rms_error_n": m.get("force_rms_error_n", float("nan")),
+        "controller_status": m.get("controller_status", ""),
+        "grasp_settled": m.get("grasp_settled"),  # False: let go at the limit
+    }
+
+
+def mode_counts(rows: list[dict[str, Any]], angle_deg: float) -> dict[str, Any]:
+    """Success count, rate, Wilson 95 % interval and failure counts of one mode's rows."""
+    k = sum(r["success"] for r in rows)
+    lo, hi = wilson_interval(k, len(rows))
+    fractions = [r["achieved_angle_deg"] / angle_deg for r in rows]
+    return {
+        "trials": len(rows),
+        "successes": k,
+        "success_rate": k / len(rows) if rows else 0.0,
+        "wilson95_low": lo,
+        "wilson95_high": hi,
+        "dropped": sum(r["dropped"] is True for r in rows),
+        "not_grasped": sum(r["dropped"] is None for r in rows),
+        "released_unsettled": sum(r["grasp_settled"] is False for r in rows),
+        "median_achieved_fraction": float(np.nanmedian(fractions)) if rows else float("nan"),
+    }
+
+
+_HEADER = [
+    "feedback",
+    "successes",
+    "rate",
+    "wilson 95 %",
+    "not grasped",
+    "let go unsettled",
+    "dropped",
+    "median achieved/cmd",
+]
+
+
+def _table_row(mode: str, c: dict[str, Any]) -> list[object]:
+    return [
+        mode,
+        f"{c['successes']}/{c['trials']}",
+        c["success_rate"],
+        f"[{c['wilson95_low']:.2f}, {c['wilson95_high']:.2f}]",
+        c["not_grasped"],
+        c["released_unsettled"],
+        c["dropped"],
+        c["median_achieved_fraction"],
+    ]
+
+
+#: The suite's aim (issue 2): at least 80 % successes with touch feedback.
+SUITE_AIM_RATE = 0.8
+
+
+class ReorientSuiteExperiment(Experiment[SuiteConfig]):
+    """s1 over N random objects and axes, each in every feedback mode."""
+
+    name = "reorient-suite"
+    summary = "s1 over N random objects and axes, both feedback modes, 95 % success CIs"
+
+    def add_arguments(self, p: argparse.ArgumentParser) -> None:
+        p.add_argument("--trials", type=int, default=30, help="number of random objects / axes")
+        p.add_argument("--angle", type=float, default=20.0, help="total rotation per trial, deg")
+        add_fingertip_sensor(p)
+
+    def config_from_args(self, args: argparse.Namespace) -> SuiteConfig:
+        return SuiteConfig(
+            trials=args.trials,
+            angle_deg=args.angle,
+            seed=args.seed,
+            fingertip_sensor=fingertip_sensor(args.fingertip_sensor),
+        )
+
+    def default_config(self) -> SuiteConfig:
+        return SuiteConfig()
+
+    def fast_config(self) -> SuiteConfig:
+        return SuiteConfig(trials=1, angle_deg=2.0, modes=(FeedbackMode.TOUCH,))
+
+    def run(self, config: SuiteConfig, ctx: RunContext) -> Outcome:
+        rows: list[dict[str, Any]] = []
+        outcome = Outcome(data=rows, artifacts=["trials.csv", "trials.json"])
+        ctx.keep(outcome)
+        update = ctx.progress(config.trials * len(config.modes), "trial")
+        for i, trial in enumerate(suite_trials(config)):
             for mode in config.modes:
-                cfg = dataclasses.replace(trial, feedback=mode)
-                outcome = run_trial(cfg)
-                m = outcome.result.metrics
-                rows.append(
-                    {
-                        "trial": i,
-                        "feedback": mode.value,
-                        "seed": cfg.seed,
-                        "object": outcome.result.object.get("shape", ""),
-                        "axis": ",".join(f"{v:.3f}" for v in cfg.axis_W),
-                        "status": outcome.result.status,
-                        "failure_reason": outcome.result.failure_reason,
-                        "success": bool(m.get("success", False)),
-                        "achieved_angle_deg": m.get("achieved_angle_deg", float("nan")),
-                        "off_axis_deg": m.get("off_axis_deg", float("nan")),
-                        "estimated_angle_deg": m.get("estimated_angle_deg", float("nan")),
-                        "dropped": m.get("dropped"),  # None: never grasped
-                        "broken": m.get("broken"),
-                        "force_rms_error_n": m.get("force_rms_error_n", float("nan")),
-                        "controller_status": m.get("controller_status", ""),
-                        "grasp_settled": m.get("grasp_settled"),  # False: let go at the limit
-                    }
-                )
-                _write_csv(csv_path, rows)  # nothing lost if a later trial dies
-                bar.update(1)
-    finally:
-        bar.close()
-    metrics: dict[str, Any] = {}
-    table = []
-    for mode in config.modes:
-        mine = [r for r in rows if r["feedback"] == mode.value]
-        k = sum(r["success"] for r in mine)
-        lo, hi = wilson_interval(k, len(mine))
-        metrics[mode.value] = {
-            "trials": len(mine),
-            "successes": k,
-            "success_rate": k / len(mine) if mine else 0.0,
-            "wilson95_low": lo,
-            "wilson95_high": hi,
-            "dropped": sum(r["dropped"] is True for r in mine),
-            "not_grasped": sum(r["dropped"] is None for r in mine),
-            "released_unsettled": sum(r["grasp_settled"] is False for r in mine),
-            "median_achieved_fraction": float(
-                np.nanmedian([r["achieved_angle_deg"] / config.angle_deg for r in mine])
+                cfg = trial.with_feedback(mode)
+                rows.append(_row(i, cfg, run_trial(cfg)))
+                _write_csv(ctx.out_dir / "trials.csv", rows)  # nothing lost if a later trial dies
+                outcome.metrics = self._counts(config, rows)
+                update(1)
+        (ctx.out_dir / "trials.json").write_text(json.dumps(rows, indent=1, default=str) + "\n")
+        table = [_table_row(m, c) for m, c in outcome.metrics.items()]
+        outcome.tables.append(("", _HEADER, table))
+        return outcome
+
+    @staticmethod
+    def _counts(config: SuiteConfig, rows: list[dict[str, Any]]) -> dict[str, Any]:
+        return {
+            mode.value: mode_counts(
+                [r for r in rows if r["feedback"] == mode.value], config.angle_deg
             )
-            if mine
-            else float("nan"),
+            for mode in config.modes
         }
-        table.append(
-            [
-                mode.value,
-                f"{k}/{len(mine)}",
-                k / max(1, len(mine)),
-                f"[{lo:.2f}, {hi:.2f}]",
-                metrics[mode.value]["not_grasped"],
-                metrics[mode.value]["released_unsettled"],
-                metrics[mode.value]["dropped"],
-                metrics[mode.value]["median_achieved_fraction"],
-            ]
+
+    def criteria(self, config: SuiteConfig, outcome: Outcome) -> list[Criterion]:
+        touch = outcome.metrics.get(FeedbackMode.TOUCH.value)
+        if touch is None:
+            return []
+        return [
+            at_least(
+                "touch_success_rate",
+                touch["success_rate"],
+                SUITE_AIM_RATE,
+                "issue 2's aim for touch feedback",
+            )
+        ]
+
+    def headline(self, config: SuiteConfig) -> str:
+        return (
+            f"reorient-suite: {config.trials} random objects and axes, "
+            f"{config.angle_deg:g} deg, seed {config.seed}"
         )
-    (out_dir / "trials.json").write_text(json.dumps(rows, indent=1, default=str) + "\n")
-    print(
-        format_table(
-            [
-                "feedback",
-                "successes",
-                "rate",
-                "wilson 95 %",
-                "not grasped",
-                "let go unsettled",
-                "dropped",
-                "median achieved/cmd",
-            ],
-            table,
-        )
-    )
-    result = ExperimentResult(
-        experiment="reorient-suite",
-        status="ok",
-        failure_reason="",
-        seed=config.seed,
-        config=config,
-        metrics=metrics,
-        artifacts=["trials.csv", "trials.json"],
-    )
-    result.write(out_dir)
-    print(f"wrote {out_dir / 'results.json'}, {csv_path}")
-    return result
 
 
 def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:

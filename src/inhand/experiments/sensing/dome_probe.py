@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 from tqdm import tqdm
 
 from inhand.errors import ConfigError
-from inhand.experiments.registry import ExperimentEntry, register
+from inhand.experiments.legacy import ExperimentEntry, register
 from inhand.experiments.results import ExperimentResult
 from inhand.experiments.table import format_table
 from inhand.sensors.dome_layout import DomeLayout

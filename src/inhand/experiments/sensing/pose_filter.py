@@ -26,7 +26,7 @@ from tqdm import tqdm
 
 from inhand.errors import ConfigError
 from inhand.estimation.pose_filter import filtered_pose, initial_pose_filter, update_pose_filter
-from inhand.experiments.registry import ExperimentEntry, register
+from inhand.experiments.legacy import ExperimentEntry, register
 from inhand.experiments.results import ExperimentResult
 from inhand.experiments.table import format_table
 from inhand.models.fiducials import PinholeCamera, add_camera, add_tag, camera_quat_looking_at

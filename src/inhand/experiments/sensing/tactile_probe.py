@@ -25,7 +25,7 @@ from tqdm import tqdm
 
 from inhand.errors import ConfigError
 from inhand.estimation.contact_blob import estimate_contact_blob
-from inhand.experiments.registry import ExperimentEntry, register
+from inhand.experiments.legacy import ExperimentEntry, register
 from inhand.experiments.results import ExperimentResult
 from inhand.experiments.table import format_table
 from inhand.sensors.readings import TactileImage

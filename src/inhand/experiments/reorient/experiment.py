@@ -1,0 +1,123 @@
+"""``reorient``: one s1 trial on the skeleton (options, run, criteria, plots)."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from inhand.control.circular_reorientation import FeedbackMode
+from inhand.experiments.criteria import Criterion
+from inhand.experiments.skeleton import Experiment, Outcome, RunContext
+from inhand.models.scene import OBJECT_BODY
+
+from .config import ReorientExperimentConfig, parse_axis
+from .metrics import trial_criteria
+from .options import add_fingertip_sensor, check_object, fingertip_sensor, parse_point
+from .run import ReorientWorld, TrialOutcome, run_trial, write_outputs
+
+__all__ = ["ReorientExperiment", "trial_outcome"]
+
+
+def _video_hook(out_dir: Path) -> tuple[Callable[[ReorientWorld], Callable[[], None]], list]:
+    from inhand.viz.video import VideoWriter
+
+    writers: list[VideoWriter] = []
+
+    def hook(world: ReorientWorld) -> Callable[[], None]:
+        lookat = world.plant.data.xpos[world.model.body(OBJECT_BODY).id].copy()
+        writer = VideoWriter(
+            world.model, out_dir / "reorient.mp4", lookat=tuple(lookat), distance=0.28
+        )
+        writers.append(writer)
+        return lambda: writer.maybe_capture(world.plant.data)
+
+    return hook, writers
+
+
+def trial_outcome(outcome: TrialOutcome, artifacts: Sequence[str] = ()) -> Outcome:
+    """A reorientation trial as the skeleton's outcome (the trial itself in ``data``)."""
+    return Outcome(
+        metrics=outcome.result.metrics,
+        failure_reason=outcome.procedure_failure,
+        object=outcome.result.object,
+        data=outcome,
+        artifacts=list(artifacts),
+    )
+
+
+class ReorientExperiment(Experiment[ReorientExperimentConfig]):
+    """One s1 trial: grasp, hand-over release, rotation about (u, c), final hold."""
+
+    name = "reorient"
+    summary = "s1: Allegro hand rotates an unknown object about any axis (circular paths)"
+
+    def add_arguments(self, p: argparse.ArgumentParser) -> None:
+        p.add_argument("--axis", default="x", help="rotation axis, palm frame: x, y, z or X,Y,Z")
+        p.add_argument(
+            "--angle", type=float, default=35.0, help="total rotation gamma, deg (0 < |a| <= 180)"
+        )
+        p.add_argument(
+            "--feedback",
+            choices=[m.value for m in FeedbackMode],
+            default="touch",
+            help="touch: close the loop on touch odometry (default); none: the paper as stated",
+        )
+        p.add_argument(
+            "--point",
+            default=None,
+            help="a point X,Y,Z (m, palm frame) on the "
+            "axis; default: centroid of the estimated contact points",
+        )
+        p.add_argument("--object", default="cube_50", help="catalog object name or 'random'")
+        p.add_argument("--video", action="store_true", help="also write an MP4 rendered offscreen")
+        add_fingertip_sensor(p)
+
+    def config_from_args(self, args: argparse.Namespace) -> ReorientExperimentConfig:
+        return ReorientExperimentConfig(
+            axis_W=parse_axis(args.axis),
+            angle_deg=args.angle,
+            point_W=parse_point(args.point),
+            object_name=check_object(args.object),
+            seed=args.seed,
+            video=args.video,
+            fingertip_sensor=fingertip_sensor(args.fingertip_sensor),
+        ).with_feedback(FeedbackMode(args.feedback))
+
+    def default_config(self) -> ReorientExperimentConfig:
+        return ReorientExperimentConfig()
+
+    def fast_config(self) -> ReorientExperimentConfig:
+        return ReorientExperimentConfig(angle_deg=3.0, rotation_time_limit_s=1.0)
+
+    def run(self, config: ReorientExperimentConfig, ctx: RunContext) -> Outcome:
+        total = (
+            config.grasp_time_limit_s
+            + config.release_settle_s
+            + config.time_limit_s
+            + config.final_hold_s
+        )
+        update = ctx.progress(round(total, 2), "sim s")
+        hook, writers = _video_hook(ctx.out_dir) if config.video else (None, [])
+        try:
+            outcome = run_trial(config, progress=update, frame_hook=hook)
+        finally:
+            videos = [p.name for p in (w.close() for w in writers) if p is not None]
+        result = trial_outcome(outcome, videos)
+        if outcome.error is not None:  # the skeleton writes what the trial had, then reports
+            ctx.keep(result)
+            raise outcome.error
+        return result
+
+    def criteria(self, config: ReorientExperimentConfig, outcome: Outcome) -> list[Criterion]:
+        return trial_criteria(outcome.data.metrics)
+
+    def plots(self, config: ReorientExperimentConfig, outcome: Outcome, out_dir: Path) -> list[str]:
+        return write_outputs(outcome.data, out_dir)
+
+    def headline(self, config: ReorientExperimentConfig) -> str:
+        tactile = "tactile fingertips, " if config.fingertip_sensor == "tactile" else ""
+        return (
+            f"reorient: {config.object_name} about {config.axis_W} by {config.angle_deg:g} deg, "
+            f"feedback {config.feedback.value}, {tactile}seed {config.seed}"
+        )

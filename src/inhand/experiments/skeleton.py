@@ -1,0 +1,324 @@
+"""One skeleton runs every experiment and benchmark.
+
+An experiment supplies only what is its own: its options and config, its run (which returns an
+:class:`Outcome` with metrics), its criteria and its plots. The skeleton owns the rest:
+
+- the output folder (created; a file or an unwritable path is a clear error) and the seed;
+- ``results.json``: written with status ``running`` before the run starts (config echo), then
+  the final document (metrics, criteria with value / bar / pass, status, failure reason,
+  versions) in the published schema (:mod:`inhand.experiments.schema`);
+- progress bars on stderr (:meth:`RunContext.progress`), closed however the run ends;
+- failure: an exception writes partial results (whatever the run handed to
+  :meth:`RunContext.keep`), its plots when they can be drawn, and ``error.log`` with the
+  traceback (status ``error``); Ctrl-C does the same with status ``interrupted``;
+- the printed summary: headline, metrics table, criteria table, status, files written.
+
+The CLI maps the status to the exit code (:func:`exit_code`).
+"""
+
+from __future__ import annotations
+
+import abc
+import argparse
+import sys
+import time
+import traceback
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, ClassVar, Generic, TypeVar
+
+from tqdm import tqdm
+
+from inhand.errors import ConfigError
+from inhand.experiments.criteria import Criterion
+from inhand.experiments.results import ExperimentResult, ensure_out_dir
+from inhand.experiments.table import format_table
+
+__all__ = [
+    "Experiment",
+    "Outcome",
+    "RunContext",
+    "RunReport",
+    "check_seed",
+    "exit_code",
+    "run_experiment",
+]
+
+ConfigT = TypeVar("ConfigT")
+
+_EXIT_CODES = {"running": 1, "ok": 0, "failed": 0, "error": 1, "interrupted": 130}
+
+
+def exit_code(status: str) -> int:
+    """The CLI's exit status for a run's status: 0 completed (met or missed its goal), 1 internal
+    error, 130 interrupted (Ctrl-C)."""
+    return _EXIT_CODES[status]
+
+
+def check_seed(seed: object) -> int:
+    """The seed as an int >= 0; ConfigError naming the bad value otherwise."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigError(f"seed must be an integer >= 0, got {seed!r}")
+    return seed
+
+
+@dataclass
+class Outcome:
+    """What an experiment's run hands back to the skeleton.
+
+    Attributes:
+        metrics: named figures, units in the names (written under ``metrics``).
+        failure_reason: why the procedure itself failed ("" when it completed); a missed
+            criterion need not be repeated here, the skeleton names it.
+        object: ground truth of the object, for the record (never shown to a controller).
+        data: the experiment's own payload for its criteria and plots.
+        tables: extra tables printed in the summary: (title, header, rows).
+        artifacts: files the run itself wrote into the output folder (relative names).
+    """
+
+    metrics: Mapping[str, Any] = field(default_factory=dict)
+    failure_reason: str = ""
+    object: Mapping[str, Any] = field(default_factory=dict)
+    data: Any = None
+    tables: list[tuple[str, Sequence[str], Sequence[Sequence[Any]]]] = field(default_factory=list)
+    artifacts: list[str] = field(default_factory=list)
+
+
+class RunContext:
+    """What the skeleton gives a run: where to write, the seed, progress, a place for partials.
+
+    Attributes:
+        out_dir: the output folder (exists and is writable).
+        seed: the run's seed.
+        show_progress: whether progress bars are drawn (stderr is a terminal).
+    """
+
+    def __init__(self, out_dir: Path, seed: int, show_progress: bool) -> None:
+        self.out_dir = out_dir
+        self.seed = seed
+        self.show_progress = show_progress
+        self.kept: Outcome | None = None
+        self._bars: list[tqdm] = []
+
+    def progress(self, total: float, unit: str, desc: str = "") -> Callable[[float], None]:
+        """A progress bar on stderr over ``total`` ``unit``; returns its ``update(n)``."""
+        fmt = "{l_bar}{bar}| {n:.1f}/{total:.1f} " + unit + " [{elapsed}<{remaining}]"
+        bar = tqdm(
+            total=total,
+            unit=unit,
+            desc=desc or None,
+            disable=not self.show_progress,
+            leave=False,
+            file=sys.stderr,
+            bar_format=fmt if isinstance(total, float) else None,
+        )
+        self._bars.append(bar)
+        return bar.update
+
+    def keep(self, outcome: Outcome) -> None:
+        """Hand over what the run has so far: written as partial results if the run dies."""
+        self.kept = outcome
+
+    def close(self) -> None:
+        """Close every progress bar."""
+        for bar in self._bars:
+            bar.close()
+        self._bars.clear()
+
+
+class Experiment(abc.ABC, Generic[ConfigT]):
+    """An experiment (or benchmark) as the skeleton runs it.
+
+    Subclasses set ``name`` and ``summary`` and implement :meth:`add_arguments`,
+    :meth:`config_from_args`, :meth:`default_config` and :meth:`run`; :meth:`criteria`,
+    :meth:`plots` and :meth:`headline` have defaults. The config must have a ``seed`` field.
+    """
+
+    name: ClassVar[str]
+    summary: ClassVar[str]
+    kind: ClassVar[str] = "experiment"
+
+    def add_arguments(self, parser: argparse.ArgumentParser) -> None:
+        """Add the experiment's own options (``--seed`` and ``--out`` are the skeleton's)."""
+
+    @abc.abstractmethod
+    def config_from_args(self, args: argparse.Namespace) -> ConfigT:
+        """The validated config from parsed options (ConfigError naming a bad value)."""
+
+    @abc.abstractmethod
+    def default_config(self) -> ConfigT:
+        """The config used when no option is given."""
+
+    @abc.abstractmethod
+    def run(self, config: ConfigT, ctx: RunContext) -> Outcome:
+        """Run the experiment; expected failures go in ``Outcome.failure_reason``."""
+
+    def criteria(self, config: ConfigT, outcome: Outcome) -> Sequence[Criterion]:
+        """The pass/fail judgements of a completed run (none by default)."""
+        return ()
+
+    def plots(self, config: ConfigT, outcome: Outcome, out_dir: Path) -> list[str]:
+        """Write the plots into ``out_dir``; return their file names."""
+        return []
+
+    def headline(self, config: ConfigT) -> str:
+        """The summary's first line."""
+        return f"{self.name}: seed {getattr(config, 'seed', 0)}"
+
+    def fast_config(self) -> ConfigT:
+        """A short setting of this experiment for smoke tests (default: the default config)."""
+        return self.default_config()
+
+
+@dataclass(frozen=True)
+class RunReport:
+    """A finished run: the result written and where."""
+
+    result: ExperimentResult
+    out_dir: Path
+    outcome: Outcome | None
+
+    @property
+    def exit_code(self) -> int:
+        """The CLI exit status for this run."""
+        return exit_code(self.result.status)
+
+
+def run_experiment(
+    experiment: Experiment[Any],
+    config: Any,
+    out_dir: str | Path,
+    *,
+    show_progress: bool = False,
+    echo: bool = True,
+) -> RunReport:
+    """Run ``experiment`` with ``config`` into ``out_dir`` (see the module docstring).
+
+    Raises ConfigError for a bad output folder or seed before anything runs; every later
+    failure is reported in the result instead.
+    """
+    out = ensure_out_dir(out_dir)
+    seed = check_seed(getattr(config, "seed", 0))
+    ctx = RunContext(out, seed, show_progress)
+    _result(experiment, config, "running", "", None, [], 0.0).write(out)
+    t0 = time.perf_counter()
+    outcome: Outcome | None = None
+    status, reason = "ok", ""
+    try:
+        outcome = experiment.run(config, ctx)
+    except KeyboardInterrupt:
+        status, reason = "interrupted", "interrupted by the user (Ctrl-C)"
+    except Exception as exc:  # an internal error: keep what we know
+        status, reason = "error", f"internal error: {type(exc).__name__}: {exc}"
+        (out / "error.log").write_text(traceback.format_exc())
+    finally:
+        ctx.close()
+    if outcome is None:
+        outcome = ctx.kept
+    criteria: list[Criterion] = []
+    artifacts: list[str] = []
+    if outcome is not None:
+        status, reason, criteria, artifacts = _judge(experiment, config, outcome, status, reason)
+        artifacts = _plots(experiment, config, outcome, out, artifacts)
+    result = _result(experiment, config, status, reason, outcome, criteria, 0.0)
+    result.artifacts = artifacts
+    result.wall_time_s = time.perf_counter() - t0
+    result.write(out)
+    if echo:
+        _print_summary(experiment, config, result, outcome, criteria, out)
+    return RunReport(result=result, out_dir=out, outcome=outcome)
+
+
+def _judge(
+    experiment: Experiment[Any], config: Any, outcome: Outcome, status: str, reason: str
+) -> tuple[str, str, list[Criterion], list[str]]:
+    """Criteria and the final status of a run that returned (or kept) an outcome."""
+    artifacts = list(outcome.artifacts)
+    criteria: list[Criterion] = []
+    if status == "ok":
+        try:
+            criteria = list(experiment.criteria(config, outcome))
+        except Exception as exc:
+            return (
+                "error",
+                f"internal error in criteria: {type(exc).__name__}: {exc}",
+                [],
+                artifacts,
+            )
+        missed = [c.explain() for c in criteria if not c.passed]
+        if outcome.failure_reason:
+            status, reason = "failed", outcome.failure_reason
+        elif missed:
+            status, reason = "failed", "criteria missed: " + "; ".join(missed)
+    elif outcome.failure_reason and outcome.failure_reason not in reason:
+        reason = f"{reason} (before that: {outcome.failure_reason})"
+    return status, reason, criteria, artifacts
+
+
+def _plots(
+    experiment: Experiment[Any], config: Any, outcome: Outcome, out: Path, artifacts: list[str]
+) -> list[str]:
+    """Draw the plots; a plot that fails is logged, never loses the results."""
+    try:
+        return artifacts + experiment.plots(config, outcome, out)
+    except Exception:
+        with (out / "error.log").open("a") as fh:
+            fh.write("while plotting:\n" + traceback.format_exc())
+        return artifacts
+
+
+def _result(
+    experiment: Experiment[Any],
+    config: Any,
+    status: str,
+    reason: str,
+    outcome: Outcome | None,
+    criteria: Sequence[Criterion],
+    wall_s: float,
+) -> ExperimentResult:
+    return ExperimentResult(
+        experiment=experiment.name,
+        kind=experiment.kind,
+        status=status,
+        failure_reason=reason,
+        seed=int(getattr(config, "seed", 0)),
+        config=config,
+        object=dict(outcome.object) if outcome else {},
+        metrics=dict(outcome.metrics) if outcome else {},
+        criteria=[c.to_dict() for c in criteria],
+        wall_time_s=wall_s,
+    )
+
+
+def _scalar_rows(metrics: Mapping[str, Any]) -> list[list[object]]:
+    return [[k, v] for k, v in metrics.items() if isinstance(v, (int, float, str, bool))]
+
+
+def _print_summary(
+    experiment: Experiment[Any],
+    config: Any,
+    result: ExperimentResult,
+    outcome: Outcome | None,
+    criteria: Sequence[Criterion],
+    out: Path,
+) -> None:
+    print(experiment.headline(config))
+    for title, header, rows in outcome.tables if outcome else []:
+        if title:
+            print(title)
+        print(format_table(header, rows))
+    rows = _scalar_rows(result.metrics)
+    if rows:
+        print(format_table(["metric", "value"], rows))
+    if criteria:
+        crit = [[c.name, c.value, f"{c.comparison} {c.bar}", c.passed] for c in criteria]
+        print(format_table(["criterion", "value", "bar", "pass"], crit))
+    print(
+        f"status: {result.status}"
+        + (f" ({result.failure_reason})" if result.failure_reason else "")
+    )
+    files = ", ".join(result.artifacts)
+    print(f"wrote {out / 'results.json'}" + (f" and {files}" if files else ""))
+    if result.status == "error":
+        print(f"inhand: internal error (traceback in {out / 'error.log'})", file=sys.stderr)

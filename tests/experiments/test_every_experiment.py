@@ -1,0 +1,50 @@
+"""Every registered experiment and benchmark, through the CLI on its short setting (``--smoke``):
+it completes, its results.json validates against the published schema and carries criteria."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import jsonschema
+import pytest
+
+from inhand.cli.main import main
+from inhand.experiments.registry import BENCHMARKS, EXPERIMENTS, load_builtin
+from inhand.experiments.schema import RESULTS_SCHEMA
+
+load_builtin()
+
+#: Entries still running through the former registration bridge (experiments/legacy.py): they
+#: write no criteria yet. Each port to the skeleton removes its name here.
+NOT_YET_PORTED = {
+    "tactile-probe",
+    "dome-probe",
+    "pose-filter",
+    "haptic-rolling",
+    "haptic-dual",
+    "ft-calibration",
+    "bench:haptic",
+    "bench:sensors",
+}
+
+ENTRIES = [("run", n) for n in sorted(EXPERIMENTS)] + [("bench", n) for n in sorted(BENCHMARKS)]
+
+
+@pytest.mark.parametrize(("command", "name"), ENTRIES, ids=[f"{c}:{n}" for c, n in ENTRIES])
+def test_runs_short_and_writes_valid_results(command: str, name: str, tmp_path: Path) -> None:
+    assert main([command, name, "--smoke", "--out", str(tmp_path)]) == 0
+    doc = json.loads((tmp_path / "results.json").read_text())
+    jsonschema.validate(doc, RESULTS_SCHEMA)
+    assert doc["experiment"] == name
+    assert doc["kind"] == ("benchmark" if command == "bench" else "experiment")
+    assert doc["status"] in ("ok", "failed"), doc["failure_reason"]
+    assert doc["metrics"], "no figures written"
+    key = name if command == "run" else f"bench:{name}"
+    if key not in NOT_YET_PORTED:
+        assert doc["criteria"], "every experiment states its criteria"
+        passed = all(c["passed"] for c in doc["criteria"])
+        assert doc["status"] == ("ok" if passed else "failed") or doc["failure_reason"]
+    for artifact in doc["artifacts"]:
+        assert (tmp_path / artifact).is_file(), artifact
+    assert not (tmp_path / "error.log").exists()
