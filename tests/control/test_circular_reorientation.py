@@ -9,6 +9,7 @@ on its bottom face (+z). Every tick the encoders report the joints commanded on 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -20,6 +21,7 @@ from inhand.control.circular_reorientation import (
     PushDirection,
     ReorientConfig,
 )
+from inhand.control.grasp_keeping import ForceKeepingConfig
 from inhand.control.interface import ControlStatus, Observation, Status
 from inhand.control.tasks import GraspTask, ReorientTask
 from inhand.errors import ConfigError
@@ -47,6 +49,11 @@ NORMAL_W = {
 }
 # balanced targets (I + 10 G) f = 5 * 1 for three parallel fingers against the thumb
 TARGET_N = {"index": 105 / 41, "middle": 105 / 41, "ring": 105 / 41, "thumb": 305 / 41}
+
+
+def _keeping(**overrides: object) -> ForceKeepingConfig:
+    """The controller's default grasp keeping with some fields changed."""
+    return dataclasses.replace(ReorientConfig().keeping, **overrides)  # type: ignore[arg-type]
 
 
 def _X_WL(name: str, q: np.ndarray) -> np.ndarray:
@@ -91,7 +98,7 @@ def _rigid(**overrides: object) -> ReorientConfig:
     kw: dict[str, object] = {
         "feedback": FeedbackMode.NONE,
         "rolling_compensation": False,
-        "centroid_gain": 0.0,
+        "keeping": _keeping(centroid_gain=0.0),
         "ramp_s": 0.0,
         "ramp_down_deg": 0.0,
         "control_dt": DT,
@@ -277,7 +284,7 @@ def test_force_law_moves_the_commanded_points_along_the_push_axis(
 ) -> None:
     """s1 Sec. II.B: p_f* = p_f + delta z with delta = +lambda|e| (push in) for f < f_d and
     -lambda|e| for f > f_d; at the start every push axis is the contact normal."""
-    cfg = _rigid(step_deg=1e-9, push=push, centroid_gain=0.05)
+    cfg = _rigid(step_deg=1e-9, push=push, keeping=_keeping(centroid_gain=0.05))
     ctrl = CircularReorientation(cfg, HAND)
     ctrl.reset(_obs(0.0, Q_GRASP), ReorientTask(axis_W=np.array([1.0, 0, 0]), angle_rad=0.5))
     cmd, status = ctrl.step(_obs(DT, Q_GRASP, scale))
@@ -285,8 +292,8 @@ def test_force_law_moves_the_commanded_points_along_the_push_axis(
     for n, normal in NORMAL_W.items():
         assert status.telemetry[f"{n}_target_n"] == pytest.approx(TARGET_N[n], rel=1e-9)
         e = (scale - 1.0) * TARGET_N[n]
-        lam = cfg.loop_gain / _stiffness(n, Q_GRASP, normal)  # type: ignore[operator]
-        delta = float(np.clip(-lam * e, -cfg.max_push_m, cfg.max_push_m))
+        lam = cfg.keeping.loop_gain / _stiffness(n, Q_GRASP, normal)  # type: ignore[operator]
+        delta = float(np.clip(-lam * e, -cfg.keeping.max_push_m, cfg.keeping.max_push_m))
         d = _p_f(n, cmd.q_target) - _p_f(n, Q_GRASP)
         along = float(d @ normal)  # normal points from the fingertip into the object
         assert math.copysign(1.0, along) == (1.0 if scale < 1 else -1.0), (n, along)
@@ -370,7 +377,7 @@ def test_touch_feedback_tracks_the_commanded_rotation_and_stops_at_the_goal(roll
     cfg = ReorientConfig(
         feedback=FeedbackMode.TOUCH,
         rolling_compensation=rolling,
-        centroid_gain=0.05 if rolling else 0.0,
+        keeping=_keeping(centroid_gain=0.05 if rolling else 0.0),
         step_deg=step_deg,
         ramp_s=0.0,  # constant theta (the ramps are tested above)
         ramp_down_deg=0.0,
@@ -413,7 +420,7 @@ def test_touch_stops_at_the_command_bound_when_odometry_reads_low(bound: float |
     cfg = ReorientConfig(
         feedback=FeedbackMode.TOUCH,
         rolling_compensation=False,
-        centroid_gain=0.0,
+        keeping=_keeping(centroid_gain=0.0),
         ramp_s=0.0,
         ramp_down_deg=0.0,
         command_bound=bound,
@@ -502,12 +509,10 @@ def test_reorient_task_normalises_the_axis_and_accepts_180_deg() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "needle"),
     [
-        ({"f_min_n": 6.0}, r"f_min_n <= f_desired_n <= f_max_n, got 6\.0, 5\.0, 8\.0"),
-        ({"f_max_n": 4.0}, r"got 2\.5, 5\.0, 4\.0"),
         ({"step_deg": 0.0}, r"ReorientConfig\.step_deg must be finite and > 0, got 0\.0"),
         ({"step_deg": float("nan")}, r"ReorientConfig\.step_deg .* got nan"),
         ({"control_dt": -0.01}, r"ReorientConfig\.control_dt .* got -0\.01"),
-        ({"centroid_gain": 1.0}, r"centroid_gain must be in \[0, 1\), got 1\.0"),
+        ({"keeping": {"centroid_gain": 0.0}}, r"keeping must be a ForceKeepingConfig, got \{"),
         ({"orientation_weight": 1.5}, r"orientation_weight must be .*got 1\.5"),
         ({"ramp_s": -1.0}, r"ReorientConfig\.ramp_s must be finite and >= 0, got -1\.0"),
         ({"ramp_down_deg": float("inf")}, r"ramp_down_deg must be finite and >= 0, got inf"),

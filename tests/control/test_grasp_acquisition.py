@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from inhand.control.grasp_acquisition import GraspAcquisition, GraspConfig
+from inhand.control.grasp_keeping import ForceKeepingConfig
 from inhand.control.interface import Observation, Status
 from inhand.control.tasks import GraspTask, ReorientTask
 from inhand.errors import ConfigError
@@ -131,7 +132,7 @@ def test_free_fingertips_close_at_the_approach_speed(explicit_approach: bool) ->
 def test_force_law_backs_off_above_target_and_pushes_in_below() -> None:
     """s1 Sec. II.B along the approach axis: delta = -lambda e for e = f - f_target > 0, and
     +lambda |e| for e < 0, with lambda = loop_gain / k (k the fingertip stiffness)."""
-    cfg = GraspConfig(control_dt=DT, centroid_gain=0.05)
+    cfg = GraspConfig(control_dt=DT, keeping=ForceKeepingConfig(centroid_gain=0.05))
     ctrl = GraspAcquisition(cfg, HAND)
     q = Q_OPEN.copy()
     ctrl.reset(_obs(0.0, q), GraspTask(center_W=CENTER_W, approach_W=APPROACH_W))
@@ -141,9 +142,10 @@ def test_force_law_backs_off_above_target_and_pushes_in_below() -> None:
     for f, e in errors_n.items():
         assert status.telemetry[f"{f}_target_n"] == pytest.approx(BALANCED[f], rel=1e-9)
         assert status.telemetry[f"{f}_force_n"] == pytest.approx(BALANCED[f] + e, rel=1e-9)
-        assert cfg.loop_gain is not None
-        lam = cfg.loop_gain / _stiffness(f, q, APPROACH_W[f])
-        expected = float(np.clip(-lam * e, -cfg.max_push_m, cfg.max_push_m))
+        keep = cfg.keeping
+        assert keep.loop_gain is not None
+        lam = keep.loop_gain / _stiffness(f, q, APPROACH_W[f])
+        expected = float(np.clip(-lam * e, -keep.max_push_m, keep.max_push_m))
         d = _tip_W(f, cmd.q_target) - _tip_W(f, q)
         along = float(d @ APPROACH_W[f])
         if e > 0:
@@ -155,7 +157,8 @@ def test_force_law_backs_off_above_target_and_pushes_in_below() -> None:
 
 
 def test_force_law_step_is_bounded_per_tick() -> None:
-    cfg = GraspConfig(control_dt=DT, loop_gain=None, lambda_m_per_n=0.001, max_push_m=0.0005)
+    keep = ForceKeepingConfig(loop_gain=None, lambda_m_per_n=0.001, max_push_m=0.0005)
+    cfg = GraspConfig(control_dt=DT, keeping=keep)
     ctrl = GraspAcquisition(cfg, HAND)
     q = Q_OPEN.copy()
     ctrl.reset(_obs(0.0, q), GraspTask(center_W=CENTER_W, approach_W=APPROACH_W))
@@ -251,7 +254,8 @@ def test_thumb_opposing_three_fingers_gets_the_larger_balanced_target() -> None:
     resultant = sum(targets[f] * APPROACH_W[f] for f in HAND.finger_names)
     assert np.linalg.norm(resultant) == pytest.approx(10.0 / 41.0, rel=1e-6)
     # without balancing every finger gets f_d (s1)
-    plain = GraspAcquisition(GraspConfig(control_dt=DT, balance_forces=False), HAND)
+    plain_cfg = GraspConfig(control_dt=DT, keeping=ForceKeepingConfig(balance_forces=False))
+    plain = GraspAcquisition(plain_cfg, HAND)
     plain.reset(_obs(0.0, Q_OPEN), GraspTask(center_W=CENTER_W, approach_W=APPROACH_W))
     _, status = plain.step(_obs(0.0, Q_OPEN, _pressing(dict.fromkeys(HAND.finger_names, 5.0))))
     assert all(status.telemetry[f"{f}_target_n"] == 5.0 for f in HAND.finger_names)
@@ -280,7 +284,7 @@ def test_wrong_task_type_raises_config_error() -> None:
 
 @pytest.mark.parametrize(
     ("field", "value"),
-    [("approach_speed_m_s", 0.0), ("control_dt", -0.01), ("f_desired_n", float("nan"))],
+    [("approach_speed_m_s", 0.0), ("control_dt", -0.01), ("settle_time_s", float("nan"))],
 )
 def test_grasp_config_rejects_bad_values_naming_them(field: str, value: float) -> None:
     with pytest.raises(ConfigError, match=f"GraspConfig.{field}"):

@@ -13,11 +13,11 @@ the goal, steers each step's axis to cancel the estimated off-axis swing, and st
 ``REACH_LIMIT`` when the fingers can go no further or ``SLIPPING`` when the odometry residual says
 the fingers slide instead of roll.
 
-Three grasp-keeping choices apply to both modes and can each be switched off
-(:class:`ReorientConfig`): the force is adjusted along the fingertip frame's z axis z_f (fixed
-on the sensor, equal to z_c where the contact started) rather than along the force direction,
-which friction tilts; the force targets are balanced so their resultant is small; and the
-fingertips' centroid is held on its commanded circle.
+The force adjustment is the shared grasp keeping (:mod:`inhand.control.grasp_keeping`) in both
+modes: the force law along a push axis (:class:`PushDirection`; by default the contact normal at
+the start carried by the commanded rotation rather than the force direction, which friction
+tilts), targets balanced over the push axes, and the fingertips' centroid held on its commanded
+circle (the reference is the measured centroid at ``reset``, turned with every step taken).
 """
 
 from __future__ import annotations
@@ -29,9 +29,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inhand.control.fingertips import FingertipState, finger_q, read_fingertips
-from inhand.control.force_balance import balanced_forces, check_force_settings
-from inhand.control.force_law import force_gain, push_distance
-from inhand.control.interface import Command, ControlStatus, Observation, Status, Task
+from inhand.control.grasp_keeping import ForceKeepingConfig, keep_grasp, tip_centroid
+from inhand.control.interface import Command, ControlStatus, Observation, Status, Task, fault_hold
 from inhand.control.tasks import ReorientTask
 from inhand.errors import ConfigError
 from inhand.estimation.touch_odometry import (
@@ -89,17 +88,8 @@ class ReorientConfig:
     """Parameters of the s1 controller.
 
     Attributes:
-        f_desired_n: desired contact force per finger, N (s1 Sec. III: 5 N).
-        lambda_m_per_n: force-law gain, m/N per tick (s1 Sec. III: 0.001 m). The loop gain is
-            lambda x fingertip stiffness; 0.0001 suits this hand's kp 10 servos (0.0003 already
-            oscillated with the object free in the grasp).
-        loop_gain: when set, lambda is chosen per finger and tick as loop_gain / k with k the
-            fingertip's stiffness along the push axis (servo gain through the Jacobian, in series
-            with the pad): the paper's lambda fits one configuration, a finger near a singular
-            pose is far stiffer and its force loop rings (beyond the paper); None: the fixed
-            ``lambda_m_per_n``. 0.01 while rotating (0.05 in the grasp): a softer loop shook the
-            object less (median object angular speed 4.5 vs 5.5 deg/s about x).
-        max_push_m: bound on the force-law step per tick, m (beyond the paper).
+        keeping: the force law, balanced targets and centroid hold (:class:`ForceKeepingConfig`;
+            loop gain 0.01, softer than the grasp's 0.05).
         step_deg: rotation step theta per tick, deg (s1 Sec. III: 0.005 deg per iteration; at
             100 Hz that is 0.5 deg/s, so the default is 10x larger).
         ramp_s: the step grows linearly from 0 to ``step_deg`` over this time, s (0: full step
@@ -126,11 +116,6 @@ class ReorientConfig:
             off-axis on seeds 0-2, the touch suite 23 / 30 (22 / 30 unbounded).
         feedback: what closes the loop on the object's orientation.
         push: the axis of the force adjustment (see :class:`PushDirection`).
-        balance_forces: per-finger targets from :func:`balanced_forces` instead of f_d for all.
-        f_min_n: lowest balanced target, N.
-        f_max_n: highest balanced target, N.
-        centroid_gain: fraction per tick by which every commanded fingertip moves against the
-            drift of the measured fingertip centroid from its commanded circle (0: off).
         rolling_compensation: move each dome centre so its contact rolls without sliding when
             the finger cannot turn its tip as the object turns (see ``_solve``); False: rotate
             {F} rigidly as the paper states.
@@ -152,10 +137,7 @@ class ReorientConfig:
         control_dt: control period, s (the odometry differentiates encoders over it).
     """
 
-    f_desired_n: float = 5.0
-    lambda_m_per_n: float = 0.0001
-    loop_gain: float | None = 0.01
-    max_push_m: float = 0.001
+    keeping: ForceKeepingConfig = field(default_factory=lambda: ForceKeepingConfig(loop_gain=0.01))
     step_deg: float = 0.05
     ramp_s: float = 2.0
     ramp_down_deg: float = 10.0
@@ -163,10 +145,6 @@ class ReorientConfig:
     command_bound: float | None = 1.0
     feedback: FeedbackMode = FeedbackMode.TOUCH
     push: PushDirection = PushDirection.CARRIED_NORMAL
-    balance_forces: bool = True
-    f_min_n: float = 2.5
-    f_max_n: float = 8.0
-    centroid_gain: float = 0.05
     rolling_compensation: bool = True
     min_contact_force_n: float = 0.5
     orientation_weight: float = 0.5
@@ -179,21 +157,16 @@ class ReorientConfig:
     control_dt: float = 0.01
 
     def __post_init__(self) -> None:
-        positive = ("f_desired_n", "lambda_m_per_n", "max_push_m", "step_deg", "f_min_n",
-                    "f_max_n", "min_contact_force_n", "done_tolerance_deg", "slip_alarm_m_s",
+        if not isinstance(self.keeping, ForceKeepingConfig):
+            raise ConfigError(
+                f"ReorientConfig.keeping must be a ForceKeepingConfig, got {self.keeping!r}"
+            )
+        positive = ("step_deg", "min_contact_force_n", "done_tolerance_deg", "slip_alarm_m_s",
                     "slip_window_s", "control_dt", "max_joint_step_rad")  # fmt: skip
         for name in positive:
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise ConfigError(f"ReorientConfig.{name} must be finite and > 0, got {value}")
-        check_force_settings(
-            type(self).__name__,
-            f_min_n=self.f_min_n,
-            f_desired_n=self.f_desired_n,
-            f_max_n=self.f_max_n,
-            centroid_gain=self.centroid_gain,
-            loop_gain=self.loop_gain,
-        )
         for name in ("ramp_s", "ramp_down_deg"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0):
@@ -219,6 +192,11 @@ class ReorientConfig:
             raise ConfigError(f"feedback must be a FeedbackMode, got {self.feedback!r}")
         if not isinstance(self.push, PushDirection):
             raise ConfigError(f"push must be a PushDirection, got {self.push!r}")
+
+    @property
+    def f_desired_n(self) -> float:
+        """The nominal force f_d, N (``keeping.f_desired_n``; read by the experiments' metrics)."""
+        return self.keeping.f_desired_n
 
 
 @dataclass
@@ -297,12 +275,13 @@ class CircularReorientation:
             )
         self._progress = _Progress(
             q_prev=np.asarray(observation.joints.q, dtype=float).copy(),
-            centroid_ref_W=_tip_centroid(self.hand, tips),
+            centroid_ref_W=tip_centroid(self.hand, tips),
         )
 
     def step(self, observation: Observation) -> tuple[Command, ControlStatus]:
         """One iteration of s1 Algorithm 1 (plus the touch outer loop in TOUCH mode)."""
-        assert self._task is not None, "reset() first"
+        if self._task is None:
+            return fault_hold(observation, "step before reset")
         cfg, task, prog = self.config, self._task, self._progress
         tips = read_fingertips(self.hand, observation, min_force_n=cfg.min_contact_force_n)
         telemetry: dict[str, float] = {f"{n}_force_n": t.contact.force_n for n, t in tips.items()}
@@ -390,39 +369,29 @@ class CircularReorientation:
     def _adjust_forces(
         self, tips: dict[str, FingertipState], telemetry: dict[str, float]
     ) -> dict[str, FloatArray]:
-        """s1 Sec. II.B: p_f* = p_f + delta z, per finger, plus the centroid hold.
+        """s1 Sec. II.B: p_f* = p_f + delta z, per touching finger, plus the centroid hold.
 
         Returns the push axis of every finger (the fingertip's outward normal model), {W}.
         """
-        cfg, prog = self.config, self._progress
-        push_W = {}
+        keeping = self.config.keeping
+        push_W = {f.name: self._push_axis(f.name, tips[f.name]) for f in self.hand.fingers}
+        keep = keep_grasp(keeping, self.hand, self._q_cmd, tips, push_W,
+                          centroid_ref_W=self._progress.centroid_ref_W)  # fmt: skip
         for f in self.hand.fingers:
-            tip = tips[f.name]
-            if cfg.push is PushDirection.CONTACT_NORMAL and tip.contact.valid:
-                push_W[f.name] = tip.normal_W
-            elif cfg.push is PushDirection.CARRIED_NORMAL:
-                push_W[f.name] = prog.R_cmd_W @ self._plans[f.name].normal0_W
-            else:
-                push_W[f.name] = (self._plans[f.name].X_WL @ self._plans[f.name].X_LF)[:3, 2]
-        targets = dict.fromkeys(push_W, cfg.f_desired_n)
-        touching = [n for n, t in tips.items() if t.contact.valid]
-        if cfg.balance_forces and len(touching) >= 2:
-            f_bal = balanced_forces(
-                np.array([push_W[n] for n in touching]), cfg.f_desired_n, cfg.f_min_n, cfg.f_max_n
-            )
-            targets.update(zip(touching, f_bal.tolist(), strict=True))
-        anchor = np.zeros(3)
-        if cfg.centroid_gain > 0 and not any(not t.contact.valid for t in tips.values()):
-            anchor = -cfg.centroid_gain * (_tip_centroid(self.hand, tips) - prog.centroid_ref_W)
-        for f in self.hand.fingers:
-            tip, plan = tips[f.name], self._plans[f.name]
-            telemetry[f"{f.name}_target_n"] = targets[f.name]
-            if tip.contact.valid:
-                lam = force_gain(self.hand, f, finger_q(f, self._q_cmd), push_W[f.name],
-                                 cfg.lambda_m_per_n, cfg.loop_gain)  # fmt: skip
-                delta = push_distance(tip.contact.force_n, targets[f.name], lam, cfg.max_push_m)
-                plan.X_WL[:3, 3] += delta * push_W[f.name] + anchor
+            telemetry[f"{f.name}_target_n"] = keep.targets_n.get(f.name, keeping.f_desired_n)
+            if f.name in keep.push_m:  # p_f* = p_f + delta z + a
+                move = keep.push_m[f.name] * push_W[f.name] + keep.anchor_W
+                self._plans[f.name].X_WL[:3, 3] += move
         return push_W
+
+    def _push_axis(self, finger: str, tip: FingertipState) -> FloatArray:
+        """The axis z the force law moves the finger's commanded point along, {W}."""
+        plan, push = self._plans[finger], self.config.push
+        if push is PushDirection.CONTACT_NORMAL and tip.contact.valid:
+            return tip.normal_W
+        if push is PushDirection.CARRIED_NORMAL:
+            return self._progress.R_cmd_W @ plan.normal0_W
+        return (plan.X_WL @ plan.X_LF)[:3, 2]
 
     def _next_step(self) -> tuple[FloatArray, float, Status | None]:
         """The axis and angle of this tick's rotation step, or a terminal status."""
@@ -577,8 +546,3 @@ def _fingertip_rotation(z_L: FloatArray) -> FloatArray:
         y = np.cross(z, [1.0, 0.0, 0.0])
     y /= np.linalg.norm(y)
     return np.column_stack([np.cross(y, z), y, z])
-
-
-def _tip_centroid(hand: HandKinematics, tips: dict[str, FingertipState]) -> FloatArray:
-    """Centroid of the measured fingertip-dome centres in {W}, m."""
-    return np.mean([apply(tips[f.name].X_WL, f.tip_center_L) for f in hand.fingers], axis=0)

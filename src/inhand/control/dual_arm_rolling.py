@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from inhand.control.interface import Command, ControlStatus, Observation, Status, Task
+from inhand.control.interface import Command, ControlStatus, Observation, Status, Task, fault_hold
 from inhand.errors import ConfigError
 from inhand.kinematics.planar_arm import (
     PlanarArm,
@@ -220,9 +220,7 @@ class DualArmRolling:
     def step(self, observation: Observation) -> tuple[Command, ControlStatus]:
         """One tick: script pose now, measured separation, IK + squeeze offset per arm."""
         if self._task is None:
-            return Command(q_target=self._last.copy()), ControlStatus(
-                code=Status.FAULT, reason="step before reset"
-            )
+            return fault_hold(observation, "step before reset")
         t = observation.t - self._t0
         pair = self._task.at(t)
         q = np.asarray(observation.joints.q, dtype=float)

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from inhand.errors import ConfigError
 
-__all__ = ["balanced_forces", "check_force_settings"]
+__all__ = ["balanced_forces"]
 
 FloatArray = NDArray[np.float64]
 
@@ -50,24 +50,3 @@ def balanced_forces(
         return np.zeros(0)
     f = np.linalg.solve(np.eye(k) + weight * (n @ n.T), np.full(k, float(f_desired_n)))
     return np.asarray(np.clip(f, f_min_n, f_max_n), dtype=float)
-
-
-def check_force_settings(
-    owner: str,
-    *,
-    f_min_n: float,
-    f_desired_n: float,
-    f_max_n: float,
-    centroid_gain: float,
-    loop_gain: float | None,
-) -> None:
-    """Validate the force-keeping settings the hand controllers share; ConfigError names them."""
-    if not f_min_n <= f_desired_n <= f_max_n:
-        raise ConfigError(
-            f"{owner}: need f_min_n <= f_desired_n <= f_max_n, got {f_min_n}, {f_desired_n}, "
-            f"{f_max_n}"
-        )
-    if not 0 <= centroid_gain < 1:
-        raise ConfigError(f"{owner}: centroid_gain must be in [0, 1), got {centroid_gain}")
-    if loop_gain is not None and not (np.isfinite(loop_gain) and loop_gain > 0):
-        raise ConfigError(f"{owner}: loop_gain must be None or finite and > 0, got {loop_gain}")

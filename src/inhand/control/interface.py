@@ -24,6 +24,7 @@ __all__ = [
     "Observation",
     "Status",
     "Task",
+    "fault_hold",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -117,3 +118,13 @@ class Controller(Protocol):
     def step(self, observation: Observation) -> tuple[Command, ControlStatus]:
         """One control tick: the command to send and the tick's status."""
         ...
+
+
+def fault_hold(observation: Observation, reason: str) -> tuple[Command, ControlStatus]:
+    """A safe answer for a tick the controller cannot serve: hold what was commanded last.
+
+    The command is ``observation.q_command`` (the targets sent on the previous tick), the status
+    FAULT with ``reason``.
+    """
+    q = np.array(observation.q_command, dtype=float, copy=True)
+    return Command(q_target=q), ControlStatus(code=Status.FAULT, reason=reason)
