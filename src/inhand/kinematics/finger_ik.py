@@ -15,43 +15,30 @@ configuration (bounded Levenberg-Marquardt from q_current and from the best of a
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from types import SimpleNamespace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from inhand.errors import ConfigError, ModelError
-from inhand.kinematics.chain import forward_kinematics
-from inhand.kinematics.hand import FingerKind, FingerKinematics
+from inhand.kinematics.chain import SerialChain, forward_kinematics
+from inhand.kinematics.finger_kind import FingerKind
+from inhand.kinematics.tip_chain import IkResult
 
-__all__ = ["IkResult", "solve_finger_ik"]
+if TYPE_CHECKING:
+    from inhand.kinematics.hand import FingerKinematics
+
+__all__ = ["ClosedFormFingerIk", "IkResult", "solve_finger_ik"]
 
 FloatArray = NDArray[np.float64]
 _TOL = 1e-9  # rad a closed-form angle may pass a limit (it is then clipped onto it)
 _COARSE = 128  # search candidates spread over the parameter's range
 _NEAR = np.outer(0.004 * 2.0 ** np.arange(10), [-1.0, 1.0]).ravel()  # rad from the centre
 _TABLE = 4  # grid values per joint of the least-error starts
-
-
-@dataclass(frozen=True)
-class IkResult:
-    """The result of one IK solve.
-
-    Attributes:
-        q: the finger's joint angles, rad, shape (dof,): finite and inside the limits.
-        reachable: True when ``q`` places p_L within ``tol_m`` of the target.
-        position_error_m: distance from the placed point to the target, m.
-        orientation_error_rad: in-plane angle by which L's z axis misses ``z_W_target`` projected
-            into the working plane, rad; 0 without an orientation target.
-    """
-
-    q: FloatArray
-    reachable: bool
-    position_error_m: float
-    orientation_error_rad: float
 
 
 @dataclass(frozen=True)
@@ -79,31 +66,33 @@ class _Structure:
     table_p: FloatArray  # (n, 3)
 
 
-_CACHE: dict[int, tuple[FingerKinematics, _Structure]] = {}
+_CACHE: dict[tuple[int, FingerKind], tuple[SerialChain, _Structure]] = {}
 
 
-def _structure(finger: FingerKinematics) -> _Structure:
-    """The reduced form of a finger's chain, memoised per FingerKinematics object."""
-    hit = _CACHE.get(id(finger))
-    if hit is not None and hit[0] is finger:
+def _structure(chain: SerialChain, kind: FingerKind) -> _Structure:
+    """The reduced form of a finger's chain, memoised per (SerialChain object, kind)."""
+    hit = _CACHE.get((id(chain), kind))
+    if hit is not None and hit[0] is chain:
         return hit[1]
-    lead, joints = int(finger.kind is FingerKind.THUMB), finger.chain.joints
+    if kind is FingerKind.GENERIC:
+        raise ModelError(f"finger {chain.name}: a GENERIC finger has no closed-form IK")
+    lead, joints = int(kind is FingerKind.THUMB), chain.joints
     ok = len(joints) == 4 and bool(np.allclose(joints[lead].axis_J, [0.0, 0.0, 1.0]))
     for j in joints[lead + 1 :]:
         ok &= bool(np.allclose(j.axis_J, [0, 1, 0]) and np.allclose(j.X_PJ[:3, :3], np.eye(3)))
         ok &= bool(np.allclose(j.X_PJ[:2, 3], 0.0))
     if not ok:
-        raise ModelError(f"finger {finger.name}: closed-form IK needs 4 joints: {lead} leading, "
+        raise ModelError(f"finger {chain.name}: closed-form IK needs 4 joints: {lead} leading, "
                          "a plane joint about +z, flexion joints about +y along z")  # fmt: skip
     X_W0, X_0P = joints[0].X_PJ, joints[1].X_PJ if lead else np.eye(4)
     u = np.asarray(joints[0].axis_J, dtype=float) * lead
     K = np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
     A = [X_W0[:3, :3] @ B for B in (np.eye(3), K, K @ K)]
     offsets = [float(j.X_PJ[2, 3]) for j in joints[lead + 1 :]]
-    lower, upper = finger.chain.lower, finger.chain.upper
+    lower, upper = chain.lower, chain.upper
     grid = np.linspace(lower, upper, _TABLE).T
     table = np.stack(np.meshgrid(*grid, indexing="ij"), axis=-1).reshape(-1, 4)
-    X = np.stack([forward_kinematics(finger.chain, q) for q in table])
+    X = np.stack([forward_kinematics(chain, q) for q in table])
     st = _Structure(
         lead=lead, d0=offsets[0], links=tuple(offsets[1:]), lower=lower, upper=upper,
         lo=lower.tolist(), hi=upper.tolist(),
@@ -112,7 +101,7 @@ def _structure(finger: FingerKinematics) -> _Structure:
         a_W0=X_W0[:3, :3] @ u, p_W0=X_W0[:3, 3].copy(),
         table=table, table_R=X[:, :3, :3], table_p=X[:, :3, 3],
     )  # fmt: skip
-    _CACHE[id(finger)] = (finger, st)
+    _CACHE[(id(chain), kind)] = (chain, st)
     return st
 
 
@@ -371,7 +360,9 @@ def solve_finger_ik(
     and then takes a farther one.
 
     Args:
-        finger: the finger (kind FINGER or THUMB).
+        finger: the finger (kind FINGER or THUMB; a GENERIC one is solved by its own
+            ``ik_solver``, for position only: ``z_W_target`` and ``orientation_window_rad`` do
+            not apply and ``reachable`` is its error below ``tol_m``).
         p_W_target: target of the point in {W}, m, shape (3,).
         p_L: the point in the distal link frame L, m, shape (3,) (e.g. ``finger.tip_center_L``).
         q_current: the finger's current joint angles, rad, shape (dof,).
@@ -384,10 +375,47 @@ def solve_finger_ik(
 
     Raises:
         ConfigError: malformed input (shapes, non-finite values, zero z_W_target, tol_m <= 0).
+        ModelError: a FINGER / THUMB chain without the closed form's structure.
     """
-    st = _structure(finger)
+    if finger.kind is FingerKind.GENERIC:
+        return _own_solver(finger, p_W_target, p_L, q_current, tol_m)
+    return _closed_form(
+        _structure(finger.chain, finger.kind),
+        p_W_target,
+        p_L,
+        q_current,
+        z_W_target=z_W_target,
+        tol_m=tol_m,
+        orientation_window_rad=orientation_window_rad,
+    )
+
+
+def _own_solver(
+    finger: FingerKinematics, p_W_target: ArrayLike, p_L: ArrayLike, q: ArrayLike, tol_m: float
+) -> IkResult:
+    """A GENERIC finger's own IK, its reachability judged at ``tol_m``."""
+    if finger.ik_solver is None:
+        raise ConfigError(f"finger {finger.name} is GENERIC but has no ik_solver")
+    if not tol_m > 0:
+        raise ConfigError(f"need tol_m > 0, got {tol_m!r}")
     t_W, p = _vector(p_W_target, (3,), "p_W_target"), _vector(p_L, (3,), "p_L")
-    q_cur = np.clip(_vector(q_current, (finger.chain.dof,), "q_current"), st.lower, st.upper)
+    r = finger.ik_solver(finger.chain, p, t_W, _vector(q, (finger.chain.dof,), "q_current"))
+    return dataclasses.replace(r, reachable=r.position_error_m < tol_m)
+
+
+def _closed_form(
+    st: _Structure,
+    p_W_target: ArrayLike,
+    p_L: ArrayLike,
+    q_current: ArrayLike,
+    *,
+    z_W_target: ArrayLike | None,
+    tol_m: float,
+    orientation_window_rad: float,
+) -> IkResult:
+    """:func:`solve_finger_ik` on a chain's reduced form."""
+    t_W, p = _vector(p_W_target, (3,), "p_W_target"), _vector(p_L, (3,), "p_L")
+    q_cur = np.clip(_vector(q_current, (len(st.lo),), "q_current"), st.lower, st.upper)
     z_W = None if z_W_target is None else _vector(z_W_target, (3,), "z_W_target")
     if z_W is not None and not float(z_W @ z_W) > 1e-24:
         raise ConfigError(f"z_W_target must be non-zero, got {z_W_target!r}")
@@ -420,3 +448,37 @@ def solve_finger_ik(
         phi = sum(q.tolist()[st.lead + 1 :])
         ori = abs(_wrap(phi - _phi_of(st, z_W, lead, theta, phi)))
     return IkResult(q=q, reachable=err < tol_m, position_error_m=err, orientation_error_rad=ori)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ClosedFormFingerIk:
+    """The Allegro closed form (:func:`solve_finger_ik`, position only) as a chain IK solver.
+
+    Attributes:
+        kind: the finger's structure, FINGER or THUMB.
+        tol_m: position error below which the target counts as reached, m.
+    """
+
+    kind: FingerKind
+    tol_m: float = 1e-5
+
+    def __post_init__(self) -> None:
+        if self.kind is FingerKind.GENERIC:
+            raise ConfigError("ClosedFormFingerIk needs kind FINGER or THUMB, got GENERIC")
+        if not self.tol_m > 0:
+            raise ConfigError(f"ClosedFormFingerIk.tol_m must be > 0 m, got {self.tol_m!r}")
+
+    def __call__(
+        self, chain: SerialChain, p_L: FloatArray, p_B_target: FloatArray, q0: FloatArray
+    ) -> IkResult:
+        """Joint angles placing p_L (m, in L) at p_B_target (m, in the palm frame), near q0."""
+        st = _structure(chain, self.kind)
+        return _closed_form(
+            st,
+            p_B_target,
+            p_L,
+            q0,
+            z_W_target=None,
+            tol_m=self.tol_m,
+            orientation_window_rad=math.pi,
+        )

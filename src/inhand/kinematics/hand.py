@@ -1,36 +1,28 @@
 """A multi-fingered hand's kinematic model as the controller knows it: chains and fingertips.
 
 This is robot knowledge (what the manufacturer publishes), never object knowledge. Robot modules
-in ``inhand.models.hands`` build it from their constants.
+in ``inhand.models.hands`` build it from their constants. Each finger is a
+:class:`~inhand.kinematics.tip_chain.KinematicChain` (``fk`` / ``ik`` of its fingertip frame, the
+site ``<finger>_tip`` of every hand's model) and carries its IK solver as data: the Allegro
+closed form for FINGER / THUMB fingers, its own solver (e.g. damped least squares) otherwise.
 """
 
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from inhand.errors import ConfigError, ModelError
 from inhand.kinematics.chain import SerialChain
+from inhand.kinematics.finger_ik import ClosedFormFingerIk
+from inhand.kinematics.finger_kind import FingerKind
+from inhand.kinematics.tip_chain import ChainIkSolver, IkResult, KinematicChain, tip_pose
 
 __all__ = ["FingerKind", "FingerKinematics", "HandKinematics"]
 
 FloatArray = NDArray[np.float64]
-
-
-class FingerKind(enum.Enum):
-    """Which closed-form IK structure a finger has.
-
-    FINGER: j0 rotates the working plane about the finger's long axis (z), then flexion joints
-        about y lie in that plane (Allegro index / middle / ring).
-    THUMB: one extra leading joint (abduction) before a FINGER-like chain; the closed-form IK
-        keeps it at its current value and solves the rest for position only (s1 Sec. III).
-    """
-
-    FINGER = "finger"
-    THUMB = "thumb"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -45,6 +37,8 @@ class FingerKinematics:
         tip_center_L: centre of the hemispherical fingertip sensor in L, m, shape (3,).
         tip_radius: radius of the fingertip sensor's dome, m.
         sensor: name of the fingertip force sensor (key in ``Observation.readings``).
+        ik_solver: the IK of the fingertip point; None: the closed form of ``kind`` (FINGER,
+            THUMB; required for GENERIC).
     """
 
     name: str
@@ -54,6 +48,7 @@ class FingerKinematics:
     tip_center_L: FloatArray
     tip_radius: float
     sensor: str
+    ik_solver: ChainIkSolver | None = None
 
     def __post_init__(self) -> None:
         if len(self.joint_indices) != self.chain.dof:
@@ -63,6 +58,44 @@ class FingerKinematics:
             )
         if self.tip_radius <= 0:
             raise ConfigError(f"finger {self.name}: tip_radius must be > 0, got {self.tip_radius}")
+        if self.kind is FingerKind.GENERIC and self.ik_solver is None:
+            raise ConfigError(
+                f"finger {self.name}: a GENERIC finger has no closed form: give its ik_solver "
+                "(e.g. inhand.kinematics.dls_ik.DlsIk())"
+            )
+
+    @property
+    def solver(self) -> ChainIkSolver:
+        """The finger's IK: ``ik_solver``, or the closed form of its kind."""
+        return self.ik_solver if self.ik_solver is not None else ClosedFormFingerIk(kind=self.kind)
+
+    @property
+    def tip_site(self) -> str:
+        """The fingertip frame's site in the hand's model: ``<finger>_tip`` (every hand's)."""
+        return f"{self.name}_tip"
+
+    @property
+    def lower(self) -> FloatArray:
+        """Lower joint limits, rad, shape (dof,)."""
+        return self.chain.lower
+
+    @property
+    def upper(self) -> FloatArray:
+        """Upper joint limits, rad, shape (dof,)."""
+        return self.chain.upper
+
+    def fk(self, q: ArrayLike) -> FloatArray:
+        """X_WT (4x4): the fingertip frame (L's axes at the dome centre) at joints q, rad."""
+        return tip_pose(self.chain, np.asarray(self.tip_center_L, dtype=float), q)
+
+    def ik(self, p_WT_target: ArrayLike, q0: ArrayLike) -> IkResult:
+        """Joint angles placing the dome centre at p_WT_target (m, in {W}), from q0 (rad)."""
+        return self.solver(
+            self.chain,
+            np.asarray(self.tip_center_L, dtype=float),
+            np.asarray(p_WT_target, dtype=float),
+            np.asarray(q0, dtype=float),
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -116,3 +149,8 @@ class HandKinematics:
     def finger_names(self) -> tuple[str, ...]:
         """Names of the fingers, in order."""
         return tuple(f.name for f in self.fingers)
+
+    @property
+    def chains(self) -> tuple[KinematicChain, ...]:
+        """The fingers as the robot's kinematic chains (base frame {W}, tips ``<finger>_tip``)."""
+        return self.fingers
