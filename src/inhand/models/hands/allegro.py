@@ -34,13 +34,22 @@ from numpy.typing import NDArray
 from inhand.errors import ConfigError
 from inhand.kinematics.chain import RevoluteJoint, SerialChain
 from inhand.kinematics.hand import FingerKind, FingerKinematics, HandKinematics
+from inhand.models.robot import (
+    FingerOpening,
+    GraspLayout,
+    RobotDescription,
+    SensorMount,
+    ServoGains,
+)
 from inhand.models.sensor_mounts import add_tactile_dome, tactile_element_names
 from inhand.spatial.transforms import from_pos_quat
 
 __all__ = [
     "ACTUATOR_NAMES",
+    "DESCRIPTION",
     "FINGER_NAMES",
     "JOINT_NAMES",
+    "OPEN_LAYOUT",
     "OPEN_POSE",
     "PREGRASP_POSE",
     "TACTILE_MOUNT_NAMES",
@@ -77,9 +86,9 @@ LINK_DENSITY = 800.0
 JOINT_DAMPING = 1.0
 """Joint damping, N m s/rad."""
 KP = 10.0
-TIP_COMPLIANCE_M_PER_N = 1.3e-4
-"""Measured pad compliance of the tip dome: 0.63 mm at 5 N against a fixed surface."""
 """Position-actuator stiffness, N m/rad."""
+TIP_COMPLIANCE_M_PER_N = 1.3e-4
+"""Measured pad compliance of the tip dome: 0.63 mm at 5 N against a fixed surface, m/N."""
 FORCE_LIMIT = 0.7
 """Actuator torque limit, N m (the real motors' stall torque)."""
 TIP_FRICTION = (1.0, 0.003, 0.0001)
@@ -428,3 +437,44 @@ def allegro_kinematics() -> HandKinematics:
         servo_stiffness_nm_per_rad=KP,
         tip_compliance_m_per_n=TIP_COMPLIANCE_M_PER_N,
     )
+
+
+OPEN_LAYOUT = GraspLayout(
+    lateral_axis_B=(0.0, 1.0, 0.0),
+    approach_axis_B=(0.0, 0.0, 1.0),
+    fingers={
+        "index": FingerOpening(lateral_offset_m=0.025, approach_side=1.0),
+        "middle": FingerOpening(lateral_offset_m=0.0, approach_side=1.0),
+        "ring": FingerOpening(lateral_offset_m=-0.025, approach_side=1.0),
+        "thumb": FingerOpening(lateral_offset_m=0.0, approach_side=-1.0),
+    },
+    pregrasp_pose=tuple(PREGRASP_POSE.tolist()),
+)
+"""How the hand opens around a grasp centre in {W}: the fingers wait beyond it along the palm's
+z (towards the fingertips), the thumb before it, each offset along the palm's y (index 25 mm to
+the index side, ring 25 mm to the ring side), so each closes roughly along z against the others;
+the posture is solved from PREGRASP_POSE (fingers half flexed, thumb opposed)."""
+
+DESCRIPTION: RobotDescription[HandKinematics] = RobotDescription(
+    name="allegro",
+    summary="Wonik Allegro V3 right hand, 4 fingers of 4 joints, fingertip 3-axis force (s1)",
+    source="MuJoCo Menagerie wonik_allegro/right_hand.xml (DeepMind Technologies Limited); "
+    "12 mm force-sensor domes and contact settings: this project",
+    licence="BSD-2-Clause",
+    build_spec=build_allegro_hand,
+    base_body="palm",
+    joint_names=JOINT_NAMES,
+    actuator_names=ACTUATOR_NAMES,
+    lower=tuple(lo for f in FINGER_NAMES for _, _, (lo, _) in _joints(f)),
+    upper=tuple(hi for f in FINGER_NAMES for _, _, (_, hi) in _joints(f)),
+    gains=ServoGains(kp_nm_per_rad=KP, damping_nms_per_rad=JOINT_DAMPING),
+    chains=allegro_kinematics().chains,
+    sensors=tuple(
+        SensorMount(name=f"{f}_force", kind="fingertip-force", site=f"{f}_tip")
+        for f in FINGER_NAMES
+    ),
+    open_pose=tuple(OPEN_POSE.tolist()),
+    kinematics=allegro_kinematics,
+    grasp=OPEN_LAYOUT,
+)
+"""The Allegro hand as a registry entry (:mod:`inhand.models.registry`, name ``"allegro"``)."""
