@@ -6,13 +6,31 @@ import pytest
 
 from inhand.cli.main import main
 from inhand.experiments.registry import get_experiment
+from inhand.models.registry import ROBOTS
 
 
-def test_list_shows_experiments_hands_and_objects(capsys):
+def test_list_shows_experiments_robots_and_objects(capsys):
     assert main(["list"]) == 0
     out = capsys.readouterr().out
     for word in ("reorient", "reorient-suite", "reorient-paper", "allegro", "cube_50", "egg"):
         assert word in out
+
+
+def test_list_robots_section_is_the_registry_with_summaries_and_dof(capsys):
+    assert main(["list"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    start = lines.index("robots:")
+    section = []
+    for line in lines[start + 1 :]:
+        if not line.startswith("  "):
+            break
+        section.append(line.split(maxsplit=3))
+    assert [row[0] for row in section] == sorted(ROBOTS)
+    for name, dof, unit, summary in section:
+        assert (int(dof), unit, summary) == (ROBOTS[name].dof, "DOF", ROBOTS[name].summary)
+    assert {"allegro": 16, "planar-dual-arm": 4}.items() <= {
+        r[0]: int(r[1]) for r in section
+    }.items()
 
 
 @pytest.mark.parametrize(

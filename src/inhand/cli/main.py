@@ -31,16 +31,15 @@ class _Parser(argparse.ArgumentParser):
 def _cmd_list(_: argparse.Namespace) -> int:
     from inhand.experiments.registry import REGISTRY, _load_builtin
     from inhand.models.objects import CATALOG
+    from inhand.models.registry import ROBOTS
 
     _load_builtin()
     print("experiments:")
     for name, entry in sorted(REGISTRY.items()):
         print(f"  {name:<16} {entry.summary}")
-    print("hands:")
-    print(
-        "  allegro          Wonik Allegro V3 right hand, 4 x 4 DOF, fingertip 3-axis force sensors"
-    )
-    print("  planar-dual-arm  two planar 2-link arms with disc hands and wrist F/T sensors (s5)")
+    print("robots:")
+    for name, robot in sorted(ROBOTS.items()):
+        print(f"  {name:<16} {robot.dof:>2} DOF  {robot.summary}")
     print("sensors:")
     print("  fingertip-force  3-axis fingertip force (s1), contact point from its direction")
     print("  tactile-array    16 x 16 taxels at 5 mm (s2) on pads or domes, from MuJoCo depths")
@@ -98,7 +97,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="inhand", description="Touch-driven in-hand manipulation of unknown objects."
     )
     subs = parser.add_subparsers(dest="command", required=True)
-    subs.add_parser("list", help="experiments, hands and objects")
+    subs.add_parser("list", help="experiments, robots, sensors and objects")
     run = subs.add_parser(
         "run", help="run an experiment (inhand run NAME --help for its options)", add_help=False
     )

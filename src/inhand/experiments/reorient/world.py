@@ -9,10 +9,11 @@ import numpy as np
 
 from inhand.control.tasks import GraspTask
 from inhand.errors import ConfigError
-from inhand.kinematics.finger_ik import solve_finger_ik
 from inhand.kinematics.hand import HandKinematics
 from inhand.models.hands import allegro
 from inhand.models.objects import ObjectSpec, get_object, random_object
+from inhand.models.registry import get_hand
+from inhand.models.robot import GraspLayout
 from inhand.models.scene import HANDOVER_EQUALITY, OBJECT_BODY, compose_scene
 from inhand.sensors.fingertip_force import FingertipForceConfig, FingertipForceSensor
 from inhand.sensors.joint_encoder import JointEncoder, JointEncoderConfig
@@ -23,6 +24,9 @@ from inhand.spatial.transforms import apply, from_pos_quat
 from .config import ReorientExperimentConfig
 
 __all__ = ["ReorientWorld", "build_world", "choose_object", "grasp_task", "pregrasp_pose"]
+
+_ROBOT = "allegro"
+"""The registered hand of the reorientation trials (its builder options are Allegro's)."""
 
 
 @dataclass
@@ -65,7 +69,8 @@ def build_world(
     p_obj = apply(X_world_palm, np.asarray(config.grasp_center_W))
     compose_scene(spec, obj, object_pos_W=p_obj, options=config.physics)
     model = spec.compile()
-    hand = allegro.allegro_kinematics()
+    robot = get_hand(_ROBOT)
+    hand = robot.kinematics()
     sensors = [
         _NamedSensor(
             _tactile_sensor(config, f.name, tips, model)
@@ -86,15 +91,15 @@ def build_world(
     ]
     encoder = JointEncoder(
         JointEncoderConfig(
-            joint_names=allegro.JOINT_NAMES, rate_hz=min(1000.0, 1.0 / config.physics.timestep)
+            joint_names=robot.joint_names, rate_hz=min(1000.0, 1.0 / config.physics.timestep)
         ),
         model,
     )
     plant = SimPlant(
         model,
         config=SimPlantConfig(
-            actuators=allegro.ACTUATOR_NAMES,
-            palm_body="palm",
+            actuators=robot.actuator_names,
+            palm_body=robot.base_body,
             object_body=OBJECT_BODY,
             object_geom=f"{OBJECT_BODY}_geom",
             finger_geoms={
@@ -136,35 +141,40 @@ def _tactile_sensor(
     )
 
 
-#: Lateral offset (m, along the palm's y) of each fingertip from the grasp centre when open, and
-#: the side (+1: beyond the centre along the fingers, -1: the thumb's side) it approaches from.
-_OPEN_LAYOUT = {
-    "index": (0.025, 1.0),
-    "middle": (0.0, 1.0),
-    "ring": (-0.025, 1.0),
-    "thumb": (0.0, -1.0),
-}
+def _layout(layout: GraspLayout | None) -> GraspLayout:
+    """``layout``, or the trial hand's own from its registry description."""
+    if layout is not None:
+        return layout
+    own = get_hand(_ROBOT).grasp
+    if own is None:
+        raise ConfigError(f"the hand {_ROBOT!r} has no grasp layout in its description")
+    return own
 
 
-def grasp_task(center_W: np.ndarray) -> GraspTask:
-    """Close each finger along the palm's z towards the grasp centre (see :func:`pregrasp_pose`)."""
-    return GraspTask(
-        center_W=center_W,
-        approach_W={f: np.array([0.0, 0.0, -side]) for f, (_, side) in _OPEN_LAYOUT.items()},
-    )
+def grasp_task(center_W: np.ndarray, layout: GraspLayout | None = None) -> GraspTask:
+    """Close each finger along its layout's approach towards the grasp centre (default: the
+    Allegro's, along the palm's z; see :func:`pregrasp_pose`)."""
+    lay = _layout(layout)
+    return GraspTask(center_W=center_W, approach_W={f: lay.approach(f) for f in lay.fingers})
 
 
-def pregrasp_pose(hand: HandKinematics, center_W: np.ndarray, opening_m: float) -> np.ndarray:
-    """Joints that open the hand around ``center_W``: fingertips ``opening_m`` beyond it along z.
-
-    The fingers wait on the far side of the grasp centre (along the palm's z), the thumb on the
-    near side, so each closes roughly along z, opposing the others. Robot knowledge only.
+def pregrasp_pose(
+    hand: HandKinematics,
+    center_W: np.ndarray,
+    opening_m: float,
+    layout: GraspLayout | None = None,
+) -> np.ndarray:
+    """Joints that open the hand around ``center_W``: each fingertip ``opening_m`` from it along
+    the layout's approach axis, on its side (default: the Allegro's layout: the fingers beyond
+    the centre along the palm's z, the thumb before it, so each closes roughly along z, opposing
+    the others), solved by each finger's IK from the layout's pregrasp posture. Robot knowledge
+    only.
     """
-    q = allegro.PREGRASP_POSE.copy()
+    lay = _layout(layout)
+    q = np.array(lay.pregrasp_pose)
     for f in hand.fingers:
-        dy, side = _OPEN_LAYOUT[f.name]
-        target = center_W + np.array([0.0, dy, side * opening_m])
-        ik = solve_finger_ik(f, target, f.tip_center_L, q[list(f.joint_indices)])
+        target = lay.tip_target(f.name, center_W, opening_m)
+        ik = f.ik(target, q[list(f.joint_indices)])
         if not ik.reachable:
             raise ConfigError(
                 f"the {f.name} cannot open to {opening_m * 1e3:.0f} mm around the grasp centre "
