@@ -11,6 +11,10 @@ If the wanted phi (FINGER) or the held q0 (THUMB) has no solution inside the lim
 search takes the nearest value that has one (candidates, then regula falsi to the boundary). A
 target nothing inside the limits reaches gives ``reachable=False`` and the least-error
 configuration (bounded Levenberg-Marquardt from q_current and from the best of a joint grid).
+
+:class:`ClosedFormFingerIk` is this closed form as a chain IK solver (the default solver of a
+FINGER / THUMB :class:`~inhand.kinematics.hand.FingerKinematics`); :func:`solve_finger_ik` on a
+GENERIC finger calls that finger's own solver instead, so controllers run on any hand.
 """
 
 from __future__ import annotations
