@@ -43,6 +43,7 @@ class _Parser(argparse.ArgumentParser):
 def _cmd_list(_: argparse.Namespace) -> int:
     from inhand.experiments.registry import BENCHMARKS, EXPERIMENTS, load_builtin
     from inhand.models.objects import CATALOG
+    from inhand.models.registry import ROBOTS
 
     load_builtin()
     print("experiments (inhand run NAME):")
@@ -51,11 +52,9 @@ def _cmd_list(_: argparse.Namespace) -> int:
     print("benchmarks (inhand bench NAME):")
     for name, entry in sorted(BENCHMARKS.items()):
         print(f"  {name:<16} {entry.summary}")
-    print("hands:")
-    print(
-        "  allegro          Wonik Allegro V3 right hand, 4 x 4 DOF, fingertip 3-axis force sensors"
-    )
-    print("  planar-dual-arm  two planar 2-link arms with disc hands and wrist F/T sensors (s5)")
+    print("robots:")
+    for name, robot in sorted(ROBOTS.items()):
+        print(f"  {name:<16} {robot.dof:>2} DOF  {robot.summary}")
     print("sensors:")
     print("  fingertip-force  3-axis fingertip force (s1), contact point from its direction")
     print("  tactile-array    16 x 16 taxels at 5 mm (s2) on pads or domes, from MuJoCo depths")
