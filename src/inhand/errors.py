@@ -12,6 +12,7 @@ __all__ = [
     "ControllerFault",
     "InHandError",
     "ModelError",
+    "PlantFailure",
     "SensorError",
     "TransportError",
 ]
@@ -38,6 +39,11 @@ class SensorError(InHandError):
 
 class ControllerFault(InHandError):
     """A controller met a condition it cannot recover from outside its loop."""
+
+
+class PlantFailure(InHandError):
+    """The plant cannot go on: the simulation diverged or warned, the hardware faulted, the link
+    to a remote plant was lost. The loop ends the phase with this as its failure reason."""
 
 
 class TransportError(InHandError):

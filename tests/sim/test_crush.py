@@ -6,9 +6,9 @@ import pytest
 from inhand.control.grasp_acquisition import GraspAcquisition, GraspConfig
 from inhand.experiments.reorient.config import ReorientExperimentConfig
 from inhand.experiments.reorient.world import build_world, grasp_task
+from inhand.loop.phase import run_phase
+from inhand.loop.safety import SafetyConfig, SafetyFilter
 from inhand.models.objects import ObjectSpec
-from inhand.sim.loop import run_phase
-from inhand.sim.safety import SafetyConfig, SafetyFilter
 
 
 @pytest.mark.parametrize(("crush_n", "broken"), [(3.0, True), (200.0, False)])

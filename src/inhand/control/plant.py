@@ -22,6 +22,11 @@ class Plant(Protocol):
         """Robot clock, s."""
         ...
 
+    @property
+    def dt(self) -> float:
+        """Base period, s: how far one ``step(1)`` advances the plant."""
+        ...
+
     def read(self) -> Observation:
         """The latest observation (readings as the devices report them, with their delays)."""
         ...
@@ -31,5 +36,8 @@ class Plant(Protocol):
         ...
 
     def step(self, n_steps: int = 1) -> None:
-        """Advance the plant by ``n_steps`` of its base period (physics steps in simulation)."""
+        """Advance the plant by ``n_steps`` of its base period (physics steps in simulation).
+
+        Raises :class:`~inhand.errors.PlantFailure` when the plant cannot go on.
+        """
         ...

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inhand.control.interface import Command, Observation
-from inhand.errors import ConfigError, InHandError, ModelError
+from inhand.errors import ConfigError, ModelError, PlantFailure
 from inhand.sensors.readings import JointState, Reading
 from inhand.sim.truth import Truth
 from inhand.spatial.transforms import invert, make
@@ -34,7 +34,7 @@ _BAD_WARNINGS = (
 )
 
 
-class SimulationFailure(InHandError):
+class SimulationFailure(PlantFailure):
     """The simulation diverged or MuJoCo raised a warning; the trial fails with this reason."""
 
 
@@ -153,6 +153,11 @@ class SimPlant:
     def time(self) -> float:
         """Simulation time, s."""
         return float(self.data.time)
+
+    @property
+    def dt(self) -> float:
+        """Seconds one :meth:`step` advances: the physics step (the protocol's base period)."""
+        return self.physics_dt
 
     @property
     def physics_dt(self) -> float:

@@ -54,11 +54,11 @@ from inhand.estimation.wrench_contact import (
     object_orientation_from_tangent,
 )
 from inhand.experiments.results import ExperimentResult
+from inhand.loop.phase import TickRecord, run_phase
+from inhand.loop.safety import SafetyConfig, SafetyFilter
 from inhand.sensors.readings import Wrench
 from inhand.sensors.wrist_ft import planar_wrench
-from inhand.sim.loop import TickRecord, run_phase
 from inhand.sim.recorder import Recorder
-from inhand.sim.safety import SafetyConfig, SafetyFilter
 from inhand.spatial.se2 import wrap_angle
 
 from .config import HapticConfig

@@ -15,9 +15,9 @@ from inhand.control.grasp_acquisition import GraspAcquisition
 from inhand.control.interface import Controller, Status
 from inhand.control.tasks import ReorientTask
 from inhand.experiments.results import ExperimentResult
-from inhand.sim.loop import PhaseResult, TickRecord, run_phase
+from inhand.loop.phase import PhaseResult, TickRecord, run_phase
+from inhand.loop.safety import SafetyConfig, SafetyFilter
 from inhand.sim.recorder import Recorder
-from inhand.sim.safety import SafetyConfig, SafetyFilter
 from inhand.spatial.rotations import normalize_axis
 
 from .config import ReorientExperimentConfig

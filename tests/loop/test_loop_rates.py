@@ -1,7 +1,7 @@
 import pytest
 
 from inhand.errors import ConfigError
-from inhand.sim.loop import substeps_per_tick
+from inhand.loop.phase import substeps_per_tick
 
 
 def test_substeps_integer_multiple():

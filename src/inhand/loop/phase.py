@@ -1,7 +1,8 @@
-"""The multi-rate loop: physics at its step, sensors at their rates, control at its rate.
+"""The multi-rate loop: the plant at its base period, sensors at their rates, control at its rate.
 
 One control tick: ``Plant.read() -> controller.step -> safety -> Plant.write``, then the plant
-advances ``control_dt / physics_dt`` physics steps (checked to be an integer when configuring).
+advances ``control_dt / plant.dt`` base steps (checked to be an integer when configuring). The
+loop takes any :class:`~inhand.control.plant.Plant`: simulated, remote or hardware.
 """
 
 from __future__ import annotations
@@ -11,15 +12,16 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from inhand.control.interface import Command, Controller, ControlStatus, Observation, Status
-from inhand.errors import ConfigError
-from inhand.sim.plant import SimPlant, SimulationFailure
-from inhand.sim.safety import SafetyFilter
+from inhand.control.plant import Plant
+from inhand.errors import ConfigError, PlantFailure
+from inhand.loop.safety import SafetyFilter
 
 __all__ = ["PhaseResult", "TickRecord", "run_phase", "substeps_per_tick"]
 
 
 def substeps_per_tick(physics_dt: float, control_dt: float) -> int:
-    """Physics steps per control tick; ConfigError unless control_dt is a multiple of physics_dt."""
+    """Plant steps per control tick; ConfigError unless control_dt is a multiple of the plant's
+    base period ``physics_dt``."""
     if not (physics_dt > 0 and control_dt > 0):
         raise ConfigError(f"time steps must be > 0, got physics {physics_dt}, control {control_dt}")
     n = round(control_dt / physics_dt)
@@ -48,7 +50,7 @@ class PhaseResult:
     Attributes:
         status: the last controller status.
         ticks: control ticks run.
-        failure: a simulation failure reason ("" if none).
+        failure: why the plant could not go on ("" if it could).
         timed_out: True when the phase ran to its duration without a terminal status.
         tick_wall_s: controller wall time per tick (controller + safety), s.
     """
@@ -61,7 +63,7 @@ class PhaseResult:
 
 
 def run_phase(
-    plant: SimPlant,
+    plant: Plant,
     controller: Controller,
     safety: SafetyFilter,
     *,
@@ -83,7 +85,7 @@ def run_phase(
         until: an extra stop condition on the status (e.g. HOLDING for a grasp phase).
         progress: called with the simulated seconds each tick advanced.
     """
-    n_sub = substeps_per_tick(plant.physics_dt, control_dt)
+    n_sub = substeps_per_tick(plant.dt, control_dt)
     n_ticks = max(1, round(duration_s / control_dt))
     status = ControlStatus(code=Status.OK)
     walls: list[float] = []
@@ -103,7 +105,7 @@ def run_phase(
             return PhaseResult(status, tick + 1, tick_wall_s=walls)
         try:
             plant.step(n_sub)
-        except SimulationFailure as exc:
+        except PlantFailure as exc:
             return PhaseResult(status, tick + 1, failure=str(exc), tick_wall_s=walls)
         if progress is not None:
             progress(control_dt)

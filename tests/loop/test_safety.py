@@ -3,8 +3,8 @@ import pytest
 
 from inhand.control.interface import Command, Observation
 from inhand.errors import ConfigError
+from inhand.loop.safety import SafetyConfig, SafetyFilter
 from inhand.sensors.readings import JointState
-from inhand.sim.safety import SafetyConfig, SafetyFilter
 
 
 def _obs(t=1.0, t_joints=1.0, valid=True):
