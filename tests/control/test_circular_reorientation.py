@@ -518,7 +518,7 @@ def test_reorient_task_normalises_the_axis_and_accepts_180_deg() -> None:
         ({"ramp_down_deg": float("inf")}, r"ramp_down_deg must be finite and >= 0, got inf"),
         ({"ramp_down_floor": 0.0}, r"ramp_down_floor must be in \(0, 1\], got 0\.0"),
         ({"command_bound": 0.9}, r"command_bound must be None or >= 1, got 0\.9"),
-        ({"reach_patience_ticks": 0}, r"reach_patience_ticks must be >= 1, got 0"),
+        ({"reach_patience_ticks": 0}, r"reach_patience_ticks must be an integer >= 1, got 0"),
         ({"feedback": "touch"}, r"feedback must be a FeedbackMode, got 'touch'"),
         ({"push": "z"}, r"push must be a PushDirection, got 'z'"),
     ],

@@ -93,8 +93,8 @@ def test_defaults_are_the_controllers_former_ones() -> None:
         ({"f_max_n": 4.0}, r"got 2\.5, 5\.0, 4\.0"),
         ({"centroid_gain": 1.0}, r"centroid_gain must be in \[0, 1\), got 1\.0"),
         ({"centroid_gain": -0.1}, r"centroid_gain must be in \[0, 1\), got -0\.1"),
-        ({"loop_gain": 0.0}, r"loop_gain must be None or finite and > 0, got 0\.0"),
-        ({"loop_gain": float("inf")}, r"loop_gain must be None or finite and > 0, got inf"),
+        ({"loop_gain": 0.0}, r"loop_gain must be finite and > 0, got 0\.0"),
+        ({"loop_gain": float("inf")}, r"loop_gain must be finite and > 0, got inf"),
     ],
 )
 def test_config_rejects_bad_values_naming_them(kwargs: dict, needle: str) -> None:

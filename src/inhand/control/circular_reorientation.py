@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from inhand.checks import check_fields, check_int
 from inhand.control.fingertips import FingertipState, finger_q, read_fingertips
 from inhand.control.grasp_keeping import ForceKeepingConfig, keep_grasp, tip_centroid
 from inhand.control.interface import Command, ControlStatus, Observation, Status, Task, fault_hold
@@ -161,16 +162,12 @@ class ReorientConfig:
             raise ConfigError(
                 f"ReorientConfig.keeping must be a ForceKeepingConfig, got {self.keeping!r}"
             )
-        positive = ("step_deg", "min_contact_force_n", "done_tolerance_deg", "slip_alarm_m_s",
-                    "slip_window_s", "control_dt", "max_joint_step_rad")  # fmt: skip
-        for name in positive:
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
-                raise ConfigError(f"ReorientConfig.{name} must be finite and > 0, got {value}")
-        for name in ("ramp_s", "ramp_down_deg"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0):
-                raise ConfigError(f"ReorientConfig.{name} must be finite and >= 0, got {value}")
+        check_fields(
+            self,
+            positive=("step_deg", "min_contact_force_n", "done_tolerance_deg", "slip_alarm_m_s",
+                      "slip_window_s", "control_dt", "max_joint_step_rad"),
+            non_negative=("ramp_s", "ramp_down_deg"),
+        )  # fmt: skip
         if not 0 < self.ramp_down_floor <= 1:
             raise ConfigError(
                 f"ReorientConfig.ramp_down_floor must be in (0, 1], got {self.ramp_down_floor}"
@@ -186,8 +183,7 @@ class ReorientConfig:
                 f"orientation_weight must be in [0, 1], got {self.orientation_weight}"
             )
         for name in ("reach_patience_ticks", "contact_patience_ticks"):
-            if getattr(self, name) < 1:
-                raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)}")
+            check_int(self, name, minimum=1)
         if not isinstance(self.feedback, FeedbackMode):
             raise ConfigError(f"feedback must be a FeedbackMode, got {self.feedback!r}")
         if not isinstance(self.push, PushDirection):

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from inhand.checks import check_fields
 from inhand.control.interface import Command, ControlStatus, Observation, Status, Task, fault_hold
 from inhand.errors import ConfigError
 from inhand.kinematics.planar_arm import (
@@ -165,8 +166,7 @@ class DualArmRollingConfig:
     kp_nm_per_rad: float
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.kp_nm_per_rad) and self.kp_nm_per_rad > 0):
-            raise ConfigError(f"kp_nm_per_rad must be finite and > 0, got {self.kp_nm_per_rad}")
+        check_fields(self, positive=("kp_nm_per_rad",))
 
 
 def pair_targets(

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from inhand.checks import check_fields
 from inhand.control.fingertips import finger_q, read_fingertips
 from inhand.control.grasp_keeping import ForceKeepingConfig, keep_grasp, tip_centroid
 from inhand.control.interface import Command, ControlStatus, Observation, Status, Task, fault_hold
@@ -60,16 +61,11 @@ class GraspConfig:
             raise ConfigError(
                 f"GraspConfig.keeping must be a ForceKeepingConfig, got {self.keeping!r}"
             )
-        for name in (
-            "approach_speed_m_s",
-            "contact_threshold_n",
-            "force_tolerance_n",
-            "settle_time_s",
-            "control_dt",
-        ):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
-                raise ConfigError(f"GraspConfig.{name} must be finite and > 0, got {value}")
+        check_fields(
+            self,
+            positive=("approach_speed_m_s", "contact_threshold_n", "force_tolerance_n",
+                      "settle_time_s", "control_dt"),
+        )  # fmt: skip
 
 
 class GraspAcquisition:

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from inhand.checks import check_fields
 from inhand.control.fingertips import FingertipState, finger_q
 from inhand.control.force_balance import balanced_forces
 from inhand.control.force_law import force_gain, push_distance
@@ -84,10 +85,11 @@ class ForceKeepingConfig:
 
     def __post_init__(self) -> None:
         name = type(self).__name__
-        for field_name in ("f_desired_n", "lambda_m_per_n", "max_push_m", "f_min_n", "f_max_n"):
-            value = getattr(self, field_name)
-            if not (np.isfinite(value) and value > 0):
-                raise ConfigError(f"{name}.{field_name} must be finite and > 0, got {value}")
+        check_fields(
+            self,
+            positive=("f_desired_n", "lambda_m_per_n", "max_push_m", "f_min_n", "f_max_n",
+                      "loop_gain"),
+        )  # fmt: skip
         if not self.f_min_n <= self.f_desired_n <= self.f_max_n:
             raise ConfigError(
                 f"{name}: need f_min_n <= f_desired_n <= f_max_n, got {self.f_min_n}, "
@@ -95,9 +97,6 @@ class ForceKeepingConfig:
             )
         if not 0 <= self.centroid_gain < 1:
             raise ConfigError(f"{name}: centroid_gain must be in [0, 1), got {self.centroid_gain}")
-        g = self.loop_gain
-        if g is not None and not (np.isfinite(g) and g > 0):
-            raise ConfigError(f"{name}: loop_gain must be None or finite and > 0, got {g}")
 
 
 @dataclass(frozen=True)

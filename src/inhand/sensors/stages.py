@@ -10,7 +10,6 @@ stage: it holds the samples taken but not yet delivered.
 from __future__ import annotations
 
 import difflib
-import math
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -19,6 +18,7 @@ from typing import Generic, TypeVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from inhand.checks import check_fields
 from inhand.errors import ConfigError, SensorError
 
 __all__ = [
@@ -148,10 +148,7 @@ class SampleAndDelay(Generic[T]):
     _queue: deque[Sample[T]] = field(default_factory=deque, init=False, repr=False)
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.rate_hz) and self.rate_hz > 0.0):
-            raise ConfigError(f"SampleAndDelay.rate_hz must be finite and > 0, got {self.rate_hz}")
-        if not (math.isfinite(self.delay_s) and self.delay_s >= 0.0):
-            raise ConfigError(f"SampleAndDelay.delay_s must be finite and >= 0, got {self.delay_s}")
+        check_fields(self, positive=("rate_hz",), non_negative=("delay_s",))
 
     @property
     def period_s(self) -> float:

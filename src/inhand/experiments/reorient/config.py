@@ -3,15 +3,16 @@
 from __future__ import annotations
 
 import dataclasses
-import numbers
 from dataclasses import dataclass, field
 from typing import Literal, get_args
 
 import numpy as np
 
+from inhand.checks import check_fields
 from inhand.control.circular_reorientation import FeedbackMode, ReorientConfig
 from inhand.control.grasp_acquisition import GraspConfig
 from inhand.errors import ConfigError
+from inhand.experiments.skeleton import check_seed
 from inhand.models.scene import PhysicsOptions
 from inhand.spatial.rotations import normalize_axis
 
@@ -129,34 +130,24 @@ class ReorientExperimentConfig:
             len(self.point_W) != 3 or not np.all(np.isfinite(self.point_W))
         ):
             raise ConfigError(f"point {self.point_W!r} must be three finite numbers X,Y,Z (m)")
-        if (
-            isinstance(self.seed, bool)
-            or not isinstance(self.seed, numbers.Integral)
-            or self.seed < 0
-        ):
-            raise ConfigError(f"seed must be an integer >= 0, got {self.seed!r}")
+        check_seed(self.seed)
         if self.grasp.control_dt != self.controller.control_dt:
             raise ConfigError(
                 f"grasp.control_dt {self.grasp.control_dt} s differs from controller.control_dt "
                 f"{self.controller.control_dt} s: one trial runs one control period"
             )
-        positive = ("grasp_time_limit_s", "release_settle_s", "final_hold_s",
-                    "opening_m", "release_max_motion_m", "force_rate_hz",
-                    "tactile_rate_hz")  # fmt: skip
-        for name in positive:
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
-                raise ConfigError(f"{name} must be finite and > 0, got {value}")
-        if not (np.isfinite(self.force_noise_std_n) and self.force_noise_std_n >= 0):
-            raise ConfigError(f"force_noise_std_n must be >= 0, got {self.force_noise_std_n}")
+        check_fields(
+            self,
+            positive=("grasp_time_limit_s", "release_settle_s", "final_hold_s", "opening_m",
+                      "release_max_motion_m", "force_rate_hz", "tactile_rate_hz",
+                      "rotation_time_limit_s"),
+            non_negative=("force_noise_std_n",),
+        )  # fmt: skip
         if self.fingertip_sensor not in FINGERTIP_SENSORS:
             raise ConfigError(
                 f"fingertip sensor {self.fingertip_sensor!r} unknown; use one of "
                 f"{', '.join(FINGERTIP_SENSORS)}"
             )
-        limit = self.rotation_time_limit_s
-        if limit is not None and not (np.isfinite(limit) and limit > 0):
-            raise ConfigError(f"rotation_time_limit_s must be None or > 0, got {limit}")
 
     @property
     def feedback(self) -> FeedbackMode:

@@ -185,6 +185,17 @@ def run_trial(
         phase_hook("end", world)
     final_status = rotate.status.code.value if rotate is not None else ""
     metrics = _metrics(config, trial, rotate, final_status, time.perf_counter() - wall0)
+    return _outcome(config, trial, obj.describe(), metrics, failure, error)
+
+
+def _outcome(
+    config: ReorientExperimentConfig,
+    trial: _Trial,
+    obj: dict[str, object],
+    metrics: ReorientMetrics | None,
+    failure: str,
+    error: Exception | None,
+) -> TrialOutcome:
     goal = "" if failure or metrics is None or metrics.success else _goal_missed(config, metrics)
     result = ExperimentResult(
         experiment=EXPERIMENT,
@@ -192,14 +203,14 @@ def run_trial(
         failure_reason=failure or goal,
         seed=config.seed,
         config=config,
-        object=obj.describe(),
+        object=obj,
         metrics=dataclasses.asdict(metrics) if metrics else {},
     )
     return TrialOutcome(
         result=result,
         recorder=trial.recorder,
         metrics=metrics,
-        world=world,
+        world=trial.world,
         rotate_tick_wall_s=trial.tick_walls,
         error=error,
         procedure_failure=failure,
