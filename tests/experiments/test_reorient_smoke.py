@@ -140,3 +140,17 @@ def test_cli_runs_a_short_reorientation(tmp_path: Path, capsys: pytest.CaptureFi
     assert not (tmp_path / "error.log").exists()
     out = capsys.readouterr().out
     assert f"status: {doc['status']}" in out
+
+
+def test_cli_video_writes_an_mp4_of_the_trial(tmp_path: Path) -> None:
+    argv = ["run", "reorient", "--angle", "2", "--video", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    doc = json.loads((tmp_path / "results.json").read_text())
+    assert "reorient.mp4" in doc["artifacts"]
+    import imageio.v3 as iio
+
+    frames = iio.imread(tmp_path / "reorient.mp4", index=None)
+    # 30 frames per simulated second over the whole trial, and the hand is on them (not black)
+    assert frames.shape[0] >= 0.9 * 30 * doc["metrics"]["sim_time_s"]
+    assert frames.shape[1:3] == (360, 480)
+    assert frames.mean() > 20.0

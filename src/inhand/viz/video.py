@@ -51,7 +51,10 @@ class VideoWriter:
             return
         self._renderer.update_scene(data, camera=self._camera)
         self._frames.append(self._renderer.render().copy())
-        self._next_t = data.time + 1.0 / self.fps
+        # keep to the frame schedule (captures land on control ticks, which need not divide the
+        # frame period: restarting the period from the tick played the video up to 1.2x fast)
+        period = 1.0 / self.fps
+        self._next_t = max(self._next_t + period, data.time)
 
     def close(self) -> Path | None:
         """Write the MP4 (None when no frame was captured)."""
