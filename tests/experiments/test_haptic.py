@@ -10,14 +10,12 @@ from inhand.cli.main import main
 from inhand.errors import ConfigError
 from inhand.experiments.haptic.bench import bench_haptic
 from inhand.experiments.haptic.config import HapticConfig
-from inhand.experiments.haptic.run import (
-    build_task,
-    contact_model_residuals,
-    interpolate_poses,
-    pose_between,
-    run_trial,
-    write_outputs,
-)
+from inhand.estimation.haptic_floats import pose_between
+from inhand.experiments.haptic.metrics import interpolate_poses
+from inhand.experiments.haptic.outputs import write_outputs
+from inhand.experiments.haptic.residuals import contact_model_residuals
+from inhand.experiments.haptic.run import run_trial
+from inhand.experiments.haptic.task import build_task
 from inhand.models.arms.planar_dual_arm import FT_FORCE_SENSORS, FT_TORQUE_SENSORS
 from inhand.sensors.wrist_ft import WristFTSensor
 
@@ -87,7 +85,7 @@ def test_the_tracker_s_two_row_interpolation_is_interpolate_poses():
         X0, X1 = rng.uniform(-4, 4, 3), rng.uniform(-4, 4, 3)
         t_q = float(rng.uniform(t0 - 0.005, t1 + 0.005))  # clamped outside the rows
         expected = interpolate_poses(np.array([t0, t1]), np.stack([X0, X1]), np.array([t_q]))[0]
-        np.testing.assert_allclose(pose_between(t0, X0, t1, X1, t_q), expected, atol=1e-12)
+        np.testing.assert_allclose(pose_between(t0, tuple(X0), t1, tuple(X1), t_q), expected, atol=1e-12)
 
 
 def test_rolling_orientation_from_one_hand_follows_truth(tmp_path):
@@ -101,14 +99,15 @@ def test_rolling_orientation_from_one_hand_follows_truth(tmp_path):
 
 
 def test_an_injected_slip_breaks_the_tracking_and_is_reported_apart():
+    """The 15 N shove (the world's, not the tracker's) knocks the object out of the grasp: the
+    hands slip, then lose it, and the tracker stops claiming a pose; before the shove the metrics
+    are those of an undisturbed trial."""
     cfg = HapticConfig(mode="dual", seed=3, slip_at_s=1.2, shove_n=15.0, **SHORT)
     m = run_trial(cfg).result.metrics
-    before, after = (
-        m["fused"]["position_rms_error_mm"],
-        m["fused"]["position_rms_error_mm_after_slip"],
-    )
-    assert after > 3 * before
+    fused = m["fused"]
     assert m["max_slip_speed_mm_s"] > 10
+    assert fused["valid_fraction"] == 1.0 and fused["position_rms_error_mm"] < 1.0
+    assert fused["valid_fraction_after_slip"] < 0.1
 
 
 def test_script_starts_open_and_squeezes_at_t0():

@@ -15,7 +15,8 @@ from inhand.experiments.results import ExperimentResult
 from inhand.experiments.table import format_table
 
 from .config import NOISE_MODES, HapticConfig, Mode
-from .run import run_trial, write_outputs
+from .outputs import write_outputs
+from .run import run_trial
 
 __all__: list[str] = []
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal, get_args
 
@@ -10,7 +11,7 @@ from inhand.errors import ConfigError
 from inhand.models.arms.planar_dual_arm import DUAL_ARM_PHYSICS, DualArmConfig
 from inhand.models.scene import PhysicsOptions
 
-__all__ = ["NOISE_MODES", "HapticConfig", "Mode", "NoiseMode", "noise_assignment"]
+__all__ = ["NOISE_MODES", "HapticConfig", "MocapConfig", "Mode", "NoiseMode", "noise_assignment"]
 
 Mode = Literal["rolling", "dual"]
 NoiseMode = Literal["paper", "paper-hand1", "paper-hand2", "x10"]
@@ -32,6 +33,84 @@ def noise_assignment(noise: str) -> tuple[tuple[int, float], tuple[int, float]]:
     if noise not in table:
         raise ConfigError(f"noise {noise!r} unknown; use one of {', '.join(NOISE_MODES)}")
     return table[noise]
+
+
+@dataclass(frozen=True, kw_only=True)
+class MocapConfig:
+    """The start pose source: s5 Sec. 5's motion capture (PTI Phoenix Visualeyez, LEDs on the
+    object), simulated as :class:`~inhand.sensors.fiducial_camera.NoisyPoseSensor` looking down
+    on the plane at a marker frame on the object's top face.
+
+    s5 calls the system "highly accurate" and gives no figure. PTI's own accuracy page states
+    its 3D volume accuracy as the root sum of the per-axis 1D accuracies, with the example
+    0.32 mm (x), 0.32 mm (y), 0.48 mm (z, depth) = 0.66 mm, matching the Visualeyez's published
+    nominal 0.65 +- 0.05 mm RMS (0.6-2.2 m from the tracker): those are the defaults here.
+
+    Attributes:
+        position_std_m: std of the marker frame's position across the tracker's view (the
+            plane's x and y), m: one marker's 1D accuracy, not divided by the number of
+            markers (a motion-capture accuracy is mostly calibration error, shared by nearby
+            markers).
+        depth_std_m: std along the tracker's view axis (normal to the plane), m.
+        yaw_std_deg: std of the heading about the plane's normal, deg. Default: two markers
+            140 mm apart on the 160 mm side, each 0.32 mm off independently (the shared part
+            moves the body without turning it): sqrt(2) 0.32 mm / 140 mm = 3.2 mrad. Also used
+            for the two tilts (which the planar tracker does not use).
+        rate_hz: sample rate, Hz (the tracker samples each LED in turn at up to 3300 points/s).
+        latency_s: delivery latency, s (PTI: < 0.6 ms; one physics step here).
+        height_m: distance of the tracker above the plane, m (PTI states its resolution at
+            1.2 m, inside its 0.6-2.2 m accuracy volume).
+        fovy_deg: field of view used for the visibility test, deg.
+        marker_size_m: edge of the marker plate drawn on the object's top face, m (visual and
+            visibility test only).
+    """
+
+    position_std_m: float = 0.32e-3
+    depth_std_m: float = 0.48e-3
+    yaw_std_deg: float = math.degrees(math.sqrt(2.0) * 0.32e-3 / 0.14)
+    rate_hz: float = 100.0
+    latency_s: float = 0.001
+    height_m: float = 1.2
+    fovy_deg: float = 60.0
+    marker_size_m: float = 0.05
+
+    def __post_init__(self) -> None:
+        for name in ("position_std_m", "depth_std_m", "yaw_std_deg", "latency_s"):
+            _check(name, getattr(self, name), lambda v: v >= 0, ">= 0")
+        for name in ("rate_hz", "height_m", "marker_size_m"):
+            _check(name, getattr(self, name), lambda v: v > 0, "> 0")
+        _check("fovy_deg", self.fovy_deg, lambda v: 0 < v < 180, "in (0, 180)")
+
+
+def _check(name: str, v: object, ok: Callable[[float], bool], allowed: str) -> None:
+    if not (isinstance(v, (int, float)) and math.isfinite(v) and ok(float(v))):
+        raise ConfigError(f"{name} must be finite and {allowed}, got {v!r}")
+
+
+_POSITIVE = (
+    "shove_duration_s",
+    "control_dt",
+    "squeeze_n",
+    "object_width_m",
+    "object_length_m",
+    "object_mass_kg",
+    "object_friction",
+    "open_gap_m",
+    "close_s",
+    "settle_s",
+    "roll_s",
+    "leg_s",
+    "contact_force_n",
+    "init_window_s",
+)
+_NONNEGATIVE = (
+    "shove_n",
+    "table_friction",
+    "slip_std_m",
+    "normal_std_m",
+    "floor_angle_std_deg",
+    "shear_mm",
+)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -87,6 +166,7 @@ class HapticConfig:
             position and orientation apart as s5 does (see ``fuse_hand_estimates``).
         compensate_inertia: the F/T sensors remove the hands' own inertia (FACTS s5: else ~0.1
             mm / 0.3 deg of error).
+        mocap: the start pose measurement's source (s5 Sec. 5: motion capture at t0).
         robot: the robot's numbers.
         physics: MuJoCo options.
     """
@@ -121,6 +201,7 @@ class HapticConfig:
     floor_angle_std_deg: float = 0.048
     joint_fusion: bool = False
     compensate_inertia: bool = True
+    mocap: MocapConfig = field(default_factory=MocapConfig)
     robot: DualArmConfig = field(default_factory=DualArmConfig)
     physics: PhysicsOptions = DUAL_ARM_PHYSICS
 
@@ -130,38 +211,14 @@ class HapticConfig:
         noise_assignment(self.noise)
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigError(f"seed must be an integer >= 0, got {self.seed!r}")
-        positive = (
-            "shove_duration_s",
-            "control_dt",
-            "squeeze_n",
-            "object_width_m",
-            "object_length_m",
-            "object_mass_kg",
-            "object_friction",
-            "open_gap_m",
-            "close_s",
-            "settle_s",
-            "roll_s",
-            "leg_s",
-            "contact_force_n",
-            "init_window_s",
-        )
-        for name in positive:
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ConfigError(f"{name} must be finite and > 0, got {v!r}")
-        nonneg = (
-            "shove_n",
-            "table_friction",
-            "slip_std_m",
-            "normal_std_m",
-            "floor_angle_std_deg",
-            "shear_mm",
-        )
-        for name in nonneg:
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0):
-                raise ConfigError(f"{name} must be finite and >= 0, got {v!r}")
+        for name in _POSITIVE:
+            _check(name, getattr(self, name), lambda v: v > 0, "> 0")
+        for name in _NONNEGATIVE:
+            _check(name, getattr(self, name), lambda v: v >= 0, ">= 0")
+        self._check_times()
+        self._check_motion()
+
+    def _check_times(self) -> None:
         if self.slip_at_s is not None and not (
             math.isfinite(self.slip_at_s) and 0 < self.slip_at_s < self.duration_s
         ):
@@ -174,6 +231,14 @@ class HapticConfig:
                 f"init_window_s {self.init_window_s} s must be shorter than settle_s "
                 f"{self.settle_s} s (the grasp must be still while it is averaged)"
             )
+        n = self.control_dt / self.physics.timestep
+        if abs(n - round(n)) > 1e-9 or round(n) < 1:
+            raise ConfigError(
+                f"control_dt {self.control_dt} s must be a multiple of the physics step "
+                f"{self.physics.timestep} s"
+            )
+
+    def _check_motion(self) -> None:
         if not (math.isfinite(self.roll_deg) and 0 < abs(self.roll_deg) <= 40):
             raise ConfigError(f"roll_deg must be in (0, 40] in magnitude, got {self.roll_deg}")
         if not (math.isfinite(self.rotate_deg) and abs(self.rotate_deg) <= 40):
@@ -186,12 +251,6 @@ class HapticConfig:
             )
         if len(self.object_pose_W) != 3 or not all(math.isfinite(v) for v in self.object_pose_W):
             raise ConfigError(f"object_pose_W must be 3 finite numbers, got {self.object_pose_W}")
-        n = self.control_dt / self.physics.timestep
-        if abs(n - round(n)) > 1e-9 or round(n) < 1:
-            raise ConfigError(
-                f"control_dt {self.control_dt} s must be a multiple of the physics step "
-                f"{self.physics.timestep} s"
-            )
 
     @property
     def experiment(self) -> str:

@@ -8,7 +8,7 @@ from numpy.typing import NDArray
 from inhand.estimation.gaussian_fusion import chi2_interval, nees
 from inhand.spatial.se2 import wrap_angle
 
-__all__ = ["orientation_metrics", "pose_errors", "tracking_metrics"]
+__all__ = ["interpolate_poses", "orientation_metrics", "pose_errors", "tracking_metrics"]
 
 FloatArray = NDArray[np.float64]
 
@@ -70,3 +70,18 @@ def tracking_metrics(
         "valid_fraction": float(ok.mean()) if n else 0.0,
         "n_samples": int(ok.sum()),
     }
+
+
+def interpolate_poses(t_rows: FloatArray, poses: FloatArray, t_query: FloatArray) -> FloatArray:
+    """Poses [x, y, theta] (n, 3) at times t_rows, linearly interpolated at t_query (m,).
+
+    The angle is unwrapped before and wrapped to (-pi, pi] after; queries outside the rows are
+    clamped to the first / last row.
+    """
+    P = np.array(poses, dtype=float, ndmin=2)
+    th = np.unwrap(P[:, 2])
+    out = np.column_stack(
+        [np.interp(t_query, t_rows, P[:, j]) for j in range(2)] + [np.interp(t_query, t_rows, th)]
+    )
+    out[:, 2] = wrap_angle(out[:, 2])
+    return out
