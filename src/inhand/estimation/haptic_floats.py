@@ -172,9 +172,12 @@ def start_covariance(S0: Cov, theta_0: float, theta_t: float) -> Cov:
     S0) as it is at t, the object having turned from theta_0 to theta_t (rad)."""
     rot = theta_t - theta_0
     c, s = math.cos(rot), math.sin(rot)
-    B = ((c, -s, 0.0), (s, c, 0.0), (0.0, 0.0, 1.0))
-    BS = [[sum(B[r][k] * S0[k][m] for k in range(3)) for m in range(3)] for r in range(3)]
-    return [[sum(BS[r][k] * B[m][k] for k in range(3)) for m in range(3)] for r in range(3)]
+    (a, b, e), (_, d, f), (_, _, g) = S0[0], S0[1], S0[2]  # symmetric: the upper triangle
+    xx = c * c * a - 2.0 * c * s * b + s * s * d
+    xy = c * s * (a - d) + (c * c - s * s) * b
+    yy = s * s * a + 2.0 * c * s * b + c * c * d
+    xt, yt = c * e - s * f, s * e + c * f
+    return [[xx, xy, xt], [xy, yy, yt], [xt, yt, g]]
 
 
 def fuse_separate(e1: tuple[Pose, Cov], e2: tuple[Pose, Cov]) -> tuple[Pose, Cov] | None:

@@ -14,11 +14,12 @@ __all__ = ["bench_haptic"]
 
 
 def bench_haptic(config: HapticConfig | None = None) -> dict[str, float]:
-    """Per update of one ``haptic-dual`` trial: the tracker exactly as the trial runs it (both
-    hands' wrench-to-contact step, the pose interpolation to each wrench's state time,
-    Algorithm 1 with Eq. 13 and the contact-model covariance, then Eq. 14 fusion), timed inside
-    the trial's loop, us; beside a bare physics step of the same world (the held grasp at the
-    trial's end), both in this process."""
+    """Per update of one ``haptic-dual`` trial: one ``update_haptic_tracker`` call exactly as
+    the trial makes it (both hands' pose from the encoders, Eq. 8; their wrench-to-contact
+    step and Eq. 6; the pose interpolation to each wrench's state time; Algorithm 1 with
+    Eq. 13, alpha_h0's variance, the contact-model and start pose covariance; Eq. 14 fusion),
+    timed inside the trial's loop on the ticks that give a fused estimate, us; beside a bare
+    physics step of the same world (the held grasp at the trial's end), both in this process."""
     config = config or HapticConfig(mode="dual")
     outcome = run_trial(config)
     if not outcome.tracker_wall_s:

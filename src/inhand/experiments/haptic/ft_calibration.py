@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import argparse
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, get_args
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -30,7 +30,6 @@ from tqdm import tqdm
 from inhand.errors import ConfigError
 from inhand.estimation.ft_calibration import (
     MIN_FORCE_POSES,
-    ForceFitMethod,
     FTCalibration,
 )
 from inhand.experiments.registry import ExperimentEntry, register
@@ -46,86 +45,18 @@ from inhand.models.rigs.ft_calibration_rig import (
 from inhand.sensors.wrist_ft import (
     DATASHEET_RESOLUTION_N,
     DATASHEET_RESOLUTION_NM,
+    WristFTConfig,
     WristFTSensor,
     paper_ft_config,
 )
 from inhand.sim.static_poses import StaticPoseSamples, hold_static_poses
 
+from .ft_calibration_config import FTCalibrationExperimentConfig
+
 __all__ = ["FTCalibrationExperimentConfig", "FTCalibrationOutcome", "run_calibration"]
 
 FloatArray = NDArray[np.float64]
 NAME = "ft-calibration"
-
-
-@dataclass(frozen=True, kw_only=True)
-class FTCalibrationExperimentConfig:
-    """One calibration run.
-
-    Attributes:
-        seed: seed of every random draw (injected errors, poses, sensor noise; one stream each).
-        hand: whose noise the sensor has: 1 (Eq. A7) or 2 (Eq. A8, ~5x noisier).
-        poses: static poses used in the fit, >= MIN_FORCE_POSES.
-        validation_poses: further poses, not fitted, on which the residuals are measured.
-        hold_s: averaging time per pose, s (at the sensor's 1 kHz).
-        settle_s: time discarded after each pose change, s.
-        noise_scale: multiplies the paper's noise std.
-        datasheet_resolution: quantise at Table A1's 0.02 N / 0.0005 N m instead of the
-            sensor's default 1/16 of it (see WristFTConfig.resolution_n).
-        gain_error_max: injected gains are drawn uniformly in [1 - x, 1 + x] (c and g).
-        force_bias_max_n: injected force biases uniform in [-x, x], N.
-        torque_bias_max_nm: injected torque biases uniform in [-x, x], N m.
-        force_fit: "magnitude" (Eq. A1, the paper's) or "vector".
-        gain_tol_pct: done criterion on every recovered gain, percent.
-        force_bias_tol_n: done criterion on every force bias, N.
-        torque_bias_tol_nm: done criterion on every torque bias, N m.
-        rig: the calibration rig (mass, COM offset, IMU mounting).
-    """
-
-    seed: int = 0
-    hand: int = 1
-    poses: int = 24
-    validation_poses: int = 8
-    hold_s: float = 0.2
-    settle_s: float = 0.01
-    noise_scale: float = 1.0
-    datasheet_resolution: bool = False
-    gain_error_max: float = 0.1
-    force_bias_max_n: float = 0.5
-    torque_bias_max_nm: float = 0.01
-    force_fit: ForceFitMethod = "magnitude"
-    gain_tol_pct: float = 1.0
-    force_bias_tol_n: float = 0.01
-    torque_bias_tol_nm: float = 0.0005
-    rig: FTCalibrationRigConfig = field(default_factory=FTCalibrationRigConfig)
-
-    def __post_init__(self) -> None:
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError(f"seed must be an integer >= 0, got {self.seed!r}")
-        if self.hand not in (1, 2):
-            raise ConfigError(f"hand must be 1 or 2 (s5 Eqs. A7, A8), got {self.hand!r}")
-        if self.poses < MIN_FORCE_POSES:
-            raise ConfigError(
-                f"poses must be >= {MIN_FORCE_POSES} (6 unknowns of Eq. A1 plus one), "
-                f"got {self.poses}"
-            )
-        if self.validation_poses < 1:
-            raise ConfigError(f"validation_poses must be >= 1, got {self.validation_poses}")
-        if not (np.isfinite(self.hold_s) and 0.0 < self.hold_s <= 10.0):
-            raise ConfigError(f"hold_s must be in (0, 10] s, got {self.hold_s}")
-        if not (np.isfinite(self.settle_s) and 0.001 <= self.settle_s <= 1.0):
-            raise ConfigError(
-                f"settle_s must be in [0.001, 1] s (>= the delay), got {self.settle_s}"
-            )
-        if not (np.isfinite(self.noise_scale) and self.noise_scale >= 0.0):
-            raise ConfigError(f"noise_scale must be >= 0, got {self.noise_scale}")
-        if not (0.0 <= self.gain_error_max < 0.5):
-            raise ConfigError(f"gain_error_max must be in [0, 0.5), got {self.gain_error_max}")
-        for name in ("force_bias_max_n", "torque_bias_max_nm"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v >= 0.0):
-                raise ConfigError(f"{name} must be finite and >= 0, got {v}")
-        if self.force_fit not in get_args(ForceFitMethod):
-            raise ConfigError(f"force_fit must be 'magnitude' or 'vector', got {self.force_fit!r}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -163,26 +94,28 @@ def _rms(x: FloatArray) -> float:
     return float(np.sqrt(np.mean(np.square(x))))
 
 
-def run_calibration(
-    config: FTCalibrationExperimentConfig, *, show_progress: bool = False
-) -> FTCalibrationOutcome:
-    """Simulate the rig, regress the calibration and measure it (writes nothing)."""
-    wall0 = time.perf_counter()
-    rng_errors, rng_poses, rng_noise = np.random.default_rng(config.seed).spawn(3)
+def _injected_errors(
+    config: FTCalibrationExperimentConfig, rng: np.random.Generator
+) -> FTCalibration:
+    """The sensor's true gain and bias errors, drawn uniformly within the configured bounds."""
     ge, fb, tb = config.gain_error_max, config.force_bias_max_n, config.torque_bias_max_nm
-    injected = FTCalibration(
-        c=rng_errors.uniform(1 - ge, 1 + ge, 3),
-        f0=rng_errors.uniform(-fb, fb, 3),
-        g=rng_errors.uniform(1 - ge, 1 + ge, 3),
-        tau0=rng_errors.uniform(-tb, tb, 3),
+    return FTCalibration(
+        c=rng.uniform(1 - ge, 1 + ge, 3),
+        f0=rng.uniform(-fb, fb, 3),
+        g=rng.uniform(1 - ge, 1 + ge, 3),
+        tau0=rng.uniform(-tb, tb, 3),
     )
+
+
+def _sensor_config(config: FTCalibrationExperimentConfig, injected: FTCalibration) -> WristFTConfig:
+    """The paper's sensor (hand 1 or 2) with the injected errors, measuring the whole load."""
     resolution: dict[str, Any] = {}
     if config.datasheet_resolution:
         resolution = {
             "resolution_n": DATASHEET_RESOLUTION_N,
             "resolution_nm": DATASHEET_RESOLUTION_NM,
         }
-    ft_config = paper_ft_config(
+    return paper_ft_config(
         config.hand,
         name="ft",
         site=SENSOR_SITE,
@@ -194,11 +127,21 @@ def run_calibration(
         compensate_inertia=False,  # the calibration mass is the load: measure all of it
         **resolution,
     )
+
+
+def _hold_poses(
+    config: FTCalibrationExperimentConfig,
+    ft_config: WristFTConfig,
+    rngs: tuple[np.random.Generator, np.random.Generator],
+    show_progress: bool,
+) -> tuple[FloatArray, FloatArray, int]:
+    """Hold the rig at random orientations (rngs: poses, noise): the averaged raw wrench and
+    the IMU's expected wrench per pose, (N + V, 6) each, and the fewest samples of a pose."""
     model = build_ft_calibration_rig(config.rig).compile()
     data = mujoco.MjData(model)
     sensor = WristFTSensor(ft_config, model)
     n_total = config.poses + config.validation_poses
-    quats = Rotation.random(n_total, rng=rng_poses).as_quat(scalar_first=True)
+    quats = Rotation.random(n_total, rng=rngs[0]).as_quat(scalar_first=True)
     bar = tqdm(total=n_total, unit="pose", disable=not show_progress, leave=False)
     try:
         samples = hold_static_poses(
@@ -207,7 +150,7 @@ def run_calibration(
             mocap_body=FLANGE_BODY,
             quats_WF=quats,
             sensor=sensor,
-            rng=rng_noise,
+            rng=rngs[1],
             hold_s=config.hold_s,
             settle_s=config.settle_s,
             mj_sensors=(IMU_SENSOR,),
@@ -217,64 +160,80 @@ def run_calibration(
         bar.close()
     raw = np.array([s.wrench_S.mean(axis=0) for s in samples])
     expected = np.array([_expected_wrench(s, config.rig) for s in samples])
-    n = config.poses
+    return raw, expected, int(min(len(s.t) for s in samples))
+
+
+def _fit_metrics(
+    config: FTCalibrationExperimentConfig,
+    injected: FTCalibration,
+    fitted: FTCalibration,
+    raw: FloatArray,
+    expected: FloatArray,
+) -> tuple[FloatArray, dict[str, Any], list[str]]:
+    """The calibrated wrenches, the recovered-vs-injected metrics and the criteria missed."""
+    n, val = config.poses, slice(config.poses, None)
+    calibrated = np.hstack(
+        [fitted.calibrate_force(raw[:, :3]), fitted.calibrate_torque(raw[:, 3:])]
+    )
+    gain_err_pct = 100.0 * np.abs(
+        np.concatenate([fitted.c / injected.c, fitted.g / injected.g]) - 1.0
+    )
+    metrics: dict[str, Any] = {
+        "gain_error_pct_max": float(gain_err_pct.max()),
+        "force_bias_error_n_max": float(np.max(np.abs(fitted.f0 - injected.f0))),
+        "torque_bias_error_nm_max": float(np.max(np.abs(fitted.tau0 - injected.tau0))),
+        "force_residual_rms_after_n": _rms(calibrated[val, :3] - expected[val, :3]),
+        "torque_residual_rms_after_nm": _rms(calibrated[val, 3:] - expected[val, 3:]),
+        "force_residual_rms_after_fit_poses_n": _rms(calibrated[:n, :3] - expected[:n, :3]),
+        "torque_residual_rms_after_fit_poses_nm": _rms(calibrated[:n, 3:] - expected[:n, 3:]),
+        "recovered": {"c": fitted.c, "f0_n": fitted.f0, "g": fitted.g, "tau0_nm": fitted.tau0},
+    }
+    misses = [
+        f"{label} {metrics[key]:.3g} > {tol:g}"
+        for key, tol, label in (
+            ("gain_error_pct_max", config.gain_tol_pct, "gain error %"),
+            ("force_bias_error_n_max", config.force_bias_tol_n, "force bias error N"),
+            ("torque_bias_error_nm_max", config.torque_bias_tol_nm, "torque bias error N m"),
+        )
+        if metrics[key] > tol
+    ]
+    return calibrated, metrics, misses
+
+
+def run_calibration(
+    config: FTCalibrationExperimentConfig, *, show_progress: bool = False
+) -> FTCalibrationOutcome:
+    """Simulate the rig, regress the calibration and measure it (writes nothing)."""
+    wall0 = time.perf_counter()
+    rng_errors, rng_poses, rng_noise = np.random.default_rng(config.seed).spawn(3)
+    injected = _injected_errors(config, rng_errors)
+    ft_config = _sensor_config(config, injected)
+    raw, expected, per_pose = _hold_poses(config, ft_config, (rng_poses, rng_noise), show_progress)
+    n, val = config.poses, slice(config.poses, None)
+    metrics: dict[str, Any] = {
+        "force_residual_rms_before_n": _rms(raw[val, :3] - expected[val, :3]),
+        "torque_residual_rms_before_nm": _rms(raw[val, 3:] - expected[val, 3:]),
+        "samples_per_pose": per_pose,
+    }
     try:
         fitted: FTCalibration | None = FTCalibration.fit(
             raw[:n, :3], expected[:n, :3], raw[:n, 3:], expected[:n, 3:], method=config.force_fit
         )
     except ConfigError as exc:  # e.g. a degenerate random pose set: the trial fails
-        fitted, fit_error = None, str(exc)
-    val = slice(n, None)
-    metrics: dict[str, Any] = {
-        "force_residual_rms_before_n": _rms(raw[val, :3] - expected[val, :3]),
-        "torque_residual_rms_before_nm": _rms(raw[val, 3:] - expected[val, 3:]),
-        "samples_per_pose": int(min(len(s.t) for s in samples)),
-    }
-    if fitted is None:
+        fitted, misses = None, [f"calibration fit failed: {exc}"]
         calibrated = np.full_like(raw, np.nan)
-        misses = [f"calibration fit failed: {fit_error}"]
-    else:
-        calibrated = np.hstack(
-            [fitted.calibrate_force(raw[:, :3]), fitted.calibrate_torque(raw[:, 3:])]
-        )
-        gain_err_pct = 100.0 * np.abs(
-            np.concatenate([fitted.c / injected.c, fitted.g / injected.g]) - 1.0
-        )
-        metrics |= {
-            "gain_error_pct_max": float(gain_err_pct.max()),
-            "force_bias_error_n_max": float(np.max(np.abs(fitted.f0 - injected.f0))),
-            "torque_bias_error_nm_max": float(np.max(np.abs(fitted.tau0 - injected.tau0))),
-            "force_residual_rms_after_n": _rms(calibrated[val, :3] - expected[val, :3]),
-            "torque_residual_rms_after_nm": _rms(calibrated[val, 3:] - expected[val, 3:]),
-            "force_residual_rms_after_fit_poses_n": _rms(calibrated[:n, :3] - expected[:n, :3]),
-            "torque_residual_rms_after_fit_poses_nm": _rms(calibrated[:n, 3:] - expected[:n, 3:]),
-            "recovered": {"c": fitted.c, "f0_n": fitted.f0, "g": fitted.g, "tau0_nm": fitted.tau0},
-        }
-        misses = [
-            f"{label} {metrics[key]:.3g} > {tol:g}"
-            for key, tol, label in (
-                ("gain_error_pct_max", config.gain_tol_pct, "gain error %"),
-                ("force_bias_error_n_max", config.force_bias_tol_n, "force bias error N"),
-                ("torque_bias_error_nm_max", config.torque_bias_tol_nm, "torque bias error N m"),
-            )
-            if metrics[key] > tol
-        ]
+    if fitted is not None:
+        calibrated, fit_metrics, misses = _fit_metrics(config, injected, fitted, raw, expected)
+        metrics |= fit_metrics
     metrics["wall_time_s"] = time.perf_counter() - wall0
+    errors = {"c": injected.c, "f0_n": injected.f0, "g": injected.g, "tau0_nm": injected.tau0}
     result = ExperimentResult(
         experiment=NAME,
         status="failed" if misses else "ok",
         failure_reason="; ".join(misses),
         seed=config.seed,
         config=config,
-        object={
-            "injected_sensor_errors": {
-                "c": injected.c,
-                "f0_n": injected.f0,
-                "g": injected.g,
-                "tau0_nm": injected.tau0,
-            },
-            "sensor": ft_config,
-        },
+        object={"injected_sensor_errors": errors, "sensor": ft_config},
         metrics=metrics,
     )
     return FTCalibrationOutcome(
