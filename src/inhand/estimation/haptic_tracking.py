@@ -56,10 +56,14 @@ Uncertainty. The covariance of one hand's pose estimate is the sum of independen
    not the method's but the contact's: measure them (the haptic-dual experiment does, against
    truth, on calibration seeds) rather than pick them.
 
-Not included: the initial object pose ``X_W3_0`` is taken as exact (its error would be common
-to all hands, so it must be added after fusing them, not per hand), and so is the hand pose
-from the encoders (its error enters ``X_WH_0`` and ``X_WH_t``; add it through the arm's
-Jacobian if the encoders are noisy).
+Not included here: the initial object pose ``X_W3_0`` is taken as exact. Its error is common to
+all hands, so it belongs after fusing them, not in each hand's covariance:
+:mod:`inhand.estimation.haptic_tracker` adds it there (and to each hand's reported covariance).
+The hand pose from the encoders is exact too (its error enters ``X_WH_0`` and ``X_WH_t``; add it
+through the arm's Jacobian if the encoders are noisy).
+
+The tracker's loop uses the same math in plain floats (:mod:`inhand.estimation.haptic_floats`);
+these functions check their inputs and are the reference it is tested against.
 """
 
 from __future__ import annotations
