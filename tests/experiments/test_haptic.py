@@ -8,13 +8,13 @@ import pytest
 
 from inhand.cli.main import main
 from inhand.errors import ConfigError
+from inhand.estimation.haptic_floats import pose_between
 from inhand.experiments.haptic.bench import bench_haptic
 from inhand.experiments.haptic.config import HapticConfig
-from inhand.estimation.haptic_floats import pose_between
 from inhand.experiments.haptic.metrics import interpolate_poses
 from inhand.experiments.haptic.outputs import write_outputs
 from inhand.experiments.haptic.residuals import contact_model_residuals
-from inhand.experiments.haptic.run import run_trial
+from inhand.experiments.haptic.run import run_trial, tracker_config
 from inhand.experiments.haptic.task import build_task
 from inhand.models.arms.planar_dual_arm import FT_FORCE_SENSORS, FT_TORQUE_SENSORS
 from inhand.sensors.wrist_ft import WristFTSensor
@@ -85,7 +85,9 @@ def test_the_tracker_s_two_row_interpolation_is_interpolate_poses():
         X0, X1 = rng.uniform(-4, 4, 3), rng.uniform(-4, 4, 3)
         t_q = float(rng.uniform(t0 - 0.005, t1 + 0.005))  # clamped outside the rows
         expected = interpolate_poses(np.array([t0, t1]), np.stack([X0, X1]), np.array([t_q]))[0]
-        np.testing.assert_allclose(pose_between(t0, tuple(X0), t1, tuple(X1), t_q), expected, atol=1e-12)
+        np.testing.assert_allclose(
+            pose_between(t0, tuple(X0), t1, tuple(X1), t_q), expected, atol=1e-12
+        )
 
 
 def test_rolling_orientation_from_one_hand_follows_truth(tmp_path):
@@ -179,3 +181,35 @@ def test_each_wrist_sensor_reads_the_opposite_of_mujocos_own_sensors_while_squee
         assert np.linalg.norm(w_S[:3]) > 1.0  # squeezing the object
         np.testing.assert_allclose(w_S[:3], -data.sensor(FT_FORCE_SENSORS[i]).data, atol=1e-9)
         np.testing.assert_allclose(w_S[3:], -data.sensor(FT_TORQUE_SENSORS[i]).data, atol=1e-9)
+
+
+def test_the_tracker_starts_from_the_motion_capture_with_its_covariance(dual_outcome):
+    """The start pose is a measurement (off truth by a fraction of a mm) whose covariance is the
+    motion capture's, and the estimates carry it."""
+    start = dual_outcome.result.metrics["start"]
+    assert 0.0 < start["position_error_mm"] < 2.0 and start["nees"] > 0.0
+    rec, mocap = dual_outcome.recorder, dual_outcome.config.mocap
+    S0 = rec.column("start_cov")[-1]
+    std = [mocap.position_std_m, mocap.position_std_m, np.radians(mocap.yaw_std_deg)]
+    np.testing.assert_allclose(np.sqrt(np.diag(S0)), std, rtol=1e-9)
+    for key in ("hand1", "hand2", "fused"):
+        assert np.all(np.diagonal(rec.column(f"{key}_cov")[-1]) >= np.diag(S0) * (1 - 1e-9))
+
+
+def test_the_tracker_is_configured_from_robot_and_sensor_numbers_only(dual_outcome):
+    """Nothing in the tracker's configuration comes from the simulator or the experiment."""
+    config = tracker_config(dual_outcome.config, dual_outcome.world)
+    seen: list[str] = []
+
+    def walk(v: object) -> None:
+        seen.append(type(v).__module__)
+        if dataclasses.is_dataclass(v):
+            for f in dataclasses.fields(v):
+                walk(getattr(v, f.name))
+        elif isinstance(v, (tuple, list)):
+            for x in v:
+                walk(x)
+
+    walk(config)
+    bad = [m for m in seen if m.startswith(("mujoco", "inhand.sim", "inhand.experiments"))]
+    assert not bad and "inhand.estimation.start_pose" in seen
