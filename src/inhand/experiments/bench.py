@@ -16,6 +16,7 @@ from inhand.experiments.registry import register
 from inhand.experiments.reorient.config import ReorientExperimentConfig
 from inhand.experiments.reorient.run import run_trial
 from inhand.experiments.reorient.world import ReorientWorld
+from inhand.experiments.sensing.bench import SensorsBench
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext
 from inhand.sim.timing import bare_step_times_us
 
@@ -114,8 +115,4 @@ register_benchmark_function(
     "s5 tracker cost per update vs the bare physics step",
     "inhand.experiments.haptic.bench:bench_haptic",
 )
-register_benchmark_function(
-    "sensors",
-    "each sensor model's cost beside the bare physics step of its world",
-    "inhand.experiments.sensing.bench:bench_sensors",
-)
+register(SensorsBench())

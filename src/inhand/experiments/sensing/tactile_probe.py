@@ -7,37 +7,51 @@ of gravity (s2 Eq. 1) is compared with the solver's contact point, for the foam 
 solver's normal force on the pad: ``force_sum_error_pct`` is the RMS over the steps of the
 relative error (like the centroid's), ``force_sum_max_error_pct`` the worst step.
 
-Done criteria (the issue): ``cog_rms_error_mm`` <= 0.5 mm (s2 reports about 0.5 mm) and
-``force_sum_error_pct`` <= 5 %.
+Criteria: ``cog_rms_error_mm`` <= 0.5 mm (s2 Fig. 3: "a spatial accuracy of ca. 0.5mm") and
+``force_sum_error_pct`` <= 5 % (the sensing issue's bar).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
-from tqdm import tqdm
+from numpy.typing import NDArray
 
 from inhand.errors import ConfigError
 from inhand.estimation.contact_blob import estimate_contact_blob
-from inhand.experiments.legacy import ExperimentEntry, register
-from inhand.experiments.results import ExperimentResult
-from inhand.experiments.table import format_table
+from inhand.experiments.criteria import Criterion, at_most
+from inhand.experiments.registry import register
+from inhand.experiments.skeleton import Experiment, Outcome, RunContext
 from inhand.sensors.readings import TactileImage
 from inhand.sensors.tactile_array import TactileArrayConfig, TactileArraySensor
 from inhand.sim.probe import PAD_NAME, ProbeRig, ProbeRigConfig, build_probe_rig
-from inhand.viz.tactile import plot_probe_errors, plot_probe_positions, plot_tactile_heatmaps
 
-__all__ = ["TactileProbeConfig", "bench_tactile_array", "run_tactile_probe"]
+__all__ = [
+    "COG_DONE_MM",
+    "FORCE_DONE_PCT",
+    "SweepRecord",
+    "TactileProbeConfig",
+    "TactileProbeExperiment",
+    "sweep",
+    "sweep_metrics",
+]
 
+FloatArray = NDArray[np.float64]
 EXPERIMENT = "tactile-probe"
 COG_DONE_MM = 0.5
+"""Centroid RMS error bar, mm (s2 Fig. 3: ca. 0.5 mm with 5 mm taxels)."""
 FORCE_DONE_PCT = 5.0
+"""Image-sum vs solver normal force RMS error bar, % (the sensing issue)."""
+
+_VARIANTS = (("foam spreading", ""), ("no spreading", "_no_spreading"))
+"""The two tactile models compared: (name, metric suffix)."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -86,190 +100,219 @@ class TactileProbeConfig:
         if not (math.isfinite(self.blob_threshold_n) and self.blob_threshold_n >= 0):
             raise ConfigError(f"blob_threshold_n must be >= 0 N, got {self.blob_threshold_n}")
 
+    @property
+    def step_m(self) -> float:
+        """Probe step, m."""
+        return self.rig.pitch_m / self.steps
 
-def _taxel_centre(config: TactileProbeConfig, row: int, col: int) -> tuple[float, float]:
-    p = config.rig.pitch_m
-    return ((col - (config.rig.cols - 1) / 2) * p, (row - (config.rig.rows - 1) / 2) * p)
+    def start_P(self) -> tuple[float, float]:
+        """Centre of the start taxel in the pad frame, m."""
+        row, col = self.start_taxel
+        p = self.rig.pitch_m
+        return ((col - (self.rig.cols - 1) / 2) * p, (row - (self.rig.rows - 1) / 2) * p)
 
 
-def run_tactile_probe(
-    config: TactileProbeConfig, out_dir: Path, show_progress: bool = False
-) -> ExperimentResult:
-    """Run the probe sweep, write ``results.json`` and the plots into ``out_dir``."""
-    model = build_probe_rig(config.rig)
-    rig = ProbeRig(model)
+@dataclass
+class SweepRecord:
+    """What one sweep recorded, per step k = 0..steps (filled up to where it stopped).
+
+    Attributes:
+        true_P: solver contact point in the pad frame, (steps + 1, 2), m.
+        cog_P: blob centroid per model variant, (steps + 1, 2), m (NaN: no blob).
+        image_sum_n: sum of each variant's image, (steps + 1,), N.
+        ideal_sum_n: sum of the image before noise and spreading, (steps + 1,), N.
+        solver_n: the solver's normal force on the pad, (steps + 1,), N.
+        shown: (step, foam image, no-spreading image) at the steps the heat maps show.
+        failure: why the sweep stopped early ("" when it completed).
+    """
+
+    true_P: FloatArray
+    cog_P: dict[str, FloatArray]
+    image_sum_n: dict[str, FloatArray]
+    ideal_sum_n: FloatArray
+    solver_n: FloatArray
+    shown: list[tuple[int, TactileImage, TactileImage]] = field(default_factory=list)
+    failure: str = ""
+
+    @classmethod
+    def empty(cls, n: int) -> SweepRecord:
+        """A record of ``n`` steps, nothing measured yet."""
+        names = [name for name, _ in _VARIANTS]
+        return cls(
+            true_P=np.zeros((n, 2)),
+            cog_P={k: np.full((n, 2), np.nan) for k in names},
+            image_sum_n={k: np.zeros(n) for k in names},
+            ideal_sum_n=np.zeros(n),
+            solver_n=np.zeros(n),
+        )
+
+
+def _sensors(config: TactileProbeConfig, model: mujoco.MjModel) -> dict[str, TactileArraySensor]:
     variants = {
         "foam spreading": config.sensor,
         "no spreading": replace(config.sensor, spreading_width_taxels=0.0),
     }
-    sensors = {k: TactileArraySensor(c, model) for k, c in variants.items()}
+    return {k: TactileArraySensor(c, model) for k, c in variants.items()}
+
+
+def sweep(config: TactileProbeConfig, on_step: Callable[[int], None] | None = None) -> SweepRecord:
+    """Press the probe at every step between the two taxels; ``on_step(k)`` after step k."""
+    model = build_probe_rig(config.rig)
+    rig = ProbeRig(model)
+    sensors = _sensors(config, model)
     rng = np.random.default_rng(config.seed)
     latest: dict[str, TactileImage] = {}
 
-    def on_step(data: mujoco.MjData) -> None:
+    def read(data: mujoco.MjData) -> None:
         for key, s in sensors.items():
             latest[key] = s.read(data, rng)
 
-    x0, y0 = _taxel_centre(config, *config.start_taxel)
-    dx = config.rig.pitch_m / config.steps
+    x0, y0 = config.start_P()
     rig.place(x0, y0)
-    true_P = np.zeros((config.steps + 1, 2))
-    cog_P = {k: np.full((config.steps + 1, 2), np.nan) for k in sensors}
-    image_sum = {k: np.zeros(config.steps + 1) for k in sensors}
-    ideal_sum = np.zeros(config.steps + 1)
-    solver_n = np.zeros(config.steps + 1)
-    kept: list[tuple[int, TactileImage, TactileImage]] = []
+    rec = SweepRecord.empty(config.steps + 1)
     shown = {0, config.steps // 4, config.steps // 2, config.steps}
-    failure = ""
-    for k in tqdm(range(config.steps + 1), disable=not show_progress, leave=False, unit="step"):
-        rig.press(x0 + k * dx, y0, config.force_n, config.settle_steps, on_step)
+    foam = sensors["foam spreading"]
+    for k in range(config.steps + 1):
+        rig.press(x0 + k * config.step_m, y0, config.force_n, config.settle_steps, read)
         p = rig.contact_point_P()
         if p is None:
-            failure = f"the probe lost contact at step {k}"
+            rec.failure = f"the probe lost contact at step {k}"
             break
-        true_P[k] = p[:2]
-        s0 = sensors["foam spreading"]
-        solver_n[k] = s0.normal_force_n(rig.data)
-        ideal_sum[k] = float(s0.ideal_force_n(rig.data).sum())
+        rec.true_P[k] = p[:2]
+        rec.solver_n[k] = foam.normal_force_n(rig.data)
+        rec.ideal_sum_n[k] = float(foam.ideal_force_n(rig.data).sum())
         for key in sensors:
             img = latest[key]
-            image_sum[key][k] = float(img.force_n.sum())
+            rec.image_sum_n[key][k] = float(img.force_n.sum())
             blob = estimate_contact_blob(img, threshold_n=config.blob_threshold_n)
             if blob.valid:
-                cog_P[key][k] = blob.centroid_P
+                rec.cog_P[key][k] = blob.centroid_P
         if k in shown:
-            kept.append((k, latest["foam spreading"], latest["no spreading"]))
+            rec.shown.append((k, latest["foam spreading"], latest["no spreading"]))
+        if on_step is not None:
+            on_step(k)
+    return rec
 
+
+def sweep_metrics(config: TactileProbeConfig, rec: SweepRecord) -> tuple[dict[str, float], str]:
+    """Centroid and force-sum errors of a completed sweep: (metrics, failure reason)."""
     metrics: dict[str, float] = {}
-    if not failure:
-        for key, tag in (("foam spreading", ""), ("no spreading", "_no_spreading")):
-            err = np.linalg.norm(cog_P[key] - true_P, axis=1)
-            if np.any(np.isnan(err)):
-                failure = f"{key}: no contact blob at {int(np.isnan(err).sum())} steps"
-                err = np.nan_to_num(err, nan=config.rig.pitch_m)
-            metrics[f"cog_rms_error_mm{tag}"] = float(np.sqrt(np.mean(err**2)) * 1e3)
-            metrics[f"cog_max_error_mm{tag}"] = float(np.max(err) * 1e3)
-            rel = np.abs(image_sum[key] - solver_n) / solver_n * 100.0
-            metrics[f"force_sum_error_pct{tag}"] = float(np.sqrt(np.mean(rel**2)))
-            metrics[f"force_sum_max_error_pct{tag}"] = float(np.max(rel))
-        metrics["ideal_force_sum_error_pct"] = float(
-            np.max(np.abs(ideal_sum - solver_n) / solver_n) * 100.0
-        )
-        metrics["solver_normal_force_mean_n"] = float(np.mean(solver_n))
-        metrics["probe_step_mm"] = dx * 1e3
-        if not failure:
-            if metrics["cog_rms_error_mm"] > COG_DONE_MM:
-                failure = f"cog_rms_error_mm {metrics['cog_rms_error_mm']:.3f} > {COG_DONE_MM}"
-            elif metrics["force_sum_error_pct"] > FORCE_DONE_PCT:
-                failure = (
-                    f"force_sum_error_pct {metrics['force_sum_error_pct']:.2f} > {FORCE_DONE_PCT}"
-                )
-
-    artifacts: list[str] = []
-    if kept and not np.all(np.isnan(cog_P["foam spreading"])):
-        n = len(kept) if not failure else min(len(kept), 4)
-        true_mm = true_P[:, 0] * 1e3
-        computed = {k: v[:, 0] * 1e3 for k, v in cog_P.items()}
-        plot_probe_positions(
-            true_mm,
-            computed,
-            [x0 * 1e3, (x0 + config.rig.pitch_m) * 1e3],
-            out_dir / "probe_positions.png",
-        )
-        errors = {k: (v[:, 0] - true_P[:, 0]) * 1e3 for k, v in cog_P.items()}
-        plot_probe_errors(
-            np.arange(config.steps + 1, dtype=float), errors, out_dir / "probe_errors.png"
-        )
-        imgs = [im.force_n for _, im, _ in kept[:n]] + [kept[n // 2][2].force_n]
-        titles = [f"step {k} (foam)" for k, _, _ in kept[:n]] + [f"step {kept[n // 2][0]} (none)"]
-        marks = [
-            [(true_P[k, 0], true_P[k, 1], "true"), (*cog_P["foam spreading"][k], "cog")]
-            for k, _, _ in kept[:n]
-        ] + [[(true_P[kept[n // 2][0], 0], true_P[kept[n // 2][0], 1], "true")]]
-        plot_tactile_heatmaps(
-            imgs, titles, config.rig.pitch_m, out_dir / "tactile_heatmaps.png", marks_P=marks
-        )
-        artifacts = ["probe_positions.png", "probe_errors.png", "tactile_heatmaps.png"]
-    result = ExperimentResult(
-        experiment=EXPERIMENT,
-        status="failed" if failure else "ok",
-        failure_reason=failure,
-        seed=config.seed,
-        config=config,
-        object={"probe_radius_m": config.rig.probe_radius_m, "force_n": config.force_n},
-        metrics=metrics,
-        artifacts=artifacts,
+    failure = ""
+    solver_n = rec.solver_n
+    for key, tag in _VARIANTS:
+        err = np.linalg.norm(rec.cog_P[key] - rec.true_P, axis=1)
+        if np.any(np.isnan(err)):
+            failure = f"{key}: no contact blob at {int(np.isnan(err).sum())} steps"
+            err = np.nan_to_num(err, nan=config.rig.pitch_m)
+        metrics[f"cog_rms_error_mm{tag}"] = float(np.sqrt(np.mean(err**2)) * 1e3)
+        metrics[f"cog_max_error_mm{tag}"] = float(np.max(err) * 1e3)
+        rel = np.abs(rec.image_sum_n[key] - solver_n) / solver_n * 100.0
+        metrics[f"force_sum_error_pct{tag}"] = float(np.sqrt(np.mean(rel**2)))
+        metrics[f"force_sum_max_error_pct{tag}"] = float(np.max(rel))
+    metrics["ideal_force_sum_error_pct"] = float(
+        np.max(np.abs(rec.ideal_sum_n - solver_n) / solver_n) * 100.0
     )
-    result.write(out_dir)
-    print(f"{EXPERIMENT}: {config.steps} steps of {dx * 1e3:.3f} mm at {config.force_n:g} N")
-    if metrics:
-        print(format_table(["metric", "value"], [[k, v] for k, v in metrics.items()]))
-    print(f"status: {result.status}" + (f" ({failure})" if failure else ""))
-    print(
-        f"wrote {out_dir / 'results.json'}" + (f" and {', '.join(artifacts)}" if artifacts else "")
+    metrics["solver_normal_force_mean_n"] = float(np.mean(solver_n))
+    metrics["probe_step_mm"] = config.step_m * 1e3
+    return metrics, failure
+
+
+def plot_sweep(config: TactileProbeConfig, rec: SweepRecord, out_dir: Path) -> list[str]:
+    """Positions, errors and heat maps of a sweep (none when no blob was ever found)."""
+    from inhand.viz.tactile import plot_probe_errors, plot_probe_positions, plot_tactile_heatmaps
+
+    shown = rec.shown
+    if not shown or np.all(np.isnan(rec.cog_P["foam spreading"])):
+        return []
+    x0 = config.start_P()[0]
+    true_P = rec.true_P
+    plot_probe_positions(
+        true_P[:, 0] * 1e3,
+        {k: v[:, 0] * 1e3 for k, v in rec.cog_P.items()},
+        [x0 * 1e3, (x0 + config.rig.pitch_m) * 1e3],
+        out_dir / "probe_positions.png",
     )
-    return result
+    errors = {k: (v[:, 0] - true_P[:, 0]) * 1e3 for k, v in rec.cog_P.items()}
+    plot_probe_errors(
+        np.arange(config.steps + 1, dtype=float), errors, out_dir / "probe_errors.png"
+    )
+    mid = shown[len(shown) // 2]
+    imgs = [im.force_n for _, im, _ in shown] + [mid[2].force_n]
+    titles = [f"step {k} (foam)" for k, _, _ in shown] + [f"step {mid[0]} (none)"]
+    marks = [
+        [(true_P[k, 0], true_P[k, 1], "true"), (*rec.cog_P["foam spreading"][k], "cog")]
+        for k, _, _ in shown
+    ] + [[(true_P[mid[0], 0], true_P[mid[0], 1], "true")]]
+    plot_tactile_heatmaps(
+        imgs, titles, config.rig.pitch_m, out_dir / "tactile_heatmaps.png", marks_P=marks
+    )
+    return ["probe_positions.png", "probe_errors.png", "tactile_heatmaps.png"]
 
 
-def bench_tactile_array(n_steps: int = 2000) -> dict[str, float]:
-    """Cost per physics step (us) of the tactile array beside the bare step of the same model.
+class TactileProbeExperiment(Experiment[TactileProbeConfig]):
+    """s2 Fig. 3: a 2 mm probe moved between two taxels, blob centroid vs the true contact."""
 
-    The probe presses 1 N on the pad (in contact, where the sensor costs; zero without
-    contact). For skins of 1 and 4 vertices per taxel per axis: ``bare``: MuJoCo sensors
-    disabled; ``mujoco``: with MuJoCo's tactile depths; ``read``: plus this sensor's Python
-    ``read`` every step (rate = physics rate, so every step takes a sample).
-    """
-    out: dict[str, float] = {}
-    for os_ in (1, 4):
-        rig_cfg = ProbeRigConfig(oversample=os_)
-        model = build_probe_rig(rig_cfg)
-        rig = ProbeRig(model)
-        rig.place(0.0025, 0.0025)
-        rig.press(0.0025, 0.0025, 1.0, 100)
-        physics_hz = 1.0 / float(model.opt.timestep)  # a sample on every step
-        sensor = TactileArraySensor(
-            TactileArrayConfig(name=PAD_NAME, delay_s=0.0, rate_hz=physics_hz), model
+    name = EXPERIMENT
+    summary = "s2 Fig. 3: 2 mm probe moved between two taxels, blob cog vs true contact"
+
+    def add_arguments(self, p: argparse.ArgumentParser) -> None:
+        p.add_argument("--steps", type=int, default=20, help="steps between the two taxels (20)")
+        p.add_argument(
+            "--force", type=float, default=1.0, help="probe force, N, in [0.05, 2] (default 1)"
         )
-        rng = np.random.default_rng(0)
-        flags = int(model.opt.disableflags)
-        timings: dict[str, float] = {}
-        try:
-            for label in ("bare", "mujoco", "read"):
-                model.opt.disableflags = flags | (
-                    int(mujoco.mjtDisableBit.mjDSBL_SENSOR) if label == "bare" else 0
-                )
-                cb = (lambda d, s=sensor, g=rng: s.read(d, g)) if label == "read" else None
-                t0 = time.perf_counter()
-                rig.press(0.0025, 0.0025, 1.0, n_steps, cb)
-                timings[label] = (time.perf_counter() - t0) / n_steps * 1e6
-        finally:
-            model.opt.disableflags = flags
-        for label, us in timings.items():
-            out[f"step_{label}_os{os_}_us"] = us
-        out[f"vertices_os{os_}"] = float(rig_cfg.rows * rig_cfg.cols * os_**2)
-    return out
+
+    def config_from_args(self, args: argparse.Namespace) -> TactileProbeConfig:
+        return TactileProbeConfig(steps=args.steps, force_n=args.force, seed=args.seed)
+
+    def default_config(self) -> TactileProbeConfig:
+        return TactileProbeConfig()
+
+    def fast_config(self) -> TactileProbeConfig:
+        return TactileProbeConfig(steps=4)
+
+    def run(self, config: TactileProbeConfig, ctx: RunContext) -> Outcome:
+        obj = {"probe_radius_m": config.rig.probe_radius_m, "force_n": config.force_n}
+        done: dict[str, Any] = {"steps_done": 0, "steps": config.steps + 1}
+        ctx.keep(Outcome(metrics=done, object=obj))  # partial: how far the sweep got
+        update = ctx.progress(config.steps + 1, "step")
+
+        def on_step(k: int) -> None:
+            done["steps_done"] = k + 1
+            update(1)
+
+        rec = sweep(config, on_step)
+        if rec.failure:
+            return Outcome(metrics=done, failure_reason=rec.failure, object=obj, data=rec)
+        metrics, failure = sweep_metrics(config, rec)
+        return Outcome(metrics=metrics, failure_reason=failure, object=obj, data=rec)
+
+    def criteria(self, config: TactileProbeConfig, outcome: Outcome) -> list[Criterion]:
+        m = outcome.metrics
+        return [
+            at_most(
+                "cog_rms_error_mm",
+                m.get("cog_rms_error_mm"),
+                COG_DONE_MM,
+                "s2 Fig. 3: 'a spatial accuracy of ca. 0.5mm' with 5 mm taxels",
+            ),
+            at_most(
+                "force_sum_error_pct",
+                m.get("force_sum_error_pct"),
+                FORCE_DONE_PCT,
+                "the sensing issue: the image sums to the solver's normal force within 5 % (RMS)",
+            ),
+        ]
+
+    def plots(self, config: TactileProbeConfig, outcome: Outcome, out_dir: Path) -> list[str]:
+        if not isinstance(outcome.data, SweepRecord):
+            return []
+        return plot_sweep(config, outcome.data, out_dir)
+
+    def headline(self, config: TactileProbeConfig) -> str:
+        return (
+            f"{EXPERIMENT}: {config.steps} steps of {config.step_m * 1e3:.3f} mm at "
+            f"{config.force_n:g} N, seed {config.seed}"
+        )
 
 
-def _add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--steps", type=int, default=20, help="steps between the two taxels (20)")
-    p.add_argument(
-        "--force", type=float, default=1.0, help="probe force, N, in [0.05, 2] (default 1)"
-    )
-    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
-    p.add_argument("--out", default="out/tactile-probe", help="output folder")
-
-
-def _from_args(args: argparse.Namespace) -> TactileProbeConfig:
-    return TactileProbeConfig(steps=args.steps, force_n=args.force, seed=args.seed)
-
-
-register(
-    ExperimentEntry(
-        name=EXPERIMENT,
-        summary="s2 Fig. 3: 2 mm probe moved between two taxels, blob cog vs true contact",
-        add_arguments=_add_arguments,
-        from_args=_from_args,
-        run=run_tactile_probe,
-        default_config=TactileProbeConfig,
-    )
-)
+register(TactileProbeExperiment())
