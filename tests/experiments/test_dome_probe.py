@@ -1,4 +1,5 @@
-"""The dome-probe experiment: a short run, its metrics on synthetic presses, the CLI."""
+"""The dome-probe experiment: a short run, its criteria, its metrics on synthetic presses, the
+CLI."""
 
 from __future__ import annotations
 
@@ -12,7 +13,12 @@ import pytest
 from inhand.cli.main import main
 from inhand.errors import ConfigError
 from inhand.experiments.registry import get_experiment
-from inhand.experiments.sensing.dome_probe import DomeProbeConfig, probe_metrics, run_dome_probe
+from inhand.experiments.sensing.dome_probe import (
+    DomeProbeConfig,
+    DomeProbeExperiment,
+    probe_metrics,
+)
+from inhand.experiments.skeleton import Outcome, run_experiment
 from inhand.sensors.dome_layout import DomeLayout
 from inhand.sensors.readings import OpticalDomeReading
 from inhand.sim.dome_probe_rig import PressResult
@@ -24,10 +30,10 @@ def test_short_run_meets_the_done_criteria(tmp_path: Path) -> None:
     config = DomeProbeConfig(
         elements=(0, 9, 30), normal_forces_n=(1.5,), shear_angles_deg=(0.0, 135.0), plots=False
     )
-    result = run_dome_probe(config, tmp_path, False)
+    run_experiment(DomeProbeExperiment(), config, tmp_path, echo=False)
     doc = json.loads((tmp_path / "results.json").read_text())
     m = doc["metrics"]
-    assert doc["experiment"] == "dome-probe" and doc["status"] == result.status == "ok"
+    assert doc["experiment"] == "dome-probe"
     assert m["probes"] == 6 and m["elements_probed"] == 3
     assert [d["element"] for d in m["per_element"]] == [0, 9, 30]
     assert m["normal_force_rms_error_pct"] <= 5.0
@@ -40,11 +46,29 @@ def test_short_run_meets_the_done_criteria(tmp_path: Path) -> None:
     assert m["large_probe_elements_loaded"] >= 3  # a 10 mm probe spreads over several
     assert m["large_probe_total_over_max_element"] > 1.2
     assert doc["artifacts"] == []
+    crit = {c["name"]: (c["value"], c["bar"], c["passed"]) for c in doc["criteria"]}
+    assert crit == {
+        "normal_force_rms_error_pct": (m["normal_force_rms_error_pct"], 5.0, True),
+        "shear_direction_rms_error_deg": (m["shear_direction_rms_error_deg"], 10.0, True),
+    }
+
+
+def test_criteria_hold_the_done_bars() -> None:
+    exp, cfg = DomeProbeExperiment(), DomeProbeConfig()
+
+    def verdicts(normal_pct: float, shear_deg: float) -> list[bool]:
+        m = {"normal_force_rms_error_pct": normal_pct, "shear_direction_rms_error_deg": shear_deg}
+        return [c.passed for c in exp.criteria(cfg, Outcome(metrics=m))]
+
+    assert verdicts(4.9, 9.9) == [True, True]
+    assert verdicts(5.1, 9.9) == [False, True]
+    assert verdicts(4.9, 10.1) == [True, False]
 
 
 def test_a_run_writes_the_dome_pictures(tmp_path: Path) -> None:
     config = DomeProbeConfig(elements=(20,), normal_forces_n=(1.0,), shear_angles_deg=(45.0,))
-    result = run_dome_probe(config, tmp_path, False)
+    result = run_experiment(DomeProbeExperiment(), config, tmp_path, echo=False).result
+    assert result.metrics["probes"] == 1
     assert sorted(result.artifacts) == sorted(
         [
             "dome_forces.png",

@@ -18,14 +18,10 @@ load_builtin()
 #: Entries still running through the former registration bridge (experiments/legacy.py): they
 #: write no criteria yet. Each port to the skeleton removes its name here.
 NOT_YET_PORTED = {
-    "tactile-probe",
-    "dome-probe",
-    "pose-filter",
     "haptic-rolling",
     "haptic-dual",
     "ft-calibration",
     "bench:haptic",
-    "bench:sensors",
 }
 
 ENTRIES = [("run", n) for n in sorted(EXPERIMENTS)] + [("bench", n) for n in sorted(BENCHMARKS)]

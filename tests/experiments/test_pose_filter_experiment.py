@@ -1,4 +1,5 @@
-"""The pose-filter experiment end to end, short: outputs, physics of the numbers, the CLI."""
+"""The pose-filter experiment end to end, short: outputs, physics of the numbers, criteria, the
+sensors bench, the CLI."""
 
 from __future__ import annotations
 
@@ -7,24 +8,33 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is first imported: headless EGL
 
 import json
+import math
 
 import pytest
 
 from inhand.cli.main import main
 from inhand.errors import ConfigError
 from inhand.experiments.registry import get_experiment
+from inhand.experiments.sensing.bench import (
+    SENSORS,
+    SensorsBench,
+    SensorsBenchConfig,
+    bench_fiducial_camera,
+)
 from inhand.experiments.sensing.pose_filter import (
     AXES,
+    REDUCTION_BAR,
     PoseFilterConfig,
-    bench_fiducial_camera,
-    run_pose_filter,
+    PoseFilterExperiment,
 )
+from inhand.experiments.skeleton import Outcome, run_experiment
 
 
 @pytest.fixture(scope="module")
 def outcome(tmp_path_factory):
     out = tmp_path_factory.mktemp("pose_filter")
-    return out, run_pose_filter(PoseFilterConfig(frames=20, window=4, seed=3), out)
+    config = PoseFilterConfig(frames=20, window=4, seed=3)
+    return out, run_experiment(PoseFilterExperiment(), config, out, echo=False).outcome
 
 
 def test_it_writes_results_and_pictures(outcome) -> None:
@@ -44,7 +54,7 @@ def test_it_writes_results_and_pictures(outcome) -> None:
 
 def test_the_numbers_behave_like_a_camera(outcome) -> None:
     _, o = outcome
-    m = o.result.metrics
+    m = o.metrics
     raw, filt = m["raw_std"], m["filtered_std"]
     # Filtering helps on every axis (4 samples: about sqrt(4) = 2 for white noise).
     assert all(filt[k] < raw[k] / 1.4 for k in AXES), m["reduction"]
@@ -56,17 +66,53 @@ def test_the_numbers_behave_like_a_camera(outcome) -> None:
     assert 1e-4 < raw["z_cm"] < 0.1
     # The fast sensor's profile is fitted to the camera: the spread its own samples show (an
     # independent draw) is the camera's, within what 20 samples can tell (std of a std ~16 %).
-    assert len(o.fast_errors) == 20
+    assert len(o.data.fast_errors) == 20
     fast = m["fast_sensor_std"]
     assert all(0.4 * raw[k] < fast[k] < 2.5 * raw[k] for k in AXES), (fast, raw)
+
+
+def test_criteria_are_the_per_axis_reductions(outcome) -> None:
+    out, o = outcome
+    doc = json.loads((out / "results.json").read_text())
+    crit = {c["name"]: c for c in doc["criteria"]}
+    assert sorted(crit) == sorted(f"reduction_{k}" for k in AXES)
+    for k in AXES:
+        c = crit[f"reduction_{k}"]
+        assert c["value"] == pytest.approx(o.metrics["reduction"][k])
+        assert c["bar"] == REDUCTION_BAR and c["passed"] == (c["value"] >= REDUCTION_BAR)
+    missed = [c["name"] for c in doc["criteria"] if not c["passed"]]
+    assert (doc["status"] == "failed") == bool(missed)
+    assert all(name in doc["failure_reason"] for name in missed)
 
 
 def test_registered_and_its_bench_times_the_camera_above_the_fast_sensor() -> None:
     entry = get_experiment("pose-filter")
     assert entry.default_config().window == 10
-    figures = bench_fiducial_camera(PoseFilterConfig(frames=6, window=4))
+    figures = bench_fiducial_camera(PoseFilterConfig(frames=6, window=4), fast_samples=50)
     assert figures["camera_sample_us"] > figures["fast_sensor_sample_us"] > 0
     assert figures["bare_step_us"] > 0
+    assert figures["camera_over_fast"] == pytest.approx(
+        figures["camera_sample_us"] / figures["fast_sensor_sample_us"]
+    )
+
+
+def test_the_sensors_bench_criteria_catch_a_missing_or_bad_figure() -> None:
+    bench, cfg = SensorsBench(), SensorsBenchConfig()
+    good = {f"{s}.{k}": 3.0 for s in SENSORS for k in ("a_us", "b_us")}
+    good["fiducial_camera.camera_over_fast"] = 300.0
+    assert all(c.passed for c in bench.criteria(cfg, Outcome(metrics=good)))
+    for bad_value in (0.0, -1.0, math.nan, math.inf):
+        bad = good | {"optical_dome.a_us": bad_value}
+        verdict = {c.name: c.passed for c in bench.criteria(cfg, Outcome(metrics=bad))}
+        assert [n for n, ok in verdict.items() if not ok] == [
+            "optical_dome_figures_finite_positive"
+        ]
+    missing = {k: v for k, v in good.items() if not k.startswith("tactile_array.")}
+    verdict = {c.name: c.passed for c in bench.criteria(cfg, Outcome(metrics=missing))}
+    assert not verdict["tactile_array_figures_finite_positive"]
+    slow_fast = good | {"fiducial_camera.camera_over_fast": 0.5}
+    verdict = {c.name: c.passed for c in bench.criteria(cfg, Outcome(metrics=slow_fast))}
+    assert not verdict["fiducial_camera.camera_over_fast"]
 
 
 @pytest.mark.parametrize(
@@ -85,3 +131,5 @@ def test_bad_input_exits_2_naming_the_value(argv, needle, tmp_path, capsys) -> N
 def test_config_rejects_a_tag_larger_than_the_face() -> None:
     with pytest.raises(ConfigError, match="tag_size_m"):
         PoseFilterConfig(tag_size_m=0.2)
+    with pytest.raises(ConfigError, match="camera_frames"):
+        SensorsBenchConfig(camera_frames=3)
