@@ -61,11 +61,14 @@ class SensorMount:
         name: the sensor's name (its key in ``Observation.readings``).
         kind: what it is, as ``inhand list`` names sensors (``"fingertip-force"``, ``"wrist-ft"``).
         site: the MuJoCo site it is mounted on (its frame is the sensor frame).
+        geom: the colliding geom whose contacts it measures (a contact sensor such as a
+            fingertip force sensor); "" for a sensor that senses no geom (a wrist F/T).
     """
 
     name: str
     kind: str
     site: str
+    geom: str = ""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -99,12 +102,18 @@ class GraspLayout:
         approach_axis_B: unit axis the fingers close along, in B.
         fingers: per finger (every finger of the hand), where it waits.
         pregrasp_pose: the joint vector the open posture is solved from (IK start), rad.
+        center_B: where the hand expects an object handed to it, in B, m (an experiment's
+            default grasp centre); None: the experiment must be told.
+        opening_m: how far from that centre the fingertips wait by default, m (> 0); None:
+            the experiment must be told.
     """
 
     lateral_axis_B: tuple[float, float, float]
     approach_axis_B: tuple[float, float, float]
     fingers: Mapping[str, FingerOpening]
     pregrasp_pose: tuple[float, ...]
+    center_B: tuple[float, float, float] | None = None
+    opening_m: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("lateral_axis_B", "approach_axis_B"):
@@ -113,6 +122,14 @@ class GraspLayout:
                 raise ConfigError(f"GraspLayout.{name} must be a unit 3-vector, got {a.tolist()}")
         object.__setattr__(self, "fingers", MappingProxyType(dict(self.fingers)))
         object.__setattr__(self, "pregrasp_pose", tuple(float(v) for v in self.pregrasp_pose))
+        if self.center_B is not None:
+            c = np.asarray(self.center_B, dtype=float)
+            if c.shape != (3,) or not np.all(np.isfinite(c)):
+                raise ConfigError(f"GraspLayout.center_B must be 3 finite numbers (m), got {c}")
+            object.__setattr__(self, "center_B", (float(c[0]), float(c[1]), float(c[2])))
+        w = self.opening_m
+        if w is not None and not (math.isfinite(w) and w > 0):
+            raise ConfigError(f"GraspLayout.opening_m must be None or > 0 m, got {w}")
 
     def tip_target(self, finger: str, center_B: FloatArray, opening_m: float) -> FloatArray:
         """Where ``finger``'s tip waits, m in B, ``opening_m`` from ``center_B`` (m)."""

@@ -1,25 +1,29 @@
-"""The simulated world of a reorientation trial: Allegro hand, unknown object, sensors, plant."""
+"""The simulated world of a reorientation trial: the Allegro hand from the registry, an unknown
+object, sensors, plant (the shared :mod:`~inhand.experiments.hand_world` with the Allegro's
+mount pose and tactile-tip options)."""
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
 from inhand.control.tasks import GraspTask
-from inhand.errors import ConfigError
-from inhand.kinematics.hand import HandKinematics
+from inhand.experiments.hand_world import (
+    HandWorld,
+    HandWorldConfig,
+    TipSensorFactory,
+    build_hand_world,
+    choose_object,
+    grasp_layout,
+    open_posture,
+)
+from inhand.experiments.hand_world import grasp_task as layout_grasp_task
+from inhand.kinematics.hand import FingerKinematics, HandKinematics
 from inhand.models.hands import allegro
-from inhand.models.objects import ObjectSpec, get_object, random_object
+from inhand.models.objects import ObjectSpec
 from inhand.models.registry import get_hand
 from inhand.models.robot import GraspLayout
-from inhand.models.scene import HANDOVER_EQUALITY, OBJECT_BODY, compose_scene
-from inhand.sensors.fingertip_force import FingertipForceConfig, FingertipForceSensor
-from inhand.sensors.joint_encoder import JointEncoder, JointEncoderConfig
 from inhand.sensors.tactile_array import FOAM_THICKNESS_M, TactileArrayConfig, TactileArraySensor
-from inhand.sim.plant import SimPlant, SimPlantConfig
-from inhand.spatial.transforms import apply, from_pos_quat
 
 from .config import ReorientExperimentConfig
 
@@ -28,31 +32,8 @@ __all__ = ["ReorientWorld", "build_world", "choose_object", "grasp_task", "pregr
 _ROBOT = "allegro"
 """The registered hand of the reorientation trials (its builder options are Allegro's)."""
 
-
-@dataclass
-class ReorientWorld:
-    """The pieces of one trial: what the controller gets (``hand``) and what it never sees."""
-
-    plant: SimPlant
-    hand: HandKinematics
-    obj: ObjectSpec
-    model: mujoco.MjModel
-
-
-class _NamedSensor:
-    """Gives a fingertip sensor the ``name`` the plant keys its readings by."""
-
-    def __init__(self, sensor: FingertipForceSensor | TactileArraySensor, name: str) -> None:
-        self._sensor = sensor
-        self.name = name
-
-    def read(self, data: mujoco.MjData, rng: np.random.Generator) -> object:
-        return self._sensor.read(data, rng)
-
-
-def choose_object(name: str, rng: np.random.Generator) -> ObjectSpec:
-    """A catalog object, or a random one drawn from ``rng`` for ``"random"``."""
-    return random_object(rng) if name == "random" else get_object(name)
+ReorientWorld = HandWorld
+"""The pieces of one trial (the shared hand world)."""
 
 
 def build_world(
@@ -62,60 +43,37 @@ def build_world(
     mount: allegro.HandMount = allegro.HandMount.PALM_UP,
 ) -> ReorientWorld:
     """Compile the scene (hand at ``mount``, object held out at the grasp centre) and its plant."""
-    tactile = config.fingertip_sensor == "tactile"
-    tips = allegro.TactileTips() if tactile else None
-    spec = allegro.build_allegro_hand(mount, tactile_tips=tips)
-    X_world_palm = from_pos_quat(mount.pos_W, mount.quat_wxyz)
-    p_obj = apply(X_world_palm, np.asarray(config.grasp_center_W))
-    compose_scene(spec, obj, object_pos_W=p_obj, options=config.physics)
-    model = spec.compile()
+    tips = allegro.TactileTips() if config.fingertip_sensor == "tactile" else None
     robot = get_hand(_ROBOT)
-    hand = robot.kinematics()
-    sensors = [
-        _NamedSensor(
-            _tactile_sensor(config, f.name, tips, model)
-            if tips is not None
-            else FingertipForceSensor(
-                FingertipForceConfig(
-                    name=f.sensor,
-                    geom=f"{f.name}_tip",
-                    site=f"{f.name}_tip",
-                    noise_std_n=config.force_noise_std_n,
-                    rate_hz=config.force_rate_hz,
-                ),
-                model,
-            ),
-            f.sensor,
-        )
-        for f in hand.fingers
-    ]
-    encoder = JointEncoder(
-        JointEncoderConfig(
-            joint_names=robot.joint_names, rate_hz=min(1000.0, 1.0 / config.physics.timestep)
-        ),
-        model,
+    world_config = HandWorldConfig(
+        center_B=config.grasp_center_W,
+        opening_m=config.opening_m,
+        physics=config.physics,
+        force_noise_std_n=config.force_noise_std_n,
+        force_rate_hz=config.force_rate_hz,
     )
-    plant = SimPlant(
-        model,
-        config=SimPlantConfig(
-            actuators=robot.actuator_names,
-            palm_body=robot.base_body,
-            object_body=OBJECT_BODY,
-            object_geom=f"{OBJECT_BODY}_geom",
-            finger_geoms={
-                f.name: allegro.tip_geom_name(f.name, tactile=tactile) for f in hand.fingers
-            },
-            handover_equality=HANDOVER_EQUALITY,
-            crush_force_n=obj.crush_force,
-        ),
-        joint_sensor=encoder,
-        sensors=sensors,  # type: ignore[arg-type]
-        rng=sensor_rng,
+    return build_hand_world(
+        robot,
+        obj,
+        world_config,
+        sensor_rng,
+        spec=allegro.build_allegro_hand(mount, tactile_tips=tips),
+        tip_geoms={
+            f: allegro.tip_geom_name(f, tactile=tips is not None) for f in allegro.FINGER_NAMES
+        },
+        tip_sensor=None if tips is None else _tactile_factory(config, tips),
     )
-    plant.set_joint_positions(
-        pregrasp_pose(hand, np.asarray(config.grasp_center_W), config.opening_m)
-    )
-    return ReorientWorld(plant=plant, hand=hand, obj=obj, model=model)
+
+
+def _tactile_factory(
+    config: ReorientExperimentConfig, tips: allegro.TactileTips
+) -> TipSensorFactory:
+    """Each finger's taxel dome (:func:`_tactile_sensor`) as the hand world builds it."""
+
+    def make(finger: FingerKinematics, model: mujoco.MjModel) -> TactileArraySensor:
+        return _tactile_sensor(config, finger.name, tips, model)
+
+    return make
 
 
 def _tactile_sensor(
@@ -143,19 +101,13 @@ def _tactile_sensor(
 
 def _layout(layout: GraspLayout | None) -> GraspLayout:
     """``layout``, or the trial hand's own from its registry description."""
-    if layout is not None:
-        return layout
-    own = get_hand(_ROBOT).grasp
-    if own is None:
-        raise ConfigError(f"the hand {_ROBOT!r} has no grasp layout in its description")
-    return own
+    return layout if layout is not None else grasp_layout(get_hand(_ROBOT))
 
 
 def grasp_task(center_W: np.ndarray, layout: GraspLayout | None = None) -> GraspTask:
     """Close each finger along its layout's approach towards the grasp centre (default: the
     Allegro's, along the palm's z; see :func:`pregrasp_pose`)."""
-    lay = _layout(layout)
-    return GraspTask(center_W=center_W, approach_W={f: lay.approach(f) for f in lay.fingers})
+    return layout_grasp_task(_layout(layout), center_W)
 
 
 def pregrasp_pose(
@@ -164,21 +116,7 @@ def pregrasp_pose(
     opening_m: float,
     layout: GraspLayout | None = None,
 ) -> np.ndarray:
-    """Joints that open the hand around ``center_W``: each fingertip ``opening_m`` from it along
-    the layout's approach axis, on its side (default: the Allegro's layout: the fingers beyond
-    the centre along the palm's z, the thumb before it, so each closes roughly along z, opposing
-    the others), solved by each finger's IK from the layout's pregrasp posture. Robot knowledge
-    only.
-    """
-    lay = _layout(layout)
-    q = np.array(lay.pregrasp_pose)
-    for f in hand.fingers:
-        target = lay.tip_target(f.name, center_W, opening_m)
-        ik = f.ik(target, q[list(f.joint_indices)])
-        if not ik.reachable:
-            raise ConfigError(
-                f"the {f.name} cannot open to {opening_m * 1e3:.0f} mm around the grasp centre "
-                f"{np.round(center_W, 3).tolist()} (IK miss {ik.position_error_m * 1e3:.1f} mm)"
-            )
-        q[list(f.joint_indices)] = ik.q
-    return q
+    """Joints that open the hand around ``center_W`` (:func:`~inhand.experiments.hand_world.
+    open_posture`; default layout: the Allegro's: the fingers beyond the centre along the palm's
+    z, the thumb before it, so each closes roughly along z, opposing the others)."""
+    return open_posture(hand, _layout(layout), center_W, opening_m)

@@ -449,11 +449,14 @@ OPEN_LAYOUT = GraspLayout(
         "thumb": FingerOpening(lateral_offset_m=0.0, approach_side=-1.0),
     },
     pregrasp_pose=tuple(PREGRASP_POSE.tolist()),
+    center_B=(0.08, 0.01, 0.025),
+    opening_m=0.065,
 )
 """How the hand opens around a grasp centre in {W}: the fingers wait beyond it along the palm's
 z (towards the fingertips), the thumb before it, each offset along the palm's y (index 25 mm to
 the index side, ring 25 mm to the ring side), so each closes roughly along z against the others;
-the posture is solved from PREGRASP_POSE (fingers half flexed, thumb opposed)."""
+the posture is solved from PREGRASP_POSE (fingers half flexed, thumb opposed). The default
+centre, 80 mm out along the palm normal, and the 65 mm opening are the reorient trials'."""
 
 DESCRIPTION: RobotDescription[HandKinematics] = RobotDescription(
     name="allegro",
@@ -470,7 +473,7 @@ DESCRIPTION: RobotDescription[HandKinematics] = RobotDescription(
     gains=ServoGains(kp_nm_per_rad=KP, damping_nms_per_rad=JOINT_DAMPING),
     chains=allegro_kinematics().chains,
     sensors=tuple(
-        SensorMount(name=f"{f}_force", kind="fingertip-force", site=f"{f}_tip")
+        SensorMount(name=f"{f}_force", kind="fingertip-force", site=f"{f}_tip", geom=f"{f}_tip")
         for f in FINGER_NAMES
     ),
     open_pose=tuple(OPEN_POSE.tolist()),
