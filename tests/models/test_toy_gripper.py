@@ -3,12 +3,14 @@
 Each finger is two hinges about the palm's y (so it moves in the palm's x-z plane) and ends in
 a fingertip sphere with a site, named as the Allegro's are (``<finger>_tip``); position
 actuators share the joints' names. No closed form: its fingers carry damped least-squares IK.
-It must pass the same checks as the built-in robots, and be a hand an experiment could grasp
-with (a palm body, a grasp layout, a HandKinematics).
+It must pass the same checks as the built-in robots, and be a hand an experiment grasps with:
+registered here and nowhere else, it runs the ``grasp`` experiment through the skeleton and the
+CLI (issue 8: adding a robot is one module and one registration).
 """
 
 from __future__ import annotations
 
+import json
 import math
 
 import mujoco
@@ -47,6 +49,8 @@ JOINT_NAMES = tuple(f"{f}_j{i}" for f in FINGERS for i in range(2))
 PALM_POS, PALM_QUAT = (0.1, -0.05, 0.2), (math.cos(0.3), math.sin(0.3), 0.0, 0.0)
 OPEN_POSE = (0.0, 0.3, 0.0, -0.3)
 PREGRASP_POSE = (0.3, 0.6, -0.3, -0.6)
+GRASP_CENTER = (0.0, 0.0, 0.08)  # where it expects an object, m in the palm frame
+OPENING = 0.045  # m: the tips wait 45 mm either side, room for a 60 mm cylinder
 
 
 def build_toy_gripper() -> mujoco.MjSpec:
@@ -131,7 +135,8 @@ def toy_description() -> RobotDescription[HandKinematics]:
         gains=ServoGains(kp_nm_per_rad=KP, damping_nms_per_rad=DAMPING),
         chains=hand.chains,
         sensors=tuple(
-            SensorMount(name=f"{f}_force", kind="fingertip-force", site=f"{f}_tip") for f in FINGERS
+            SensorMount(name=f"{f}_force", kind="fingertip-force", site=f"{f}_tip", geom=f"{f}_tip")
+            for f in FINGERS
         ),
         open_pose=OPEN_POSE,
         kinematics=toy_kinematics,
@@ -143,6 +148,8 @@ def toy_description() -> RobotDescription[HandKinematics]:
                 "right": FingerOpening(lateral_offset_m=0.0, approach_side=1.0),
             },
             pregrasp_pose=PREGRASP_POSE,
+            center_B=GRASP_CENTER,
+            opening_m=OPENING,
         ),
     )
 
@@ -199,3 +206,43 @@ def test_a_target_out_of_reach_is_reported_not_raised(registered) -> None:
     r = f.ik([0.0, 0.0, 0.5], np.zeros(2))
     assert not r.reachable and r.position_error_m > 0.3
     assert np.all(r.q >= f.lower) and np.all(r.q <= f.upper)
+
+
+GRASP_OBJECT = "cylinder_60"  # 60 mm across, 0.1 kg, mu 1: between the 45 mm-open tips
+
+
+def _grasp(tmp_path, *extra: str) -> dict:
+    out = tmp_path / "grasp"
+    argv = ["run", "grasp", "--robot", NAME, "--object", GRASP_OBJECT, "--out", str(out)]
+    assert main([*argv, *extra]) == 0
+    return json.loads((out / "results.json").read_text())
+
+
+def test_it_grasps_and_holds_through_the_grasp_experiment(registered, tmp_path) -> None:
+    """Closed on a held-out cylinder, the hand-over let go: 1.5 s later both tips still touch,
+    the object has moved under 2 mm (measured 0.6 mm) and each tip's force stayed within
+    0.5 N RMS of its balanced target (measured 0.23 N), inside the 2.5-8 N target band."""
+    doc = _grasp(tmp_path, "--hold", "1.5")
+    m = doc["metrics"]
+    assert doc["status"] == "ok", doc["failure_reason"]
+    assert all(c["passed"] for c in doc["criteria"])
+    assert m["grasp_settled"] and m["fingers"] == 2 and m["fingers_touching"] == 2
+    assert m["object_motion_mm"] < 2.0
+    assert m["force_rms_error_n"] < 0.5
+    assert not m["broken"]
+    rows = np.load(tmp_path / "grasp" / "trajectory.npz")
+    hold = rows["phase"] == "hold"
+    for f in FINGERS:
+        force, target = rows[f"force_{f}_n"][hold], rows[f"target_{f}_n"][hold]
+        assert np.all(force > 1.5), (f, force.min())
+        assert np.all((target >= 2.5) & (target <= 8.0)), (f, target.min(), target.max())
+        assert abs(force[-1] - target[-1]) < 0.5, (f, force[-1], target[-1])
+    assert np.max(rows["object_motion_m"][hold]) * 1e3 == pytest.approx(m["object_motion_mm"])
+
+
+def test_a_grasp_given_no_time_to_close_fails_with_its_reason(registered, tmp_path) -> None:
+    """The procedure can fail: 0.1 s is not enough to reach the object 45 mm away at 30 mm/s,
+    so the hand-over is never let go and the result says why."""
+    doc = _grasp(tmp_path, "--grasp-time", "0.1")
+    assert doc["status"] == "failed"
+    assert "no settled grasp within 0.1 s (0 of 2 fingers touching" in doc["failure_reason"]

@@ -37,6 +37,7 @@ __all__ = [
     "TipSensorFactory",
     "base_pose",
     "build_hand_world",
+    "check_opening",
     "choose_object",
     "grasp_layout",
     "grasp_task",
@@ -180,6 +181,28 @@ def base_pose(spec: mujoco.MjSpec, base_body: str) -> FloatArray:
     return from_pos_quat(data.xpos[b].copy(), data.xquat[b].copy())
 
 
+def _centre_and_opening(
+    robot: RobotDescription[HandKinematics], config: HandWorldConfig
+) -> tuple[FloatArray, float]:
+    """The config's grasp centre (m, B) and opening (m), or the hand's layout's."""
+    layout = grasp_layout(robot)
+    center = config.center_B if config.center_B is not None else layout.center_B
+    opening = config.opening_m if config.opening_m is not None else layout.opening_m
+    if center is None or opening is None:
+        raise ConfigError(
+            f"the hand {robot.name!r} has no default grasp centre and opening in its layout: "
+            "give center_B and opening_m"
+        )
+    return np.asarray(center, dtype=float), float(opening)
+
+
+def check_opening(robot: RobotDescription[HandKinematics], config: HandWorldConfig) -> FloatArray:
+    """The open posture the world would start in (ConfigError naming an unreachable finger);
+    kinematics only, no scene is built."""
+    center_B, opening = _centre_and_opening(robot, config)
+    return open_posture(robot.kinematics(), grasp_layout(robot), center_B, opening)
+
+
 def _force_mounts(robot: RobotDescription[HandKinematics]) -> dict[str, SensorMount]:
     """Each finger's fingertip force mount (by the finger's ``sensor`` name)."""
     mounts = {m.name: m for m in robot.sensors}
@@ -237,14 +260,7 @@ def build_hand_world(
         tip_sensor: builds each finger's fingertip sensor instead of the 3-axis force sensor.
     """
     layout = grasp_layout(robot)
-    center = config.center_B if config.center_B is not None else layout.center_B
-    opening = config.opening_m if config.opening_m is not None else layout.opening_m
-    if center is None or opening is None:
-        raise ConfigError(
-            f"the hand {robot.name!r} has no default grasp centre and opening in its layout: "
-            "give center_B and opening_m"
-        )
-    center_B = np.asarray(center, dtype=float)
+    center_B, opening = _centre_and_opening(robot, config)
     spec = robot.build_spec() if spec is None else spec
     X_world_base = base_pose(spec, robot.base_body)
     compose_scene(spec, obj, object_pos_W=apply(X_world_base, center_B), options=config.physics)

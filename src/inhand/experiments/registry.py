@@ -31,6 +31,7 @@ BENCHMARKS: dict[str, Experiment[Any]] = {}
 
 BUILTIN_MODULES: tuple[str, ...] = (
     "inhand.experiments.reorient.cli",
+    "inhand.experiments.grasp.cli",
     "inhand.experiments.sensing.pose_filter",
     "inhand.experiments.sensing.dome_probe",
     "inhand.experiments.sensing.tactile_probe",
