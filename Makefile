@@ -19,8 +19,8 @@ demo: $(STAMP)
 	$(BIN)/inhand run reorient --axis x --angle 35 --out out/demo
 
 test: $(STAMP)
-	$(BIN)/ruff check src tests
-	$(BIN)/ruff format --check src tests
+	$(BIN)/ruff check src tests examples
+	$(BIN)/ruff format --check src tests examples
 	$(BIN)/mypy
 	$(BIN)/lint-imports
 	$(BIN)/pytest

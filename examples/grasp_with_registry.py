@@ -16,10 +16,10 @@ from inhand.control.interface import ControlStatus, Status
 from inhand.experiments.criteria import Criterion, at_least, at_most
 from inhand.experiments.hand_world import HandWorldConfig, build_hand_world
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext, run_experiment
+from inhand.loop.phase import run_phase
+from inhand.loop.safety import SafetyConfig, SafetyFilter
 from inhand.models.objects import get_object
 from inhand.models.registry import get_hand
-from inhand.sim.loop import run_phase
-from inhand.sim.safety import SafetyConfig, SafetyFilter
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -13,10 +13,10 @@ from inhand.control.grasp_acquisition import GraspAcquisition
 from inhand.control.interface import Status
 from inhand.control.tasks import GraspTask
 from inhand.experiments.hand_world import HandWorld, build_hand_world, choose_object
+from inhand.loop.phase import PhaseResult, TickRecord, run_phase
+from inhand.loop.safety import SafetyConfig, SafetyFilter
 from inhand.models.registry import get_hand
-from inhand.sim.loop import PhaseResult, TickRecord, run_phase
 from inhand.sim.recorder import Recorder
-from inhand.sim.safety import SafetyConfig, SafetyFilter
 from inhand.spatial.rotations import rotation_angle
 
 from .config import GraspExperimentConfig
