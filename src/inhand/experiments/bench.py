@@ -73,7 +73,7 @@ class ReorientBenchConfig:
     trial: ReorientExperimentConfig = field(default_factory=ReorientExperimentConfig)
 
 
-#: The s1 tick budget at 100 Hz (docs/performance.md): p99 of one controller tick, us.
+#: The s1 tick budget at 100 Hz (a tick within a tenth of the period): p99 of one tick, us.
 S1_TICK_P99_BUDGET_US = 1000.0
 
 
