@@ -1,8 +1,9 @@
 """The honesty rule (DESIGN.md): a controller sees only what a real robot would have.
 
-(a) During a real reorientation trial every Observation (and Task) a controller receives holds
-    plain numbers, arrays and sensor readings only: no MjModel / MjData / MjSpec, no SimPlant,
-    no Truth, nothing from the simulator or the scene.
+(a) During real trials of every registered controller (inhand.control.registry, each in the
+    short setting of the experiment that exercises it) every Observation (and Task) a controller
+    receives holds plain numbers, arrays and sensor readings only: no MjModel / MjData / MjSpec,
+    no SimPlant, no Truth, nothing from the simulator or the scene.
 (b) After the trial no controller instance references the simulator through its attributes.
 (c) The controllers run unchanged on a "replay plant": the recorded observations are fed to
     fresh controllers in a separate process where inhand.sim, inhand.experiments and the scene
@@ -30,11 +31,10 @@ import mujoco
 import numpy as np
 import pytest
 
-import inhand.experiments.reorient.run as reorient_run
-from inhand.control.circular_reorientation import CircularReorientation
-from inhand.control.grasp_acquisition import GraspAcquisition
 from inhand.control.interface import Observation, Task
-from inhand.experiments.reorient.config import ReorientExperimentConfig
+from inhand.control.registry import CONTROLLERS
+from inhand.experiments.registry import get_experiment
+from inhand.experiments.skeleton import run_experiment
 from inhand.models.hands.allegro import allegro_robot_model
 from inhand.sensors.readings import Force3, JointState, Reading
 from inhand.sim.plant import SimPlant
@@ -82,7 +82,8 @@ def observation_violations(value: Any, path: str = "observation") -> list[str]:
             if v.dtype.kind not in "biuf":
                 out.append(f"{p}: array of dtype {v.dtype}")
             return
-        if isinstance(v, (Observation, Reading, Task)):
+        task_part = dataclasses.is_dataclass(v) and type(v).__module__.startswith("inhand.control.")
+        if isinstance(v, (Observation, Reading, Task)) or task_part:
             for f in dataclasses.fields(v):
                 walk(getattr(v, f.name), f"{p}.{f.name}")
             extra = set(vars(v)) - {f.name for f in dataclasses.fields(v)}
@@ -232,112 +233,101 @@ def test_reference_checker_flags_paths_to_the_simulator() -> None:
     assert reference_violations(h3) == ["controller.mod: the module mujoco"]
 
 
-# --- one real trial, every controller call recorded -------------------------------------------
+# --- real trials, every call of every registered controller recorded ---------------------------
 
 
 @dataclasses.dataclass
-class RecordedTrial:
+class Recorded:
+    """Every registered controller's instances in the trials that exercise them."""
+
     violations: list[str]
-    controllers: list[Any]
-    events: dict[int, list[tuple]]  # controller index -> ("reset", obs, task) / ("step", obs, out)
-    configs: dict[int, tuple[str, Any]]
-    hand: Any
-    status: str
-    phases: set[str]
+    instances: list[Any]
+    classes: dict[int, str]  # instance index -> controller registry name
+    ctor: dict[int, bytes]  # instance index -> pickled (args, kwargs)
+    events: dict[int, list[tuple]]  # ("reset", obs, task) / ("step", obs, q_target, code)
+    statuses: dict[str, str]  # experiment -> result status
     nonfinite_telemetry: list[str]
 
 
+def _record_calls(mp: pytest.MonkeyPatch, rec: Recorded, name: str, cls: type) -> None:
+    """Wrap the class's __init__, reset and step (on the class: whichever module builds it)."""
+    init, reset, step = cls.__init__, cls.reset, cls.step
+
+    def init_(self: Any, *args: Any, **kwargs: Any) -> None:
+        init(self, *args, **kwargs)
+        self._honesty_id = len(rec.instances)
+        rec.instances.append(self)
+        rec.classes[self._honesty_id] = name
+        rec.ctor[self._honesty_id] = pickle.dumps((args, kwargs))
+        rec.events[self._honesty_id] = []
+
+    def reset_(self: Any, observation: Observation, task: Task) -> None:
+        rec.violations.extend(observation_violations(observation, f"{name}.reset observation"))
+        rec.violations.extend(observation_violations(task, f"{name}.reset task"))
+        rec.events[self._honesty_id].append(("reset", pickle.dumps(observation), task))
+        reset(self, observation, task)
+
+    def step_(self: Any, observation: Observation) -> Any:
+        rec.violations.extend(observation_violations(observation, f"{name}.step"))
+        blob = pickle.dumps(observation)
+        command, status = step(self, observation)
+        rec.nonfinite_telemetry.extend(
+            f"{name} t={observation.t:.2f}: {k}"
+            for k, v in status.telemetry.items()
+            if not np.all(np.isfinite(np.asarray(v, dtype=float)))
+        )
+        rec.events[self._honesty_id].append(
+            ("step", blob, np.array(command.q_target, dtype=float), status.code.value)
+        )
+        return command, status
+
+    mp.setattr(cls, "__init__", init_)
+    mp.setattr(cls, "reset", reset_)
+    mp.setattr(cls, "step", step_)
+
+
 @pytest.fixture(scope="module")
-def recorded_trial() -> RecordedTrial:
-    violations: list[str] = []
-    controllers: list[Any] = []
-    events: dict[int, list[tuple]] = {}
-    configs: dict[int, tuple[str, Any]] = {}
-    nonfinite: list[str] = []
-
-    def recording(base: type) -> type:
-        class Recording(base):
-            def __init__(self, config: Any, hand: Any) -> None:
-                super().__init__(config, hand)
-                self._honesty_id = len(controllers)
-                controllers.append(self)
-                events[self._honesty_id] = []
-                configs[self._honesty_id] = (base.__name__, config)
-
-            def reset(self, observation: Observation, task: Task) -> None:
-                name = f"{base.__name__}.reset"
-                violations.extend(observation_violations(observation, f"{name} observation"))
-                violations.extend(observation_violations(task, f"{name} task"))
-                events[self._honesty_id].append(("reset", pickle.dumps(observation), task))
-                super().reset(observation, task)
-
-            def step(self, observation: Observation) -> Any:
-                violations.extend(observation_violations(observation, f"{base.__name__}.step"))
-                blob = pickle.dumps(observation)
-                command, status = super().step(observation)
-                nonfinite.extend(
-                    f"{base.__name__} t={observation.t:.2f}: {k}"
-                    for k, v in status.telemetry.items()
-                    if not np.all(np.isfinite(np.asarray(v, dtype=float)))
-                )
-                events[self._honesty_id].append(
-                    ("step", blob, command.q_target.copy(), status.code.value)
-                )
-                return command, status
-
-        Recording.__name__ = base.__name__
-        return Recording
-
-    config = ReorientExperimentConfig(angle_deg=35.0, rotation_time_limit_s=0.3)
+def recorded(tmp_path_factory: pytest.TempPathFactory) -> Recorded:
+    rec = Recorded([], [], {}, {}, {}, {}, [])
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(reorient_run, "GraspAcquisition", recording(GraspAcquisition))
-        mp.setattr(reorient_run, "CircularReorientation", recording(CircularReorientation))
-        outcome = reorient_run.run_trial(config)
-    return RecordedTrial(
-        violations=violations,
-        controllers=controllers,
-        events=events,
-        configs=configs,
-        hand=outcome.world.hand,
-        status=outcome.result.status,
-        phases=set(outcome.recorder.strings("phase")),
-        nonfinite_telemetry=nonfinite,
-    )
+        for name, entry in CONTROLLERS.items():
+            _record_calls(mp, rec, name, entry.cls)
+        for experiment in sorted({e.experiment for e in CONTROLLERS.values()}):
+            exp = get_experiment(experiment)
+            out = tmp_path_factory.mktemp(experiment)
+            report = run_experiment(exp, exp.fast_config(), out, echo=False)
+            rec.statuses[experiment] = report.result.status
+    return rec
 
 
-def test_the_trial_ran_both_controllers_through_every_phase(recorded_trial: RecordedTrial) -> None:
-    names = sorted(type(c).__name__ for c in recorded_trial.controllers)
-    assert names == ["CircularReorientation", "GraspAcquisition"]
-    assert {"grasp", "settle", "rotate", "hold"} <= recorded_trial.phases
-    steps = {i: sum(e[0] == "step" for e in ev) for i, ev in recorded_trial.events.items()}
-    assert all(n >= 25 for n in steps.values()), steps  # 0.3 s of rotation is 30 ticks
+def test_every_registered_controller_ran_in_its_trial(recorded: Recorded) -> None:
+    assert set(recorded.classes.values()) == set(CONTROLLERS)
+    for experiment, status in recorded.statuses.items():
+        assert status in ("ok", "failed"), f"{experiment} ended {status}"
+    for i, events in recorded.events.items():
+        steps = sum(e[0] == "step" for e in events)
+        assert steps >= 25, (recorded.classes[i], steps)
 
 
-def test_no_telemetry_value_is_nan_in_a_real_trial(recorded_trial: RecordedTrial) -> None:
-    assert recorded_trial.nonfinite_telemetry == []
+def test_no_telemetry_value_is_nan_in_a_real_trial(recorded: Recorded) -> None:
+    assert recorded.nonfinite_telemetry == []
 
 
-def test_every_observation_a_controller_receives_is_plain_data(
-    recorded_trial: RecordedTrial,
-) -> None:
-    assert recorded_trial.violations == []
+def test_every_observation_a_controller_receives_is_plain_data(recorded: Recorded) -> None:
+    assert recorded.violations == []
 
 
-def test_no_controller_references_the_simulator_after_the_trial(
-    recorded_trial: RecordedTrial,
-) -> None:
-    for ctrl in recorded_trial.controllers:
+def test_no_controller_references_the_simulator_after_the_trial(recorded: Recorded) -> None:
+    for ctrl in recorded.instances:
         found = reference_violations(ctrl, type(ctrl).__name__)
         assert found == [], "\n".join(found)
-        # and nothing of the run's world is hidden in the hand model it was given
-        assert reference_violations(ctrl.hand, "hand") == []
 
 
 _REPLAY = r"""
-import json, pickle, sys
+import importlib, json, pickle, sys
 
 # the simulated world cannot be imported at all ...
-for name in ("inhand.sim", "inhand.experiments", "inhand.runtime", "inhand.viz",
+for name in ("inhand.sim", "inhand.experiments", "inhand.runtime", "inhand.viz", "inhand.loop",
              "inhand.models.objects", "inhand.models.scene"):
     sys.modules[name] = None
 # ... and every entry point of MuJoCo raises (the sensor package imports mujoco for its
@@ -357,15 +347,14 @@ for name in dir(mujoco):
         setattr(mujoco, name, _Poison(name))
 
 import numpy as np
-from inhand.control.circular_reorientation import CircularReorientation
-from inhand.control.grasp_acquisition import GraspAcquisition
+from inhand.control.registry import CONTROLLERS
 
 with open(sys.argv[1], "rb") as fh:
     doc = pickle.load(fh)
-classes = {"GraspAcquisition": GraspAcquisition, "CircularReorientation": CircularReorientation}
 report = {}
-for key, (cls_name, config) in doc["configs"].items():
-    ctrl = classes[cls_name](config, doc["hand"])
+for key, name in doc["classes"].items():
+    args, kwargs = pickle.loads(doc["ctor"][key])
+    ctrl = CONTROLLERS[name].cls(*args, **kwargs)
     worst, ticks, bad, codes_differ = 0.0, 0, [], 0
     for event in doc["events"][key]:
         obs = pickle.loads(event[1])
@@ -375,13 +364,13 @@ for key, (cls_name, config) in doc["configs"].items():
         command, status = ctrl.step(obs)
         q = np.asarray(command.q_target)
         ticks += 1
-        if q.shape != (doc["hand"].n_joints,) or not np.all(np.isfinite(q)):
+        if q.shape != event[2].shape or not np.all(np.isfinite(q)):
             bad.append(ticks)
             continue
         worst = max(worst, float(np.max(np.abs(q - event[2]))))
         codes_differ += status.code.value != event[3]
-    report[cls_name] = {"ticks": ticks, "bad": bad, "max_diff_rad": worst,
-                        "codes_differ": codes_differ}
+    report[f"{name}#{key}"] = {"ticks": ticks, "bad": bad, "max_diff_rad": worst,
+                               "codes_differ": codes_differ}
 leaked = sorted(m for m, mod in sys.modules.items()
                 if mod is not None and m.startswith(("inhand.sim", "inhand.experiments")))
 report["leaked_modules"] = leaked
@@ -389,45 +378,36 @@ print(json.dumps(report))
 """
 
 
-def test_controllers_run_unchanged_on_a_replay_plant(
-    recorded_trial: RecordedTrial, tmp_path: Path
-) -> None:
-    doc = {
-        "hand": recorded_trial.hand,
-        "configs": recorded_trial.configs,
-        "events": recorded_trial.events,
-    }
+def test_controllers_run_unchanged_on_a_replay_plant(recorded: Recorded, tmp_path: Path) -> None:
+    doc = {"classes": recorded.classes, "ctor": recorded.ctor, "events": recorded.events}
     path = tmp_path / "replay.pkl"
     path.write_bytes(pickle.dumps(doc))
     proc = subprocess.run(
         [sys.executable, "-c", _REPLAY, str(path)],
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=300,
         check=False,
     )
     assert proc.returncode == 0, proc.stderr[-3000:]
     report = json.loads(proc.stdout.strip().splitlines()[-1])
     assert report.pop("leaked_modules") == []
-    expected_ticks = {
-        recorded_trial.configs[i][0]: sum(e[0] == "step" for e in ev)
-        for i, ev in recorded_trial.events.items()
-    }
-    assert set(report) == set(expected_ticks)
-    for name, r in report.items():
-        assert r["ticks"] == expected_ticks[name] > 0
-        assert r["bad"] == [], f"{name}: non-finite or misshapen commands at ticks {r['bad']}"
+    assert {k.split("#")[0] for k in report} == set(CONTROLLERS)
+    for key, r in report.items():
+        i = int(key.split("#")[1])
+        assert r["ticks"] == sum(e[0] == "step" for e in recorded.events[i]) > 0
+        assert r["bad"] == [], f"{key}: non-finite or misshapen commands at ticks {r['bad']}"
         # the same observations give the same commands: nothing but the observation steered it
-        assert r["max_diff_rad"] < 1e-12, (name, r)
-        assert r["codes_differ"] == 0, (name, r)
+        assert r["max_diff_rad"] < 1e-12, (key, r)
+        assert r["codes_differ"] == 0, (key, r)
 
 
 _IMPORT_WITHOUT_MUJOCO = r"""
 import sys
 sys.modules["mujoco"] = None  # a robot computer without the simulator installed
-import inhand.control.circular_reorientation
-import inhand.control.grasp_acquisition
+import inhand.control.registry
 import inhand.estimation
+import inhand.loop
 """
 
 
@@ -440,3 +420,26 @@ def test_controllers_import_without_the_simulator_installed() -> None:
         check=False,
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
+
+
+def test_every_controller_class_is_registered() -> None:
+    """A class in inhand.control with reset and step is a controller: the replay must cover it."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    import inhand.control
+
+    found = set()
+    for info in pkgutil.iter_modules(inhand.control.__path__, "inhand.control."):
+        module = importlib.import_module(info.name)
+        for _, cls in inspect.getmembers(module, inspect.isclass):
+            if (
+                cls.__module__ == info.name
+                and callable(getattr(cls, "reset", None))
+                and callable(getattr(cls, "step", None))
+            ):
+                found.add(cls)
+    from inhand.control.interface import Controller
+
+    assert found - {Controller} == {e.cls for e in CONTROLLERS.values()}

@@ -1,0 +1,69 @@
+"""The registered controllers: name -> controller class, with the experiment that exercises it.
+
+Every controller here is held to the honesty rule by tests/test_honesty.py: it is recorded in a
+real trial of ``experiment`` (run short, through the skeleton) and replayed where the simulator
+cannot be imported. A new controller is one module and one entry here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from inhand.control.circular_reorientation import CircularReorientation
+from inhand.control.dual_arm_rolling import DualArmRolling
+from inhand.control.grasp_acquisition import GraspAcquisition
+from inhand.errors import ConfigError
+
+__all__ = ["CONTROLLERS", "ControllerEntry", "get_controller"]
+
+
+@dataclass(frozen=True)
+class ControllerEntry:
+    """One controller.
+
+    Attributes:
+        name: the controller's name.
+        cls: the class (constructed from its config and its robot's kinematics).
+        summary: one line: the method and its paper.
+        experiment: a registered experiment whose short setting runs this controller.
+    """
+
+    name: str
+    cls: type
+    summary: str
+    experiment: str
+
+
+CONTROLLERS: dict[str, ControllerEntry] = {
+    e.name: e
+    for e in (
+        ControllerEntry(
+            "grasp-acquisition",
+            GraspAcquisition,
+            "close every finger until touch, then hold the s1 force law",
+            "grasp",
+        ),
+        ControllerEntry(
+            "circular-reorientation",
+            CircularReorientation,
+            "s1: circular fingertip paths about (u, c), force adjustment, finger IK",
+            "reorient",
+        ),
+        ControllerEntry(
+            "dual-arm-rolling",
+            DualArmRolling,
+            "s5: squeeze and roll an object between two disc hands from encoders",
+            "haptic-dual",
+        ),
+    )
+}
+"""The registered controllers."""
+
+
+def get_controller(name: str) -> ControllerEntry:
+    """The controller called ``name``; ConfigError listing those that exist."""
+    if name not in CONTROLLERS:
+        raise ConfigError(
+            f"unknown controller {name!r}; available: {', '.join(sorted(CONTROLLERS))}"
+        )
+    return CONTROLLERS[name]
