@@ -7,6 +7,8 @@ import pytest
 import inhand.experiments.reorient.run as reorient_run
 from inhand.cli.main import main
 from inhand.control.circular_reorientation import CircularReorientation
+from inhand.experiments.hand_world import HandWorldConfig
+from inhand.experiments.handover import HandoverConfig
 from inhand.experiments.reorient.config import ReorientExperimentConfig
 
 
@@ -37,7 +39,16 @@ def test_the_cli_writes_what_it_had_then_exits_1(monkeypatch, tmp_path, capsys):
     assert "internal error" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("field", ["opening_m", "force_rate_hz", "release_max_motion_m"])
-def test_experiment_config_rejects_non_positive_fields(field):
-    with pytest.raises(ValueError, match=field):
-        ReorientExperimentConfig(**{field: 0.0})
+@pytest.mark.parametrize(
+    ("make", "needle"),
+    [
+        (lambda: HandWorldConfig(center_B=(0.08, 0.0, 0.02), opening_m=0.0), "opening_m"),
+        (lambda: HandWorldConfig(force_rate_hz=0.0), "force_rate_hz"),
+        (lambda: HandoverConfig(release_max_motion_m=0.0), "release_max_motion_m"),
+        (lambda: ReorientExperimentConfig(tactile_rate_hz=-1.0), "tactile_rate_hz"),
+        (lambda: ReorientExperimentConfig(world=HandWorldConfig()), "world.center_B"),
+    ],
+)
+def test_experiment_config_rejects_bad_fields_naming_them(make, needle):
+    with pytest.raises(ValueError, match=needle):
+        make()

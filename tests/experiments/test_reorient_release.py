@@ -7,12 +7,15 @@ import dataclasses
 import pytest
 
 from inhand.control.grasp_acquisition import GraspConfig
+from inhand.experiments.handover import HandoverConfig
 from inhand.experiments.reorient.config import ReorientExperimentConfig
 from inhand.experiments.reorient.run import run_trial
 
 #: A grasp that touches with every finger by about 1.2 s but can never meet a 1 uN tolerance.
 NEVER_SETTLES = ReorientExperimentConfig(
-    angle_deg=3.0, grasp_time_limit_s=2.5, grasp=GraspConfig(force_tolerance_n=1e-6)
+    angle_deg=3.0,
+    handover=HandoverConfig(grasp_time_limit_s=2.5),
+    grasp=GraspConfig(force_tolerance_n=1e-6),
 )
 
 
@@ -31,7 +34,12 @@ def test_an_unsettled_grasp_touching_everywhere_is_let_go_and_judged_by_the_rele
 
 
 def test_without_the_fallback_the_same_grasp_fails_naming_the_touching_fingers():
-    outcome = run_trial(dataclasses.replace(NEVER_SETTLES, release_at_time_limit=False))
+    outcome = run_trial(
+        dataclasses.replace(
+            NEVER_SETTLES,
+            handover=HandoverConfig(grasp_time_limit_s=2.5, release_at_time_limit=False),
+        )
+    )
     assert outcome.result.status == "failed"
     assert "no settled grasp within 2.5 s (4 of 4 fingers touching" in (
         outcome.result.failure_reason
@@ -40,7 +48,9 @@ def test_without_the_fallback_the_same_grasp_fails_naming_the_touching_fingers()
 
 
 def test_a_grasp_that_has_not_touched_everywhere_is_never_let_go():
-    outcome = run_trial(dataclasses.replace(NEVER_SETTLES, grasp_time_limit_s=0.3))
+    outcome = run_trial(
+        dataclasses.replace(NEVER_SETTLES, handover=HandoverConfig(grasp_time_limit_s=0.3))
+    )
     assert outcome.result.status == "failed"
     assert "no settled grasp within 0.3 s (0 of 4 fingers touching" in (
         outcome.result.failure_reason

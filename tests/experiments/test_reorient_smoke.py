@@ -81,7 +81,11 @@ def test_the_grasp_was_acquired_and_the_object_turned_about_the_axis(
     t = rec.column("t")
     assert m["sim_time_s"] == pytest.approx(float(t[-1]))
     assert m["sim_time_s"] < (
-        CONFIG.grasp_time_limit_s + CONFIG.release_settle_s + 2.0 + CONFIG.final_hold_s + 0.05
+        CONFIG.handover.grasp_time_limit_s
+        + CONFIG.handover.release_settle_s
+        + 2.0
+        + CONFIG.handover.final_hold_s
+        + 0.05
     )
     rot_t = t[phase == "rotate"]
     assert m["rotation_rate_deg_s"] == pytest.approx(

@@ -12,8 +12,9 @@ from inhand.checks import check_fields
 from inhand.control.circular_reorientation import FeedbackMode, ReorientConfig
 from inhand.control.grasp_acquisition import GraspConfig
 from inhand.errors import ConfigError
+from inhand.experiments.hand_world import HandWorldConfig
+from inhand.experiments.handover import HandoverConfig
 from inhand.experiments.skeleton import check_seed
-from inhand.models.scene import PhysicsOptions
 from inhand.spatial.rotations import normalize_axis
 
 __all__ = [
@@ -34,6 +35,10 @@ PAPER_CASES: dict[str, tuple[tuple[float, float, float], float]] = {
     "y": ((0.0, 1.0, 0.0), 15.0),
     "z": ((0.0, 0.0, 1.0), 50.0),
 }
+
+#: The s1 trial's hand world: the object held out 80 mm in front of the palm, fingertips 65 mm
+#: beyond it (the Allegro layout's defaults, stated here so the trial does not change with them).
+REORIENT_WORLD = HandWorldConfig(center_B=(0.08, 0.01, 0.025), opening_m=0.065)
 
 _NAMED_AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 
@@ -67,26 +72,15 @@ class ReorientExperimentConfig:
         point_W: a point c on the axis in {W}, m; None: centroid of the estimated contacts.
         object_name: catalog name, or "random" for a seeded random object.
         seed: seed of every random draw (object, sensor noise).
-        grasp_center_W: where the object is held out to the hand, {W}, m.
-        opening_m: how far beyond the grasp centre the fingertips wait before closing, m.
-        grasp_time_limit_s: time allowed to reach a settled grasp, s.
-        release_at_time_limit: a grasp that has not settled by the time limit is let go anyway
-            when every finger reports contact (a person handing an object over lets go after a
-            while), and the release check below judges it; False: such a trial fails with "no
-            settled grasp". Results say which happened (``grasp_settled``).
-        release_settle_s: time the grasp must hold alone after the handover is released, s.
-        release_max_motion_m: the object may move at most this much while settling, m.
-        final_hold_s: time held after the rotation before "dropped" is judged, s.
         rotation_time_limit_s: None: 3x the nominal time at the step rate plus 2 s.
-        physics: MuJoCo options.
+        world: the hand world: grasp centre in {W} (``center_B``: where the object is held
+            out), opening, physics, fingertip force sensor noise and rate (OptoForce OMD: up to
+            1 kHz; the s1 controller runs at 100 Hz).
+        handover: grasp time limit, release, settling and the final hold.
         controller: the s1 controller's parameters; its ``feedback`` (TOUCH, the default, or
             NONE: the paper's orientation loop) and ``control_dt`` are the trial's
             (:attr:`feedback`, :attr:`control_dt`; :meth:`with_feedback` sets the former).
         grasp: grasp acquisition parameters; its ``control_dt`` must be the controller's.
-        force_noise_std_n: fingertip force sensor noise, N.
-        force_rate_hz: fingertip force sensor output rate, Hz (OptoForce OMD: up to 1 kHz; the
-            s1 controller runs at 100 Hz). At most the physics rate; samples are taken on physics
-            steps, so a rate that does not divide it jitters by up to one step.
         fingertip_sensor: "force" (default): a 3-axis force sensor per fingertip dome (s1);
             "tactile": a taxel dome of the same shape per fingertip
             (:class:`~inhand.models.hands.allegro.TactileTips`), read as a contact blob.
@@ -101,19 +95,11 @@ class ReorientExperimentConfig:
     point_W: tuple[float, float, float] | None = None
     object_name: str = "cube_50"
     seed: int = 0
-    grasp_center_W: tuple[float, float, float] = (0.08, 0.01, 0.025)
-    opening_m: float = 0.065
-    grasp_time_limit_s: float = 4.0
-    release_at_time_limit: bool = True
-    release_settle_s: float = 0.5
-    release_max_motion_m: float = 0.01
-    final_hold_s: float = 0.5
     rotation_time_limit_s: float | None = None
-    physics: PhysicsOptions = field(default_factory=PhysicsOptions)
+    world: HandWorldConfig = field(default_factory=lambda: REORIENT_WORLD)
+    handover: HandoverConfig = field(default_factory=HandoverConfig)
     controller: ReorientConfig = field(default_factory=ReorientConfig)
     grasp: GraspConfig = field(default_factory=GraspConfig)
-    force_noise_std_n: float = 0.02
-    force_rate_hz: float = 250.0
     fingertip_sensor: FingertipSensor = "force"
     tactile_rate_hz: float = 250.0
     video: bool = False
@@ -138,16 +124,21 @@ class ReorientExperimentConfig:
             )
         check_fields(
             self,
-            positive=("grasp_time_limit_s", "release_settle_s", "final_hold_s", "opening_m",
-                      "release_max_motion_m", "force_rate_hz", "tactile_rate_hz",
-                      "rotation_time_limit_s"),
-            non_negative=("force_noise_std_n",),
-        )  # fmt: skip
+            positive=("tactile_rate_hz", "rotation_time_limit_s"),
+        )
+        if self.world.center_B is None or self.world.opening_m is None:
+            raise ConfigError("world.center_B and world.opening_m must be set for a reorient trial")
         if self.fingertip_sensor not in FINGERTIP_SENSORS:
             raise ConfigError(
                 f"fingertip sensor {self.fingertip_sensor!r} unknown; use one of "
                 f"{', '.join(FINGERTIP_SENSORS)}"
             )
+
+    @property
+    def grasp_center_W(self) -> tuple[float, float, float]:
+        """Where the object is held out to the hand, {W}, m (``world.center_B``)."""
+        assert self.world.center_B is not None  # checked in __post_init__
+        return self.world.center_B
 
     @property
     def feedback(self) -> FeedbackMode:

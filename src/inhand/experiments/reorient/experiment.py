@@ -92,10 +92,10 @@ class ReorientExperiment(Experiment[ReorientExperimentConfig]):
 
     def run(self, config: ReorientExperimentConfig, ctx: RunContext) -> Outcome:
         total = (
-            config.grasp_time_limit_s
-            + config.release_settle_s
+            config.handover.grasp_time_limit_s
+            + config.handover.release_settle_s
             + config.time_limit_s
-            + config.final_hold_s
+            + config.handover.final_hold_s
         )
         update = ctx.progress(round(total, 2), "sim s")
         hook, writers = _video_hook(ctx.out_dir) if config.video else (None, [])

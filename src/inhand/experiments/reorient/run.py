@@ -232,7 +232,7 @@ def _grasp_and_release(trial: _Trial) -> str:
         trial.grasp,
         task,
         "grasp",
-        config.grasp_time_limit_s,
+        config.handover.grasp_time_limit_s,
         until=lambda s: s.code is Status.HOLDING,
     )
     trial.grasp_settled = r.status.code is Status.HOLDING
@@ -240,19 +240,19 @@ def _grasp_and_release(trial: _Trial) -> str:
     touching = n_touching == len(hand.fingers)
     if r.failure:
         return f"simulation failed while grasping: {r.failure}"
-    if not trial.grasp_settled and not (config.release_at_time_limit and touching):
+    if not trial.grasp_settled and not (config.handover.release_at_time_limit and touching):
         return (
-            f"no settled grasp within {config.grasp_time_limit_s:g} s "
+            f"no settled grasp within {config.handover.grasp_time_limit_s:g} s "
             f"({n_touching} of {len(hand.fingers)} fingers touching; "
             f"{r.status.reason or r.status.code.value})"
         )
     p_before = plant.truth().X_PO[:3, 3].copy()
     plant.release_object()
-    r = trial.run(trial.grasp, task, "settle", config.release_settle_s)
+    r = trial.run(trial.grasp, task, "settle", config.handover.release_settle_s)
     moved = float(np.linalg.norm(plant.truth().X_PO[:3, 3] - p_before))
     if r.failure:
         return f"simulation failed after release: {r.failure}"
-    if moved > config.release_max_motion_m:
+    if moved > config.handover.release_max_motion_m:
         return f"grasp unstable after release: the object moved {moved * 1e3:.1f} mm"
     return ""
 
@@ -277,7 +277,10 @@ def _rotate_and_hold(trial: _Trial, record_rotation: bool) -> tuple[str, PhaseRe
     elif rotate.status.code is not Status.DONE:
         failure = f"{rotate.status.code.value}: {rotate.status.reason}"
     hold = trial.run(
-        trial.grasp, grasp_task(np.asarray(config.grasp_center_W)), "hold", config.final_hold_s
+        trial.grasp,
+        grasp_task(np.asarray(config.grasp_center_W)),
+        "hold",
+        config.handover.final_hold_s,
     )
     if hold.failure and not failure:
         failure = f"simulation failed in the final hold: {hold.failure}"

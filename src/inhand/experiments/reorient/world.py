@@ -10,7 +10,6 @@ import numpy as np
 from inhand.control.tasks import GraspTask
 from inhand.experiments.hand_world import (
     HandWorld,
-    HandWorldConfig,
     TipSensorFactory,
     build_hand_world,
     choose_object,
@@ -45,17 +44,10 @@ def build_world(
     """Compile the scene (hand at ``mount``, object held out at the grasp centre) and its plant."""
     tips = allegro.TactileTips() if config.fingertip_sensor == "tactile" else None
     robot = get_hand(_ROBOT)
-    world_config = HandWorldConfig(
-        center_B=config.grasp_center_W,
-        opening_m=config.opening_m,
-        physics=config.physics,
-        force_noise_std_n=config.force_noise_std_n,
-        force_rate_hz=config.force_rate_hz,
-    )
     return build_hand_world(
         robot,
         obj,
-        world_config,
+        config.world,
         sensor_rng,
         spec=allegro.build_allegro_hand(mount, tactile_tips=tips),
         tip_geoms={
