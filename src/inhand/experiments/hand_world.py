@@ -236,6 +236,66 @@ def _force_sensor(
     )
 
 
+def _tip_geoms(
+    robot: RobotDescription[HandKinematics],
+    hand: HandKinematics,
+    tip_geoms: Mapping[str, str] | None,
+) -> dict[str, str]:
+    """Per finger, the colliding fingertip geom: given, or the force mount's."""
+    mounts = _force_mounts(robot)
+    return {f.name: (tip_geoms or {}).get(f.name, mounts[f.name].geom) for f in hand.fingers}
+
+
+def _tip_sensors(
+    robot: RobotDescription[HandKinematics],
+    hand: HandKinematics,
+    config: HandWorldConfig,
+    geoms: Mapping[str, str],
+    model: mujoco.MjModel,
+    tip_sensor: TipSensorFactory | None,
+) -> list[_NamedSensor]:
+    """One fingertip sensor per finger, keyed by the finger's sensor name."""
+    mounts = _force_mounts(robot)
+    return [
+        _NamedSensor(
+            tip_sensor(f, model)
+            if tip_sensor is not None
+            else _force_sensor(config, mounts[f.name], geoms[f.name], model),
+            f.sensor,
+        )
+        for f in hand.fingers
+    ]
+
+
+def _plant(
+    robot: RobotDescription[HandKinematics],
+    obj: ObjectSpec,
+    config: HandWorldConfig,
+    model: mujoco.MjModel,
+    geoms: Mapping[str, str],
+    sensors: list[_NamedSensor],
+    sensor_rng: np.random.Generator,
+) -> SimPlant:
+    """The plant: the robot's actuators, the encoders, the fingertip sensors, the object."""
+    rate = config.encoder_rate_hz or min(1000.0, 1.0 / config.physics.timestep)
+    encoder = JointEncoder(JointEncoderConfig(joint_names=robot.joint_names, rate_hz=rate), model)
+    return SimPlant(
+        model,
+        config=SimPlantConfig(
+            actuators=robot.actuator_names,
+            palm_body=robot.base_body,
+            object_body=OBJECT_BODY,
+            object_geom=f"{OBJECT_BODY}_geom",
+            finger_geoms=dict(geoms),
+            handover_equality=HANDOVER_EQUALITY,
+            crush_force_n=obj.crush_force,
+        ),
+        joint_sensor=encoder,
+        sensors=sensors,
+        rng=sensor_rng,
+    )
+
+
 def build_hand_world(
     robot: RobotDescription[HandKinematics],
     obj: ObjectSpec,
@@ -266,34 +326,9 @@ def build_hand_world(
     compose_scene(spec, obj, object_pos_W=apply(X_world_base, center_B), options=config.physics)
     model = spec.compile()
     hand = robot.kinematics()
-    mounts = _force_mounts(robot)
-    geoms = {f.name: (tip_geoms or {}).get(f.name, mounts[f.name].geom) for f in hand.fingers}
-    sensors = [
-        _NamedSensor(
-            tip_sensor(f, model)
-            if tip_sensor is not None
-            else _force_sensor(config, mounts[f.name], geoms[f.name], model),
-            f.sensor,
-        )
-        for f in hand.fingers
-    ]
-    rate = config.encoder_rate_hz or min(1000.0, 1.0 / config.physics.timestep)
-    encoder = JointEncoder(JointEncoderConfig(joint_names=robot.joint_names, rate_hz=rate), model)
-    plant = SimPlant(
-        model,
-        config=SimPlantConfig(
-            actuators=robot.actuator_names,
-            palm_body=robot.base_body,
-            object_body=OBJECT_BODY,
-            object_geom=f"{OBJECT_BODY}_geom",
-            finger_geoms=geoms,
-            handover_equality=HANDOVER_EQUALITY,
-            crush_force_n=obj.crush_force,
-        ),
-        joint_sensor=encoder,
-        sensors=sensors,
-        rng=sensor_rng,
-    )
+    geoms = _tip_geoms(robot, hand, tip_geoms)
+    sensors = _tip_sensors(robot, hand, config, geoms, model, tip_sensor)
+    plant = _plant(robot, obj, config, model, geoms, sensors, sensor_rng)
     plant.set_joint_positions(open_posture(hand, layout, center_B, float(opening)))
     return HandWorld(
         plant=plant,
