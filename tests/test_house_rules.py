@@ -327,3 +327,37 @@ def test_mjcf_scanner_detects_planted_violations(snippet: str) -> None:
 def test_mjcf_scanner_passes_clean_code() -> None:
     clean = 'import mujoco\nspec = mujoco.MjSpec()\nbody = spec.worldbody.add_body(name="mujoco")\n'
     assert find_mjcf_strings(clean, "inhand.models.planted") == []
+
+
+# --- experiments stay small: an experiment supplies only what is its own -----------------------
+
+EXPERIMENT_FUNCTION_MAX_LINES = 60
+EXPERIMENT_MODULE_MAX_LINES = 400
+
+
+def oversized(source: str, name: str) -> list[str]:
+    """Functions of more than 60 lines and modules of more than 400, as 'name:line what n'."""
+    out = []
+    lines = len(source.splitlines())
+    if lines > EXPERIMENT_MODULE_MAX_LINES:
+        out.append(f"{name} module {lines}")
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            n = (node.end_lineno or node.lineno) - node.lineno + 1
+            if n > EXPERIMENT_FUNCTION_MAX_LINES:
+                out.append(f"{name}:{node.lineno} {node.name} {n}")
+    return out
+
+
+def test_experiment_functions_and_modules_stay_small() -> None:
+    found = []
+    for path in sorted((PACKAGE_DIR / "experiments").rglob("*.py")):
+        found += oversized(path.read_text(), str(path.relative_to(SRC_DIR)))
+    assert found == []
+
+
+def test_size_check_detects_a_long_function_and_a_long_module() -> None:
+    body = "\n".join(f"    x{i} = {i}" for i in range(60))
+    assert oversized(f"def f():\n{body}\n", "m") == ["m:1 f 61"]
+    assert oversized("x = 1\n" * 401, "m") == ["m module 401"]
+    assert oversized("def f():\n    return 1\n", "m") == []
