@@ -10,6 +10,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is first imported: he
 import json
 import math
 
+import numpy as np
 import pytest
 
 from inhand.cli.main import main
@@ -85,12 +86,13 @@ def test_criteria_are_the_per_axis_reductions(outcome) -> None:
     assert all(name in doc["failure_reason"] for name in missed)
 
 
-def test_registered_and_its_bench_times_the_camera_above_the_fast_sensor() -> None:
+def test_registered_and_its_bench_reports_each_cost_and_their_ratio() -> None:
+    # (timings are compared in `inhand bench sensors`, never in a test: only their form here)
     entry = get_experiment("pose-filter")
     assert entry.default_config().window == 10
     figures = bench_fiducial_camera(PoseFilterConfig(frames=6, window=4), fast_samples=50)
-    assert figures["camera_sample_us"] > figures["fast_sensor_sample_us"] > 0
-    assert figures["bare_step_us"] > 0
+    for key in ("camera_sample_us", "fast_sensor_sample_us", "bare_step_us"):
+        assert np.isfinite(figures[key]) and figures[key] > 0, key
     assert figures["camera_over_fast"] == pytest.approx(
         figures["camera_sample_us"] / figures["fast_sensor_sample_us"]
     )
