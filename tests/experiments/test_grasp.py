@@ -130,10 +130,10 @@ def test_the_config_checks_its_values() -> None:
     with pytest.raises(ConfigError, match="seed"):
         GraspExperimentConfig(seed=-1)
     with pytest.raises(ConfigError, match="opening_m"):
-        GraspExperimentConfig(opening_m=0.0)
+        GraspExperimentConfig(world=HandWorldConfig(opening_m=0.0))
     with pytest.raises(ConfigError, match="center_B"):
-        GraspExperimentConfig(center_B=(0.0, float("nan"), 0.0))
-    assert GraspExperimentConfig().world().center_B is None  # the hand's layout's
+        GraspExperimentConfig(world=HandWorldConfig(center_B=(0.0, float("nan"), 0.0)))
+    assert GraspExperimentConfig().world.center_B is None  # the hand's layout's
 
 
 def test_a_base_pose_is_read_from_the_compiled_builder() -> None:

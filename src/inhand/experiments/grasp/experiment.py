@@ -8,7 +8,7 @@ from pathlib import Path
 
 from inhand.errors import ConfigError
 from inhand.experiments.criteria import Criterion
-from inhand.experiments.hand_world import check_opening
+from inhand.experiments.hand_world import HandWorldConfig, check_opening
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext
 from inhand.models.objects import CATALOG
 from inhand.models.registry import get_hand
@@ -71,12 +71,11 @@ class GraspExperiment(Experiment[GraspExperimentConfig]):
             robot=args.robot,
             object_name=args.object,
             seed=args.seed,
-            center_B=parse_center(args.center),
-            opening_m=args.opening,
+            world=HandWorldConfig(center_B=parse_center(args.center), opening_m=args.opening),
             hold_s=args.hold,
             grasp_time_limit_s=args.grasp_time,
         )
-        check_opening(robot, config.world())  # an unreachable centre is bad input
+        check_opening(robot, config.world)  # an unreachable centre is bad input
         return config
 
     def default_config(self) -> GraspExperimentConfig:

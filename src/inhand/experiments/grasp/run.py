@@ -122,7 +122,7 @@ def run_grasp_trial(
     object_seq, sensor_seq = np.random.SeedSequence(config.seed).spawn(2)
     obj = choose_object(config.object_name, np.random.default_rng(object_seq))
     robot = get_hand(config.robot)
-    world = build_hand_world(robot, obj, config.world(), np.random.default_rng(sensor_seq))
+    world = build_hand_world(robot, obj, config.world, np.random.default_rng(sensor_seq))
     phases = _Phases(config, world, progress)
     trial = GraspTrial(world=world, recorder=phases.recorder, metrics=None)
     if keep is not None:
