@@ -10,6 +10,7 @@ from inhand.errors import ConfigError
 from inhand.experiments.criteria import Criterion
 from inhand.experiments.hand_world import HandWorldConfig, check_opening
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext
+from inhand.experiments.values import parse_triple
 from inhand.models.objects import CATALOG
 from inhand.models.registry import get_hand
 
@@ -22,15 +23,7 @@ __all__ = ["GraspExperiment", "parse_center"]
 
 def parse_center(text: str | None) -> tuple[float, float, float] | None:
     """``X,Y,Z`` (m, the hand's base frame) as three finite floats; None stays None."""
-    if text is None:
-        return None
-    try:
-        v = [float(p) for p in text.split(",")]
-    except ValueError:
-        v = []
-    if len(v) != 3 or not all(abs(x) < float("inf") for x in v):
-        raise ConfigError(f"centre {text!r} is not three finite numbers X,Y,Z (m, base frame)")
-    return (v[0], v[1], v[2])
+    return parse_triple(text, "centre (m, base frame)")
 
 
 def _outcome(trial: GraspTrial) -> Outcome:

@@ -13,6 +13,7 @@ from inhand.control.grasp_acquisition import GraspAcquisition
 from inhand.control.interface import Status
 from inhand.control.tasks import GraspTask
 from inhand.experiments.hand_world import HandWorld, build_hand_world, choose_object
+from inhand.experiments.values import phase_starts, save_rows
 from inhand.loop.phase import PhaseResult, TickRecord, run_phase
 from inhand.loop.safety import SafetyConfig, SafetyFilter
 from inhand.models.registry import get_hand
@@ -194,12 +195,10 @@ def write_outputs(trial: GraspTrial, f_desired_n: float, out_dir: Path) -> list[
     from inhand.viz.plots import plot_finger_forces
 
     rec = trial.recorder
-    if not len(rec):
+    written = save_rows(rec, out_dir)
+    if not written:
         return []
-    rec.save_npz(out_dir / "trajectory.npz")
-    t = rec.column("t")
-    phase = rec.strings("phase")
-    starts = [(p, float(t[i])) for i, p in enumerate(phase) if i == 0 or phase[i - 1] != p]
+    t, starts = phase_starts(rec)
     names = trial.world.hand.finger_names
     plot_finger_forces(
         t,
@@ -209,4 +208,4 @@ def write_outputs(trial: GraspTrial, f_desired_n: float, out_dir: Path) -> list[
         phases=starts,
         targets_n={f: rec.column(f"target_{f}_n") for f in names if f"target_{f}_n" in rec},
     )
-    return ["trajectory.npz", "forces.png"]
+    return [*written, "forces.png"]

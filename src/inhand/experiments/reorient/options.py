@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from inhand.errors import ConfigError
+from inhand.experiments.values import parse_triple
 from inhand.models.objects import CATALOG
 
 from .config import FINGERTIP_SENSORS, FingertipSensor
@@ -14,15 +15,7 @@ __all__ = ["add_fingertip_sensor", "check_object", "fingertip_sensor", "parse_po
 
 def parse_point(text: str | None) -> tuple[float, float, float] | None:
     """``X,Y,Z`` (m, palm frame) as three finite floats; None stays None."""
-    if text is None:
-        return None
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        values = []
-    if len(values) != 3 or not all(v == v and abs(v) != float("inf") for v in values):
-        raise ConfigError(f"point {text!r} is not three finite numbers X,Y,Z (m, palm frame)")
-    return (values[0], values[1], values[2])
+    return parse_triple(text, "point (m, palm frame)")
 
 
 def check_object(name: str, *, random_ok: bool = True) -> str:

@@ -15,6 +15,7 @@ from inhand.control.grasp_acquisition import GraspAcquisition
 from inhand.control.interface import Controller, Status
 from inhand.control.tasks import ReorientTask
 from inhand.experiments.results import ExperimentResult
+from inhand.experiments.values import phase_starts, save_rows
 from inhand.loop.phase import PhaseResult, TickRecord, run_phase
 from inhand.loop.safety import SafetyConfig, SafetyFilter
 from inhand.sim.recorder import Recorder
@@ -346,14 +347,12 @@ def write_outputs(outcome: TrialOutcome, out_dir: Path) -> list[str]:
     (``results.json`` is the skeleton's: :func:`~inhand.experiments.skeleton.run_experiment`.)
     """
     rec = outcome.recorder
-    if not len(rec):
+    written = save_rows(rec, out_dir)
+    if not written:
         return []
-    rec.save_npz(out_dir / "trajectory.npz")
-    t = rec.column("t")
-    phase = rec.strings("phase")
-    starts = [(p, float(t[i])) for i, p in enumerate(phase) if i == 0 or phase[i - 1] != p]
-    rotation = _plot_rotation(outcome, t, np.array(phase) == "rotate", out_dir)
-    return ["trajectory.npz", _plot_forces(outcome, t, starts, out_dir), *rotation]
+    t, starts = phase_starts(rec)
+    rotation = _plot_rotation(outcome, t, np.array(rec.strings("phase")) == "rotate", out_dir)
+    return [*written, _plot_forces(outcome, t, starts, out_dir), *rotation]
 
 
 def _plot_forces(
