@@ -15,15 +15,6 @@ from inhand.experiments.schema import RESULTS_SCHEMA
 
 load_builtin()
 
-#: Entries still running through the former registration bridge (experiments/legacy.py): they
-#: write no criteria yet. Each port to the skeleton removes its name here.
-NOT_YET_PORTED = {
-    "haptic-rolling",
-    "haptic-dual",
-    "ft-calibration",
-    "bench:haptic",
-}
-
 ENTRIES = [("run", n) for n in sorted(EXPERIMENTS)] + [("bench", n) for n in sorted(BENCHMARKS)]
 
 
@@ -36,11 +27,9 @@ def test_runs_short_and_writes_valid_results(command: str, name: str, tmp_path: 
     assert doc["kind"] == ("benchmark" if command == "bench" else "experiment")
     assert doc["status"] in ("ok", "failed"), doc["failure_reason"]
     assert doc["metrics"], "no figures written"
-    key = name if command == "run" else f"bench:{name}"
-    if key not in NOT_YET_PORTED:
-        assert doc["criteria"], "every experiment states its criteria"
-        passed = all(c["passed"] for c in doc["criteria"])
-        assert doc["status"] == ("ok" if passed else "failed") or doc["failure_reason"]
+    assert doc["criteria"], "every experiment states its criteria"
+    passed = all(c["passed"] for c in doc["criteria"])
+    assert doc["status"] == ("ok" if passed else "failed") or doc["failure_reason"]
     for artifact in doc["artifacts"]:
         assert (tmp_path / artifact).is_file(), artifact
     assert not (tmp_path / "error.log").exists()

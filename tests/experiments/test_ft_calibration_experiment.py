@@ -14,10 +14,12 @@ from scipy.spatial.transform import Rotation
 from inhand.cli.main import main
 from inhand.errors import ConfigError, ModelError
 from inhand.experiments.haptic.ft_calibration import (
+    FTCalibrationExperiment,
     FTCalibrationExperimentConfig,
     FTCalibrationOutcome,
     run_calibration,
 )
+from inhand.experiments.skeleton import Outcome
 from inhand.models.rigs.ft_calibration_rig import (
     FLANGE_BODY,
     IMU_SENSOR,
@@ -96,9 +98,8 @@ def test_the_rig_and_the_pose_helper_reject_bad_input() -> None:
 def test_a_short_run_recovers_the_injected_errors_within_the_done_criterion(
     outcome: FTCalibrationOutcome,
 ) -> None:
-    result = outcome.result
-    assert result.status == "ok", result.failure_reason
-    m = result.metrics
+    assert outcome.failure_reason == ""
+    m = outcome.metrics
     for key in METRICS:
         assert isinstance(m[key], float) and math.isfinite(m[key]), key
     assert m["gain_error_pct_max"] < 1.0
@@ -120,7 +121,7 @@ def test_the_same_seed_gives_the_same_run_and_another_seed_another() -> None:
     cfg = FTCalibrationExperimentConfig(poses=8, validation_poses=1, hold_s=0.005, seed=4)
     a, b = run_calibration(cfg), run_calibration(cfg)
     np.testing.assert_array_equal(a.raw, b.raw)
-    assert a.result.metrics["gain_error_pct_max"] == b.result.metrics["gain_error_pct_max"]
+    assert a.metrics["gain_error_pct_max"] == b.metrics["gain_error_pct_max"]
     other = run_calibration(FTCalibrationExperimentConfig(poses=8, validation_poses=1, seed=5))
     assert not np.allclose(other.injected.c, a.injected.c)
 
@@ -132,6 +133,30 @@ def test_bad_configs_name_the_value() -> None:
         FTCalibrationExperimentConfig(hand=4)
     with pytest.raises(ConfigError, match="force_fit"):
         FTCalibrationExperimentConfig(force_fit="circle")  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match=r"validation_poses must be an integer >= 1, got 0"):
+        FTCalibrationExperimentConfig(validation_poses=0)
+    with pytest.raises(ConfigError, match=r"gain_tol_pct must be finite and > 0, got 0\.0"):
+        FTCalibrationExperimentConfig(gain_tol_pct=0.0)
+    with pytest.raises(ConfigError, match=r"seed must be an integer >= 0, got -1"):
+        FTCalibrationExperimentConfig(seed=-1)
+
+
+def test_the_criteria_are_the_configured_bars_on_the_recovered_errors(
+    outcome: FTCalibrationOutcome,
+) -> None:
+    exp, m = FTCalibrationExperiment(), outcome.metrics
+    crit = {c.name: c for c in exp.criteria(SHORT, Outcome(metrics=m))}
+    assert {k: (c.value, c.bar) for k, c in crit.items()} == {
+        "gain_error_pct_max": (m["gain_error_pct_max"], 1.0),
+        "force_bias_error_n_max": (m["force_bias_error_n_max"], 0.01),
+        "torque_bias_error_nm_max": (m["torque_bias_error_nm_max"], 0.0005),
+    }
+    assert all(c.passed and "docs/haptic.md" in c.description for c in crit.values())
+    # a bar tighter than the recovered error is missed, and a failed fit passes nothing
+    tight = FTCalibrationExperimentConfig(gain_tol_pct=m["gain_error_pct_max"] / 2)
+    (gain, *_) = exp.criteria(tight, Outcome(metrics=m))
+    assert not gain.passed
+    assert not any(c.passed for c in exp.criteria(SHORT, Outcome(metrics={})))
 
 
 def test_cli_writes_results_and_plots_and_rejects_bad_input(
@@ -144,10 +169,21 @@ def test_cli_writes_results_and_plots_and_rejects_bad_input(
     assert doc["experiment"] == "ft-calibration" and doc["seed"] == 1
     assert doc["config"]["hand"] == 2 and doc["config"]["poses"] == 8
     assert set(doc["object"]["injected_sensor_errors"]) == {"c", "f0_n", "g", "tau0_nm"}
-    assert doc["status"] in ("ok", "failed")
+    # the written figures are the run's, computed again from the same seed
+    again = run_calibration(
+        FTCalibrationExperimentConfig(hand=2, seed=1, poses=8, validation_poses=2, hold_s=0.01)
+    )
+    for key in ("gain_error_pct_max", "force_bias_error_n_max", "force_residual_rms_after_n"):
+        assert doc["metrics"][key] == pytest.approx(again.metrics[key], rel=1e-12)
+    injected_c = doc["object"]["injected_sensor_errors"]["c"]
+    np.testing.assert_allclose(injected_c, again.injected.c, rtol=1e-12)
+    crit = {c["name"]: c for c in doc["criteria"]}
+    assert crit["gain_error_pct_max"]["value"] == doc["metrics"]["gain_error_pct_max"]
+    passed = all(c["passed"] for c in doc["criteria"])
+    assert doc["status"] == ("ok" if passed else "failed")
+    assert doc["artifacts"] == ["ft_calibration_scatter.png", "ft_calibration_residuals.png"]
     for name in doc["artifacts"]:
         assert (out / name).stat().st_size > 10_000
-    assert len(doc["artifacts"]) == 2
     capsys.readouterr()
     assert main(["run", "ft-calibration", "--out", str(out), "--poses", "4"]) == 2
     assert "poses must be >= 7" in capsys.readouterr().err

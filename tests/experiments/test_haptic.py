@@ -1,5 +1,6 @@
 """The s5 haptic experiments, smoke-run short: tracking accuracy, slip reporting, CLI inputs."""
 
+import argparse
 import dataclasses
 import json
 
@@ -9,29 +10,37 @@ import pytest
 from inhand.cli.main import main
 from inhand.errors import ConfigError
 from inhand.estimation.haptic_floats import pose_between
-from inhand.experiments.haptic.bench import bench_haptic
-from inhand.experiments.haptic.config import HapticConfig
+from inhand.experiments.haptic.bench import HapticBenchConfig, bench_haptic
+from inhand.experiments.haptic.config import (
+    DisturbanceConfig,
+    EstimatorConfig,
+    HapticConfig,
+    MotionConfig,
+    SceneConfig,
+    SensorsConfig,
+)
+from inhand.experiments.haptic.experiment import HapticDualExperiment
 from inhand.experiments.haptic.metrics import interpolate_poses
 from inhand.experiments.haptic.outputs import write_outputs
 from inhand.experiments.haptic.residuals import contact_model_residuals
 from inhand.experiments.haptic.run import run_trial, tracker_config
+from inhand.experiments.haptic.scoring import trial_criteria
 from inhand.experiments.haptic.task import build_task
+from inhand.experiments.skeleton import run_experiment
 from inhand.models.arms.planar_dual_arm import FT_FORCE_SENSORS, FT_TORQUE_SENSORS
 from inhand.sensors.wrist_ft import WristFTSensor
 
-SHORT = {"close_s": 0.4, "settle_s": 0.3, "leg_s": 0.3, "roll_s": 0.4}
+SHORT = MotionConfig(close_s=0.4, settle_s=0.3, leg_s=0.3, roll_s=0.4)
 
 
 @pytest.fixture(scope="module")
 def dual_outcome():
-    return run_trial(HapticConfig(mode="dual", seed=3, **SHORT))
+    return run_trial(HapticConfig(mode="dual", seed=3, motion=SHORT))
 
 
 def test_dual_tracks_the_object_within_the_paper_figures(dual_outcome, tmp_path):
-    res = dual_outcome.result
-    m = res.metrics
-    # the short script moves faster than the default: judge accuracy, not the NEES criterion
-    assert not res.failure_reason or res.failure_reason.startswith("goal missed: fused nees")
+    m = dual_outcome.metrics
+    assert dual_outcome.failure_reason == "" and dual_outcome.error is None
     assert m["object_motion"]["theta_range_deg"] > 10  # the object really rolled
     fused, h1, h2 = m["fused"], m["hand1"], m["hand2"]
     assert fused["position_rms_error_mm"] < 1.0
@@ -40,10 +49,36 @@ def test_dual_tracks_the_object_within_the_paper_figures(dual_outcome, tmp_path)
     # hand 2's sensor is ~5x noisier (Eq. A8 vs A7): its orientation error is the larger one
     assert h2["orientation_rms_error_deg"] > h1["orientation_rms_error_deg"]
     artifacts = write_outputs(dual_outcome, tmp_path)
-    doc = json.loads((tmp_path / "results.json").read_text())
-    assert doc["experiment"] == "haptic-dual" and doc["seed"] == 3
-    assert set(doc["metrics"]) >= {"hand1", "hand2", "fused"}
-    assert "pose_tracking.png" in artifacts and (tmp_path / "pose_tracking.png").stat().st_size > 0
+    assert artifacts == ["trajectory.npz", "pose_errors.png", "pose_tracking.png"]
+    assert (tmp_path / "pose_tracking.png").stat().st_size > 10_000
+    assert np.load(tmp_path / "trajectory.npz")["fused_est"].shape == (
+        len(dual_outcome.recorder),
+        3,
+    )
+
+
+def test_dual_criteria_are_the_issue_s_bars_on_the_fused_estimate(dual_outcome):
+    """Each criterion carries its metric's value, the bar and where the bar comes from; the
+    NEES one judges the tracking part (the start draw taken out), not the whole estimate."""
+    m = dual_outcome.metrics
+    crit = {c.name: c for c in trial_criteria(dual_outcome.config, m)}
+    assert set(crit) == {
+        "fused.position_rms_error_mm",
+        "fused.orientation_rms_error_deg",
+        "fused.nees_given_start_in_interval_fraction",
+    }
+    assert crit["fused.position_rms_error_mm"].value == m["fused"]["position_rms_error_mm"]
+    assert crit["fused.position_rms_error_mm"].bar == 1.0
+    assert crit["fused.orientation_rms_error_deg"].bar == 0.5
+    nees = crit["fused.nees_given_start_in_interval_fraction"]
+    assert nees.value == m["fused"]["nees_given_start_in_interval_fraction"]
+    assert (nees.bar, nees.comparison) == (0.9, ">=")
+    assert all("issue 4" in c.description for c in crit.values())
+    # the short script moves faster than the model errors were measured on: its creep is
+    # larger than the tracker assumes, so its tracking part is judged inconsistent
+    assert not nees.passed and nees.value < 0.9
+    # a trial without estimates misses every criterion instead of passing by default
+    assert not any(c.passed for c in trial_criteria(dual_outcome.config, {}))
 
 
 def test_contact_model_error_is_creep_along_the_side_once_times_are_aligned(dual_outcome):
@@ -91,21 +126,28 @@ def test_the_tracker_s_two_row_interpolation_is_interpolate_poses():
 
 
 def test_rolling_orientation_from_one_hand_follows_truth(tmp_path):
-    out = run_trial(HapticConfig(mode="rolling", seed=1, **SHORT))
-    m = out.result.metrics
-    assert out.result.status == "ok", out.result.failure_reason
+    out = run_trial(HapticConfig(mode="rolling", seed=1, motion=SHORT))
+    m = out.metrics
+    assert out.failure_reason == ""
     assert m["rolled_range_deg"] > 20  # rolled through both signs
     assert m["orientation_rms_error_deg"] <= 0.5
-    write_outputs(out, tmp_path)
-    assert (tmp_path / "orientation.png").exists()
+    (crit,) = trial_criteria(out.config, m)
+    assert crit.name == "orientation_rms_error_deg" and crit.bar == 0.5 and crit.passed
+    assert write_outputs(out, tmp_path) == ["trajectory.npz", "orientation.png"]
+    assert (tmp_path / "orientation.png").stat().st_size > 10_000
 
 
 def test_an_injected_slip_breaks_the_tracking_and_is_reported_apart():
     """The 15 N shove (the world's, not the tracker's) knocks the object out of the grasp: the
     hands slip, then lose it, and the tracker stops claiming a pose; before the shove the metrics
     are those of an undisturbed trial."""
-    cfg = HapticConfig(mode="dual", seed=3, slip_at_s=1.2, shove_n=15.0, **SHORT)
-    m = run_trial(cfg).result.metrics
+    cfg = HapticConfig(
+        mode="dual",
+        seed=3,
+        motion=SHORT,
+        disturbance=DisturbanceConfig(slip_at_s=1.2, shove_n=15.0),
+    )
+    m = run_trial(cfg).metrics
     fused = m["fused"]
     assert m["max_slip_speed_mm_s"] > 10
     assert fused["valid_fraction"] == 1.0 and fused["position_rms_error_mm"] < 1.0
@@ -116,23 +158,66 @@ def test_script_starts_open_and_squeezes_at_t0():
     cfg = HapticConfig(mode="dual")
     task = build_task(cfg)
     start, t0 = task.at(0.0), task.at(cfg.t0_s)
-    assert start.squeeze_n == 0.0 and t0.squeeze_n == cfg.squeeze_n
-    assert start.separation_m == pytest.approx(cfg.object_width_m + 0.1 + 2 * cfg.open_gap_m)
+    assert start.squeeze_n == 0.0 and t0.squeeze_n == cfg.motion.squeeze_n
+    width = cfg.scene.object_width_m
+    assert start.separation_m == pytest.approx(width + 0.1 + 2 * cfg.motion.open_gap_m)
     assert task.duration_s == pytest.approx(cfg.duration_s)
 
 
 @pytest.mark.parametrize(
-    ("kwargs", "needle"),
+    ("build", "needle"),
     [
-        ({"noise": "loud"}, "loud"),
-        ({"slip_at_s": 99.0}, "99"),
-        ({"control_dt": 0.0015}, "0.0015"),
-        ({"init_window_s": 1.0}, "init_window_s"),
+        (lambda: HapticConfig(sensors=SensorsConfig(noise="loud")), "loud"),  # type: ignore[arg-type]
+        (lambda: HapticConfig(disturbance=DisturbanceConfig(slip_at_s=99.0)), "99"),
+        (lambda: DisturbanceConfig(slip_at_s=-1.0), r"DisturbanceConfig\.slip_at_s.*-1\.0"),
+        (lambda: HapticConfig(control_dt=0.0015), "0.0015"),
+        (
+            lambda: HapticConfig(estimator=EstimatorConfig(init_window_s=1.0)),
+            r"estimator\.init_window_s 1\.0 s must be shorter than motion\.settle_s",
+        ),
+        (lambda: SceneConfig(object_mass_kg=0.0), r"SceneConfig\.object_mass_kg.*> 0, got 0\.0"),
+        (lambda: MotionConfig(translate_mm=(0.0, 70.0)), r"MotionConfig\.translate_mm"),
+        (lambda: MotionConfig(roll_deg=0.0), r"MotionConfig\.roll_deg"),
+        (lambda: EstimatorConfig(slip_std_m=-1e-6), r"EstimatorConfig\.slip_std_m"),
+        (lambda: HapticConfig(seed=-2), r"HapticConfig\.seed.*-2"),
+        (lambda: HapticConfig(motion=SceneConfig()), "HapticConfig.motion must be a MotionConfig"),  # type: ignore[arg-type]
+        (lambda: HapticBenchConfig(seed=1), "differs from trial.seed 0"),
+        (lambda: HapticBenchConfig(trial=HapticConfig(mode="rolling")), "dual HapticConfig"),
     ],
 )
-def test_bad_configs_name_the_value(kwargs, needle):
+def test_bad_configs_name_the_value(build, needle):
     with pytest.raises(ConfigError, match=needle):
-        HapticConfig(**kwargs)
+        build()
+
+
+def test_the_cli_options_land_in_their_sub_configs_and_nothing_else_changes():
+    exp = HapticDualExperiment()
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--seed", type=int, default=0)
+    exp.add_arguments(parser)
+    argv = [
+        "--seed",
+        "4",
+        "--noise",
+        "x10",
+        "--slip-at",
+        "2.5",
+        "--squeeze",
+        "4",
+        "--fusion",
+        "joint",
+    ]
+    config = exp.config_from_args(parser.parse_args(argv))
+    expected = HapticConfig(
+        mode="dual",
+        seed=4,
+        motion=MotionConfig(squeeze_n=4.0),
+        sensors=SensorsConfig(noise="x10"),
+        estimator=EstimatorConfig(joint_fusion=True),
+        disturbance=DisturbanceConfig(slip_at_s=2.5),
+    )
+    assert config == expected
+    assert exp.config_from_args(parser.parse_args([])) == exp.default_config()
 
 
 @pytest.mark.parametrize(
@@ -148,7 +233,7 @@ def test_noise_modes_change_only_the_sensors(dual_outcome):
     cov = [np.asarray(c.covariance_matrix) for c in dual_outcome.world.ft_configs]
     assert cov[1][0, 0] > 20 * cov[0][0, 0]  # paper: A8 on arm 2, A7 on arm 1
     world10 = run_trial.__globals__["build_world"](
-        HapticConfig(noise="x10"), np.random.default_rng(0)
+        HapticConfig(sensors=SensorsConfig(noise="x10")), np.random.default_rng(0)
     )
     np.testing.assert_allclose(world10.ft_configs[0].covariance_matrix, 100 * cov[0])
 
@@ -159,13 +244,39 @@ def test_a_control_period_shorter_than_the_wrench_delay_is_refused() -> None:
 
 
 def test_the_bench_times_the_trials_own_tracker_once_per_fused_update():
-    figures = bench_haptic(HapticConfig(mode="dual", seed=3, **SHORT))
+    config = HapticConfig(mode="dual", seed=3, motion=SHORT)
+    figures = bench_haptic(config)
     assert figures["bare_step_us"] > 0
     assert 0 < figures["tracker_update_p50_us"] <= figures["tracker_update_p99_us"]
     # one timed update per fused estimate: every control tick from t0 to the end
-    config = HapticConfig(mode="dual", seed=3, **SHORT)
     expected = (config.duration_s - config.t0_s) / config.control_dt
     assert figures["updates"] == pytest.approx(expected, abs=2)
+
+
+def test_an_interrupted_trial_keeps_its_rows_and_plots(tmp_path, monkeypatch):
+    """Ctrl-C in the loop: the skeleton writes status interrupted with the metrics of the rows
+    recorded so far, and their plots."""
+    import inhand.experiments.haptic.run as run_module
+
+    calls = {"n": 0}
+    real = run_module.update_haptic_tracker
+
+    def interrupt_late(state, readings):
+        calls["n"] += 1
+        if calls["n"] == 250:  # after t0 (200 ticks at 5 ms), before the end
+            raise KeyboardInterrupt
+        return real(state, readings)
+
+    monkeypatch.setattr(run_module, "update_haptic_tracker", interrupt_late)
+    config = HapticConfig(mode="dual", seed=3, motion=SHORT)
+    report = run_experiment(HapticDualExperiment(), config, tmp_path, echo=False)
+    doc = json.loads((tmp_path / "results.json").read_text())
+    assert doc["status"] == "interrupted" and report.exit_code == 130
+    assert doc["failure_reason"] == "interrupted by the user (Ctrl-C)"
+    # 140 ticks of 5 ms to t0 = 0.7 s, then the tracked ticks up to the 250th, none after
+    assert doc["metrics"]["fused"]["n_samples"] == pytest.approx(109, abs=2)
+    assert doc["metrics"]["sim_time_s"] == pytest.approx(249 * config.control_dt, abs=0.006)
+    assert set(doc["artifacts"]) == {"trajectory.npz", "pose_errors.png", "pose_tracking.png"}
 
 
 def test_each_wrist_sensor_reads_the_opposite_of_mujocos_own_sensors_while_squeezing(
@@ -186,9 +297,9 @@ def test_each_wrist_sensor_reads_the_opposite_of_mujocos_own_sensors_while_squee
 def test_the_tracker_starts_from_the_motion_capture_with_its_covariance(dual_outcome):
     """The start pose is a measurement (off truth by a fraction of a mm) whose covariance is the
     motion capture's, and the estimates carry it."""
-    start = dual_outcome.result.metrics["start"]
+    start = dual_outcome.metrics["start"]
     assert 0.0 < start["position_error_mm"] < 2.0 and start["nees"] > 0.0
-    rec, mocap = dual_outcome.recorder, dual_outcome.config.mocap
+    rec, mocap = dual_outcome.recorder, dual_outcome.config.sensors.mocap
     S0 = rec.column("start_cov")[-1]
     std = [mocap.position_std_m, mocap.position_std_m, np.radians(mocap.yaw_std_deg)]
     np.testing.assert_allclose(np.sqrt(np.diag(S0)), std, rtol=1e-9)

@@ -11,7 +11,7 @@ import numpy as np
 
 from inhand.errors import ConfigError
 from inhand.experiments.criteria import Criterion, at_most
-from inhand.experiments.legacy import register_benchmark_function
+from inhand.experiments.haptic.bench import HapticBench
 from inhand.experiments.registry import register
 from inhand.experiments.reorient.config import ReorientExperimentConfig
 from inhand.experiments.reorient.run import run_trial
@@ -110,9 +110,5 @@ class ReorientBench(Experiment[ReorientBenchConfig]):
 
 
 register(ReorientBench())
-register_benchmark_function(
-    "haptic",
-    "s5 tracker cost per update vs the bare physics step",
-    "inhand.experiments.haptic.bench:bench_haptic",
-)
+register(HapticBench())
 register(SensorsBench())

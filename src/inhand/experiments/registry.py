@@ -35,7 +35,7 @@ BUILTIN_MODULES: tuple[str, ...] = (
     "inhand.experiments.sensing.pose_filter",
     "inhand.experiments.sensing.dome_probe",
     "inhand.experiments.sensing.tactile_probe",
-    "inhand.experiments.haptic.cli",
+    "inhand.experiments.haptic.experiment",
     "inhand.experiments.haptic.ft_calibration",
     "inhand.experiments.bench",
 )

@@ -10,6 +10,9 @@ after calibration (Eqs. A3, A6) is measured on further validation poses not used
 The regression sees only what a real calibration has: averaged sensor readings, the IMU's
 gravity vector, the scale-measured mass and the COM offset of the rig's drawing.
 
+Criteria (docs/haptic.md): every recovered gain within 1 %, every force bias within 0.01 N and
+every torque bias within 0.0005 N m of the injected ones.
+
 ``inhand run ft-calibration [--out DIR] [--seed N] [--poses N] [--hand 1|2] ...``
 """
 
@@ -17,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,16 +29,15 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
-from tqdm import tqdm
 
 from inhand.errors import ConfigError
 from inhand.estimation.ft_calibration import (
     MIN_FORCE_POSES,
     FTCalibration,
 )
-from inhand.experiments.legacy import ExperimentEntry, register
-from inhand.experiments.results import ExperimentResult
-from inhand.experiments.table import format_table
+from inhand.experiments.criteria import Criterion, at_most
+from inhand.experiments.registry import register
+from inhand.experiments.skeleton import Experiment, Outcome, RunContext
 from inhand.models.rigs.ft_calibration_rig import (
     FLANGE_BODY,
     IMU_SENSOR,
@@ -53,7 +56,13 @@ from inhand.sim.static_poses import StaticPoseSamples, hold_static_poses
 
 from .ft_calibration_config import FTCalibrationExperimentConfig
 
-__all__ = ["FTCalibrationExperimentConfig", "FTCalibrationOutcome", "run_calibration"]
+__all__ = [
+    "FTCalibrationExperiment",
+    "FTCalibrationExperimentConfig",
+    "FTCalibrationOutcome",
+    "run_calibration",
+    "write_plots",
+]
 
 FloatArray = NDArray[np.float64]
 NAME = "ft-calibration"
@@ -61,19 +70,23 @@ NAME = "ft-calibration"
 
 @dataclass(frozen=True, eq=False)
 class FTCalibrationOutcome:
-    """A run's result and its per-pose data (N fitted poses then the validation poses).
+    """A run's figures and its per-pose data (N fitted poses then the validation poses).
 
     Attributes:
-        result: what results.json holds.
+        metrics: the recovered-vs-injected errors and the residuals before / after.
+        failure_reason: why the procedure failed ("" when the fit ran; e.g. degenerate poses).
+        object: the sensor's true errors and configuration, for the record.
         injected: the sensor's true errors.
-        fitted: the recovered calibration (None when the fit failed, e.g. degenerate poses).
+        fitted: the recovered calibration (None when the fit failed).
         expected: [f~, tau~] per pose, (N + V, 6).
         raw: averaged raw readings per pose, (N + V, 6).
         calibrated: ``raw`` after calibration, (N + V, 6) (NaN when the fit failed).
         n_fit: how many leading rows were used in the fit.
     """
 
-    result: ExperimentResult
+    metrics: dict[str, Any]
+    failure_reason: str
+    object: dict[str, Any]
     injected: FTCalibration
     fitted: FTCalibration | None
     expected: FloatArray
@@ -133,7 +146,7 @@ def _hold_poses(
     config: FTCalibrationExperimentConfig,
     ft_config: WristFTConfig,
     rngs: tuple[np.random.Generator, np.random.Generator],
-    show_progress: bool,
+    progress: Callable[[int], None] | None,
 ) -> tuple[FloatArray, FloatArray, int]:
     """Hold the rig at random orientations (rngs: poses, noise): the averaged raw wrench and
     the IMU's expected wrench per pose, (N + V, 6) each, and the fewest samples of a pose."""
@@ -142,22 +155,18 @@ def _hold_poses(
     sensor = WristFTSensor(ft_config, model)
     n_total = config.poses + config.validation_poses
     quats = Rotation.random(n_total, rng=rngs[0]).as_quat(scalar_first=True)
-    bar = tqdm(total=n_total, unit="pose", disable=not show_progress, leave=False)
-    try:
-        samples = hold_static_poses(
-            model,
-            data,
-            mocap_body=FLANGE_BODY,
-            quats_WF=quats,
-            sensor=sensor,
-            rng=rngs[1],
-            hold_s=config.hold_s,
-            settle_s=config.settle_s,
-            mj_sensors=(IMU_SENSOR,),
-            progress=bar.update,
-        )
-    finally:
-        bar.close()
+    samples = hold_static_poses(
+        model,
+        data,
+        mocap_body=FLANGE_BODY,
+        quats_WF=quats,
+        sensor=sensor,
+        rng=rngs[1],
+        hold_s=config.hold_s,
+        settle_s=config.settle_s,
+        mj_sensors=(IMU_SENSOR,),
+        progress=progress,
+    )
     raw = np.array([s.wrench_S.mean(axis=0) for s in samples])
     expected = np.array([_expected_wrench(s, config.rig) for s in samples])
     return raw, expected, int(min(len(s.t) for s in samples))
@@ -169,8 +178,8 @@ def _fit_metrics(
     fitted: FTCalibration,
     raw: FloatArray,
     expected: FloatArray,
-) -> tuple[FloatArray, dict[str, Any], list[str]]:
-    """The calibrated wrenches, the recovered-vs-injected metrics and the criteria missed."""
+) -> tuple[FloatArray, dict[str, Any]]:
+    """The calibrated wrenches and the recovered-vs-injected metrics."""
     n, val = config.poses, slice(config.poses, None)
     calibrated = np.hstack(
         [fitted.calibrate_force(raw[:, :3]), fitted.calibrate_torque(raw[:, 3:])]
@@ -188,56 +197,42 @@ def _fit_metrics(
         "torque_residual_rms_after_fit_poses_nm": _rms(calibrated[:n, 3:] - expected[:n, 3:]),
         "recovered": {"c": fitted.c, "f0_n": fitted.f0, "g": fitted.g, "tau0_nm": fitted.tau0},
     }
-    misses = [
-        f"{label} {metrics[key]:.3g} > {tol:g}"
-        for key, tol, label in (
-            ("gain_error_pct_max", config.gain_tol_pct, "gain error %"),
-            ("force_bias_error_n_max", config.force_bias_tol_n, "force bias error N"),
-            ("torque_bias_error_nm_max", config.torque_bias_tol_nm, "torque bias error N m"),
-        )
-        if metrics[key] > tol
-    ]
-    return calibrated, metrics, misses
+    return calibrated, metrics
 
 
 def run_calibration(
-    config: FTCalibrationExperimentConfig, *, show_progress: bool = False
+    config: FTCalibrationExperimentConfig, *, progress: Callable[[int], None] | None = None
 ) -> FTCalibrationOutcome:
-    """Simulate the rig, regress the calibration and measure it (writes nothing)."""
+    """Simulate the rig, regress the calibration and measure it (writes nothing); ``progress``
+    is called with 1 after each pose."""
     wall0 = time.perf_counter()
     rng_errors, rng_poses, rng_noise = np.random.default_rng(config.seed).spawn(3)
     injected = _injected_errors(config, rng_errors)
     ft_config = _sensor_config(config, injected)
-    raw, expected, per_pose = _hold_poses(config, ft_config, (rng_poses, rng_noise), show_progress)
+    raw, expected, per_pose = _hold_poses(config, ft_config, (rng_poses, rng_noise), progress)
     n, val = config.poses, slice(config.poses, None)
     metrics: dict[str, Any] = {
         "force_residual_rms_before_n": _rms(raw[val, :3] - expected[val, :3]),
         "torque_residual_rms_before_nm": _rms(raw[val, 3:] - expected[val, 3:]),
         "samples_per_pose": per_pose,
     }
+    failure = ""
     try:
         fitted: FTCalibration | None = FTCalibration.fit(
             raw[:n, :3], expected[:n, :3], raw[:n, 3:], expected[:n, 3:], method=config.force_fit
         )
-    except ConfigError as exc:  # e.g. a degenerate random pose set: the trial fails
-        fitted, misses = None, [f"calibration fit failed: {exc}"]
+    except ConfigError as exc:  # e.g. a degenerate random pose set: the procedure fails
+        fitted, failure = None, f"calibration fit failed: {exc}"
         calibrated = np.full_like(raw, np.nan)
     if fitted is not None:
-        calibrated, fit_metrics, misses = _fit_metrics(config, injected, fitted, raw, expected)
+        calibrated, fit_metrics = _fit_metrics(config, injected, fitted, raw, expected)
         metrics |= fit_metrics
     metrics["wall_time_s"] = time.perf_counter() - wall0
     errors = {"c": injected.c, "f0_n": injected.f0, "g": injected.g, "tau0_nm": injected.tau0}
-    result = ExperimentResult(
-        experiment=NAME,
-        status="failed" if misses else "ok",
-        failure_reason="; ".join(misses),
-        seed=config.seed,
-        config=config,
-        object={"injected_sensor_errors": errors, "sensor": ft_config},
-        metrics=metrics,
-    )
     return FTCalibrationOutcome(
-        result=result,
+        metrics=metrics,
+        failure_reason=failure,
+        object={"injected_sensor_errors": errors, "sensor": ft_config},
         injected=injected,
         fitted=fitted,
         expected=expected,
@@ -247,87 +242,130 @@ def run_calibration(
     )
 
 
-def write_outputs(outcome: FTCalibrationOutcome, out_dir: Path) -> list[str]:
-    """Write the plots and results.json into ``out_dir``; returns the artifact names."""
+def write_plots(
+    config: FTCalibrationExperimentConfig, outcome: FTCalibrationOutcome, out_dir: Path
+) -> list[str]:
+    """Expected vs measured and the residuals, before and after (none when the fit failed)."""
     from inhand.viz.ft_calibration import plot_expected_vs_measured, plot_residuals
 
-    cfg = outcome.result.config
-    title = f"F/T calibration, hand {cfg.hand} noise, {cfg.poses} poses x {cfg.hold_s:g} s"
-    names = ["ft_calibration_scatter.png", "ft_calibration_residuals.png"]
     if outcome.fitted is None:  # nothing calibrated to plot
-        names = []
-    else:
-        args = (outcome.expected, outcome.raw, outcome.calibrated)
-        plot_expected_vs_measured(*args, out_dir / names[0], title=title)
-        plot_residuals(*args, out_dir / names[1], title=title + " (all poses)")
-    outcome.result.artifacts[:] = names
-    outcome.result.write(out_dir)
+        return []
+    title = f"F/T calibration, hand {config.hand} noise, {config.poses} poses x {config.hold_s:g} s"
+    names = ["ft_calibration_scatter.png", "ft_calibration_residuals.png"]
+    args = (outcome.expected, outcome.raw, outcome.calibrated)
+    plot_expected_vs_measured(*args, out_dir / names[0], title=title)
+    plot_residuals(*args, out_dir / names[1], title=title + " (all poses)")
     return names
 
 
-def _run_cli(
-    config: FTCalibrationExperimentConfig, out_dir: Path, show_progress: bool
-) -> ExperimentResult:
-    outcome = run_calibration(config, show_progress=show_progress)
-    names = write_outputs(outcome, out_dir)
-    m = outcome.result.metrics
-    print(f"{NAME}: hand {config.hand}, {config.poses} poses, seed {config.seed}")
-    keys = [k for k, v in m.items() if isinstance(v, float)]
-    print(format_table(["metric", "value"], [[k, m[k]] for k in keys]))
+def _errors_table(outcome: FTCalibrationOutcome) -> list[tuple[str, list[str], list[list[str]]]]:
+    """Injected vs recovered gains and biases, per axis (none when the fit failed)."""
     inj, fit = outcome.injected, outcome.fitted
-    if fit is not None:
-        rows = [
-            ["c", *inj.c, *fit.c],
-            ["f0 [N]", *inj.f0, *fit.f0],
-            ["g", *inj.g, *fit.g],
-            ["tau0 [N m]", *inj.tau0, *fit.tau0],
+    if fit is None:
+        return []
+    rows = [
+        ["c", *inj.c, *fit.c],
+        ["f0 [N]", *inj.f0, *fit.f0],
+        ["g", *inj.g, *fit.g],
+        ["tau0 [N m]", *inj.tau0, *fit.tau0],
+    ]
+    header = ["", "inj x", "inj y", "inj z", "fit x", "fit y", "fit z"]
+    return [("", header, [[r[0], *(f"{v:.5f}" for v in r[1:])] for r in rows])]
+
+
+class FTCalibrationExperiment(Experiment[FTCalibrationExperimentConfig]):
+    """s5 App. A.1: a wrist F/T sensor's gains and biases regressed on a simulated rig."""
+
+    name = NAME
+    summary = "s5 App. A.1: calibrate a wrist F/T sensor's gains and biases on a rig"
+
+    def add_arguments(self, p: argparse.ArgumentParser) -> None:
+        p.add_argument(
+            "--poses", type=int, default=24, help=f"static poses fitted (>= {MIN_FORCE_POSES})"
+        )
+        p.add_argument("--validation-poses", type=int, default=8, help="extra poses, not fitted")
+        p.add_argument("--hand", type=int, default=1, help="sensor noise of hand 1 (A7) or 2 (A8)")
+        p.add_argument("--hold", type=float, default=0.2, help="averaging time per pose, s")
+        p.add_argument("--noise-scale", type=float, default=1.0, help="multiplies the noise std")
+        p.add_argument(
+            "--force-fit", default="magnitude", help="magnitude (Eq. A1, default) or vector"
+        )
+        p.add_argument(
+            "--datasheet-resolution",
+            action="store_true",
+            help="quantise at Table A1's 0.02 N / 0.0005 N m (default: 1/16 of it)",
+        )
+
+    def config_from_args(self, args: argparse.Namespace) -> FTCalibrationExperimentConfig:
+        return FTCalibrationExperimentConfig(
+            seed=args.seed,
+            hand=args.hand,
+            poses=args.poses,
+            validation_poses=args.validation_poses,
+            hold_s=args.hold,
+            noise_scale=args.noise_scale,
+            force_fit=args.force_fit,
+            datasheet_resolution=args.datasheet_resolution,
+        )
+
+    def default_config(self) -> FTCalibrationExperimentConfig:
+        return FTCalibrationExperimentConfig()
+
+    def fast_config(self) -> FTCalibrationExperimentConfig:
+        return FTCalibrationExperimentConfig(poses=10, validation_poses=3, hold_s=0.03)
+
+    def run(self, config: FTCalibrationExperimentConfig, ctx: RunContext) -> Outcome:
+        total = config.poses + config.validation_poses
+        done: dict[str, Any] = {"poses_held": 0, "poses": total}
+        ctx.keep(Outcome(metrics=done))  # partial: how many poses were held
+        update = ctx.progress(total, "pose")
+
+        def on_pose(n: int) -> None:
+            done["poses_held"] += n
+            update(n)
+
+        result = run_calibration(config, progress=on_pose)
+        return Outcome(
+            metrics=result.metrics,
+            failure_reason=result.failure_reason,
+            object=result.object,
+            data=result,
+            tables=_errors_table(result),  # type: ignore[arg-type]
+        )
+
+    def criteria(self, config: FTCalibrationExperimentConfig, outcome: Outcome) -> list[Criterion]:
+        m = outcome.metrics
+        source = "docs/haptic.md (haptic issue): every recovered"
+        return [
+            at_most(
+                "gain_error_pct_max",
+                m.get("gain_error_pct_max"),
+                config.gain_tol_pct,
+                f"{source} gain (c, g) within {config.gain_tol_pct:g} % of the injected one",
+            ),
+            at_most(
+                "force_bias_error_n_max",
+                m.get("force_bias_error_n_max"),
+                config.force_bias_tol_n,
+                f"{source} force bias within {config.force_bias_tol_n:g} N",
+            ),
+            at_most(
+                "torque_bias_error_nm_max",
+                m.get("torque_bias_error_nm_max"),
+                config.torque_bias_tol_nm,
+                f"{source} torque bias within {config.torque_bias_tol_nm:g} N m",
+            ),
         ]
-        header = ["", "inj x", "inj y", "inj z", "fit x", "fit y", "fit z"]
-        print(format_table(header, [[r[0], *(f"{v:.5f}" for v in r[1:])] for r in rows]))
-    reason = outcome.result.failure_reason
-    print(f"status: {outcome.result.status}" + (f" ({reason})" if reason else ""))
-    print(f"wrote {', '.join(str(out_dir / n) for n in ['results.json', *names])}")
-    return outcome.result
+
+    def plots(
+        self, config: FTCalibrationExperimentConfig, outcome: Outcome, out_dir: Path
+    ) -> list[str]:
+        if not isinstance(outcome.data, FTCalibrationOutcome):
+            return []
+        return write_plots(config, outcome.data, out_dir)
+
+    def headline(self, config: FTCalibrationExperimentConfig) -> str:
+        return f"{NAME}: hand {config.hand}, {config.poses} poses, seed {config.seed}"
 
 
-def _add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--seed", type=int, default=0, help="seed of errors, poses and noise")
-    p.add_argument("--out", default="out/ft-calibration", help="output folder")
-    p.add_argument(
-        "--poses", type=int, default=24, help=f"static poses fitted (>= {MIN_FORCE_POSES})"
-    )
-    p.add_argument("--validation-poses", type=int, default=8, help="extra poses, not fitted")
-    p.add_argument("--hand", type=int, default=1, help="sensor noise of hand 1 (A7) or 2 (A8)")
-    p.add_argument("--hold", type=float, default=0.2, help="averaging time per pose, s")
-    p.add_argument("--noise-scale", type=float, default=1.0, help="multiplies the noise std")
-    p.add_argument("--force-fit", default="magnitude", help="magnitude (Eq. A1, default) or vector")
-    p.add_argument(
-        "--datasheet-resolution",
-        action="store_true",
-        help="quantise at Table A1's 0.02 N / 0.0005 N m (default: 1/16 of it)",
-    )
-
-
-def _from_args(args: argparse.Namespace) -> FTCalibrationExperimentConfig:
-    return FTCalibrationExperimentConfig(
-        seed=args.seed,
-        hand=args.hand,
-        poses=args.poses,
-        validation_poses=args.validation_poses,
-        hold_s=args.hold,
-        noise_scale=args.noise_scale,
-        force_fit=args.force_fit,
-        datasheet_resolution=args.datasheet_resolution,
-    )
-
-
-register(
-    ExperimentEntry(
-        name=NAME,
-        summary="s5 App. A.1: calibrate a wrist F/T sensor's gains and biases on a rig",
-        add_arguments=_add_arguments,
-        from_args=_from_args,
-        run=_run_cli,
-        default_config=FTCalibrationExperimentConfig,
-    )
-)
+register(FTCalibrationExperiment())

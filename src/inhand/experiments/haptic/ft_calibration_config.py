@@ -5,8 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import get_args
 
-import numpy as np
-
+from inhand.checks import check_fields, check_int
 from inhand.errors import ConfigError
 from inhand.estimation.ft_calibration import MIN_FORCE_POSES, ForceFitMethod
 from inhand.models.rigs.ft_calibration_rig import FTCalibrationRigConfig
@@ -32,9 +31,9 @@ class FTCalibrationExperimentConfig:
         force_bias_max_n: injected force biases uniform in [-x, x], N.
         torque_bias_max_nm: injected torque biases uniform in [-x, x], N m.
         force_fit: "magnitude" (Eq. A1, the paper's) or "vector".
-        gain_tol_pct: done criterion on every recovered gain, percent.
-        force_bias_tol_n: done criterion on every force bias, N.
-        torque_bias_tol_nm: done criterion on every torque bias, N m.
+        gain_tol_pct: criterion bar on every recovered gain's error, percent (docs/haptic.md).
+        force_bias_tol_n: criterion bar on every recovered force bias's error, N.
+        torque_bias_tol_nm: criterion bar on every recovered torque bias's error, N m.
         rig: the calibration rig (mass, COM offset, IMU mounting).
     """
 
@@ -56,30 +55,39 @@ class FTCalibrationExperimentConfig:
     rig: FTCalibrationRigConfig = field(default_factory=FTCalibrationRigConfig)
 
     def __post_init__(self) -> None:
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError(f"seed must be an integer >= 0, got {self.seed!r}")
-        if self.hand not in (1, 2):
+        check_int(self, "seed", minimum=0)
+        if self.hand not in (1, 2) or isinstance(self.hand, bool):
             raise ConfigError(f"hand must be 1 or 2 (s5 Eqs. A7, A8), got {self.hand!r}")
+        check_int(self, "poses", minimum=1)
         if self.poses < MIN_FORCE_POSES:
             raise ConfigError(
                 f"poses must be >= {MIN_FORCE_POSES} (6 unknowns of Eq. A1 plus one), "
                 f"got {self.poses}"
             )
-        if self.validation_poses < 1:
-            raise ConfigError(f"validation_poses must be >= 1, got {self.validation_poses}")
-        if not (np.isfinite(self.hold_s) and 0.0 < self.hold_s <= 10.0):
+        check_int(self, "validation_poses", minimum=1)
+        check_fields(
+            self,
+            positive=(
+                "hold_s",
+                "settle_s",
+                "gain_tol_pct",
+                "force_bias_tol_n",
+                "torque_bias_tol_nm",
+            ),
+            non_negative=(
+                "noise_scale",
+                "gain_error_max",
+                "force_bias_max_n",
+                "torque_bias_max_nm",
+            ),
+        )
+        if not self.hold_s <= 10.0:
             raise ConfigError(f"hold_s must be in (0, 10] s, got {self.hold_s}")
-        if not (np.isfinite(self.settle_s) and 0.001 <= self.settle_s <= 1.0):
+        if not 0.001 <= self.settle_s <= 1.0:
             raise ConfigError(
                 f"settle_s must be in [0.001, 1] s (>= the delay), got {self.settle_s}"
             )
-        if not (np.isfinite(self.noise_scale) and self.noise_scale >= 0.0):
-            raise ConfigError(f"noise_scale must be >= 0, got {self.noise_scale}")
-        if not (0.0 <= self.gain_error_max < 0.5):
+        if not self.gain_error_max < 0.5:
             raise ConfigError(f"gain_error_max must be in [0, 0.5), got {self.gain_error_max}")
-        for name in ("force_bias_max_n", "torque_bias_max_nm"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v >= 0.0):
-                raise ConfigError(f"{name} must be finite and >= 0, got {v}")
         if self.force_fit not in get_args(ForceFitMethod):
             raise ConfigError(f"force_fit must be 'magnitude' or 'vector', got {self.force_fit!r}")

@@ -1,4 +1,4 @@
-"""What a haptic trial writes: results.json, the recorded rows and the plots (s5 Figs. 2, 7)."""
+"""What a haptic trial writes beside results.json: its rows and plots (s5 Figs. 2, 7)."""
 
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ def _plot_rolling(rec: Recorder, cfg: HapticConfig, out_dir: Path) -> list[str]:
         rec.column(f"{key}_theta_haptic"),
         rec.column(f"{key}_contact_truth") > 0,
         out_dir / "orientation.png",
-        slip_at_s=cfg.slip_at_s,
+        slip_at_s=cfg.disturbance.slip_at_s,
     )
     return ["orientation.png"]
 
@@ -64,27 +64,26 @@ def _plot_dual(rec: Recorder, cfg: HapticConfig, out_dir: Path) -> list[str]:
 
     t = rec.column("t")
     series, errors = _dual_series(rec)
-    plot_dual_errors(t, errors, out_dir / "pose_errors.png", t0_s=cfg.t0_s, slip_at_s=cfg.slip_at_s)
+    plot_dual_errors(
+        t, errors, out_dir / "pose_errors.png", t0_s=cfg.t0_s, slip_at_s=cfg.disturbance.slip_at_s
+    )
     plot_dual_tracking(
         t,
         rec.column("truth_pose"),
         series,
         out_dir / "pose_tracking.png",
         t0_s=cfg.t0_s,
-        slip_at_s=cfg.slip_at_s,
+        slip_at_s=cfg.disturbance.slip_at_s,
     )
     return ["pose_errors.png", "pose_tracking.png"]
 
 
 def write_outputs(outcome: HapticOutcome, out_dir: Path) -> list[str]:
-    """Write results.json, the recorded rows (.npz) and the plots into ``out_dir``."""
+    """Write the recorded rows (``trajectory.npz``) and the plots into ``out_dir`` (nothing
+    when no row was recorded); returns the file names."""
     rec, cfg = outcome.recorder, outcome.config
-    artifacts: list[str] = []
-    if len(rec):
-        rec.save_npz(out_dir / "trajectory.npz")
-        artifacts.append("trajectory.npz")
-        plot = _plot_rolling if cfg.mode == "rolling" else _plot_dual
-        artifacts.extend(plot(rec, cfg, out_dir))
-    outcome.result.artifacts.extend(artifacts)
-    outcome.result.write(out_dir)
-    return artifacts
+    if not len(rec):
+        return []
+    rec.save_npz(out_dir / "trajectory.npz")
+    plot = _plot_rolling if cfg.mode == "rolling" else _plot_dual
+    return ["trajectory.npz", *plot(rec, cfg, out_dir)]

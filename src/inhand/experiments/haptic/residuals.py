@@ -1,7 +1,7 @@
 """The rolling contact model's own error in a recorded ``dual`` trial, measured against Truth.
 
 This is how ``slip_std_m``, ``normal_std_m`` and ``floor_angle_std_deg`` of
-:class:`~.config.HapticConfig` were measured (on a calibration motion other than the default).
+:class:`~.config.EstimatorConfig` were measured (on a calibration motion other than the default).
 It reads Truth, so it is a metric, never part of the tracker.
 """
 
@@ -64,14 +64,14 @@ def _hand_residuals(config: HapticConfig, rec: Recorder, i: int) -> dict[str, fl
     X_T = interpolate_poses(truth_t, truth, te)
     X_H = interpolate_poses(rec.column("t"), rec.column(f"{key}_pose"), te)
     a = np.asarray(wrap_angle(X_T[:, 2] + _CONTACT_NORMAL_OFFSET_RAD[i] - X_H[:, 2]))
-    tang, norm = _true_contact_errors(config.robot.hand_radius_m, a, X_T, X_H)
+    tang, norm = _true_contact_errors(config.scene.robot.hand_radius_m, a, X_T, X_H)
     # the tracker's orientation error beyond its predicted variance, both without the start
     # pose's part (its error passes unchanged into the orientation, its variance likewise) and
     # without the angle floor; the run above is exact in orientation
     est, cov = rec.column(f"{key}_est")[rows], rec.column(f"{key}_cov")[rows]
     e_th = np.asarray(wrap_angle(est[:, 2] - X_T[:, 2])) - _start_heading_error(rec)
     start_var = float(rec.column("start_cov")[rows[0], 2, 2])
-    floor_var = math.radians(config.floor_angle_std_deg) ** 2
+    floor_var = math.radians(config.estimator.floor_angle_std_deg) ** 2
     excess = float(np.mean(e_th**2) - np.mean(cov[:, 2, 2] - start_var - floor_var))
     return {
         "tangent": float(np.sqrt(np.mean(np.square(tang)))),

@@ -35,7 +35,6 @@ from inhand.estimation.haptic_tracker import (
     initial_haptic_tracker,
     update_haptic_tracker,
 )
-from inhand.experiments.results import ExperimentResult
 from inhand.kinematics.planar_arm import planar_arm_ik
 from inhand.loop.phase import TickRecord, run_phase
 from inhand.loop.safety import SafetyConfig, SafetyFilter
@@ -44,7 +43,7 @@ from inhand.sim.recorder import Recorder
 
 from .config import HapticConfig
 from .rows import estimate_row, truth_row
-from .scoring import compute_metrics, criteria_failure
+from .scoring import compute_metrics
 from .task import build_task
 from .world import HAND_KEYS, MOCAP_KEY, HapticWorld, build_world, planar_covariance
 
@@ -53,14 +52,29 @@ __all__ = ["HapticOutcome", "run_trial", "tracker_config"]
 
 @dataclass
 class HapticOutcome:
-    """A finished trial: its result document, recorded rows and world."""
+    """A finished (or stopped) trial: its figures, recorded rows and world.
 
-    result: ExperimentResult
+    Attributes:
+        metrics: the trial's metrics (:func:`~.scoring.compute_metrics`), wall and sim time.
+        failure_reason: why the procedure failed ("" when it ran to the end, or stopped on
+            ``error``); the criteria are judged apart (:func:`~.scoring.trial_criteria`).
+        object: the object's ground truth, for the record.
+        recorder: the recorded rows (estimates beside Truth).
+        world: the trial's world.
+        config: the trial's config.
+        tracker_wall_s: wall time of each tracker update that gave a fused estimate, s.
+        error: an unexpected exception (or Ctrl-C) that stopped the loop, for the caller to
+            re-raise once the partial rows are kept.
+    """
+
+    metrics: dict[str, object]
+    failure_reason: str
+    object: dict[str, object]
     recorder: Recorder
     world: HapticWorld
     config: HapticConfig
     tracker_wall_s: list[float] = field(default_factory=list)
-    error: Exception | None = None
+    error: BaseException | None = None
 
 
 def tracker_config(config: HapticConfig, world: HapticWorld) -> HapticTrackerConfig:
@@ -78,18 +92,19 @@ def tracker_config(config: HapticConfig, world: HapticWorld) -> HapticTrackerCon
             f"step ({reach_s} s): the tracker could not align a wrench with its hand pose"
         )
     s1, s2 = (planar_covariance(c) for c in world.ft_configs)
+    est = config.estimator
     return HapticTrackerConfig(
         arms=world.arms,
-        r0_m=config.robot.hand_radius_m,
+        r0_m=config.scene.robot.hand_radius_m,
         sigma_W=(s1, s2),
         t0_s=config.t0_s if config.mode == "dual" else None,
-        init_window_s=config.init_window_s,
+        init_window_s=est.init_window_s,
         state_lag_s=lag,
-        min_force_n=config.contact_force_n,
-        slip_std_m=config.slip_std_m,
-        normal_std_m=config.normal_std_m,
-        floor_angle_std_deg=config.floor_angle_std_deg,
-        joint_fusion=config.joint_fusion,
+        min_force_n=est.contact_force_n,
+        slip_std_m=est.slip_std_m,
+        normal_std_m=est.normal_std_m,
+        floor_angle_std_deg=est.floor_angle_std_deg,
+        joint_fusion=est.joint_fusion,
         start=world.mocap if config.mode == "dual" else None,
     )
 
@@ -136,7 +151,7 @@ def _start(config: HapticConfig, world: HapticWorld) -> tuple[DualArmRolling, Sa
         np.concatenate([planar_arm_ik(world.arms[i], p).q for i, p in enumerate((p1, p2))])
     )
     controller = DualArmRolling(
-        DualArmRollingConfig(kp_nm_per_rad=config.robot.kp_nm_per_rad), world.arms
+        DualArmRollingConfig(kp_nm_per_rad=config.scene.robot.kp_nm_per_rad), world.arms
     )
     n = len(world.arms) * 2
     safety = SafetyFilter(
@@ -176,27 +191,20 @@ def _loop(
 def run_trial(
     config: HapticConfig, *, progress: Callable[[float], None] | None = None
 ) -> HapticOutcome:
-    """Run one trial; a failure becomes ``status="failed"`` with a reason, never an exception
-    (an unexpected one is kept in ``HapticOutcome.error`` for the caller to re-raise)."""
+    """Run one trial; an expected failure becomes ``failure_reason``, never an exception (an
+    unexpected one, or Ctrl-C, is kept in ``HapticOutcome.error`` with the rows recorded so
+    far, for the caller to re-raise)."""
     wall0 = time.perf_counter()
     world = build_world(config, np.random.default_rng(np.random.SeedSequence(config.seed)))
     ticks = _TickRecorder(world.plant, initial_haptic_tracker(tracker_config(config, world)))
-    error: Exception | None = None
+    error: BaseException | None = None
+    failure = ""
     try:
         failure = _loop(config, world, ticks, progress)
-    except Exception as exc:  # keep the rows; the caller re-raises after writing
-        error, failure = exc, f"internal error: {type(exc).__name__}: {exc}"
+    except (Exception, KeyboardInterrupt) as exc:  # keep the rows; the caller re-raises
+        error = exc
     metrics = compute_metrics(config, ticks.recorder)
     metrics["wall_time_s"] = time.perf_counter() - wall0
     metrics["sim_time_s"] = world.plant.time
-    failure = failure or criteria_failure(config, metrics)
-    result = ExperimentResult(
-        experiment=config.experiment,
-        status="failed" if failure else "ok",
-        failure_reason=failure,
-        seed=config.seed,
-        config=config,
-        object={**world.obj.describe(), "initial_pose_W": list(config.object_pose_W)},
-        metrics=metrics,
-    )
-    return HapticOutcome(result, ticks.recorder, world, config, ticks.walls, error)
+    obj = {**world.obj.describe(), "initial_pose_W": list(config.scene.object_pose_W)}
+    return HapticOutcome(metrics, failure, obj, ticks.recorder, world, config, ticks.walls, error)

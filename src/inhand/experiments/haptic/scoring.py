@@ -7,9 +7,12 @@ state time (``truth_t``).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 from numpy.typing import NDArray
 
+from inhand.experiments.criteria import Criterion, at_least, at_most
 from inhand.sim.recorder import Recorder
 from inhand.spatial.se2 import wrap_angle
 
@@ -19,22 +22,31 @@ from .world import HAND_KEYS
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["DUAL_CRITERIA", "ROLLING_CRITERION_DEG", "compute_metrics", "criteria_failure"]
+__all__ = [
+    "DUAL_NEES_FRACTION_BAR",
+    "DUAL_ORIENTATION_BAR_DEG",
+    "DUAL_POSITION_BAR_MM",
+    "ROLLING_ORIENTATION_BAR_DEG",
+    "compute_metrics",
+    "trial_criteria",
+]
 
-#: Done criteria of the issue (dual): fused RMS, NEES fraction; (rolling): orientation RMS.
-DUAL_CRITERIA = {
-    "position_rms_error_mm": 1.0,
-    "orientation_rms_error_deg": 0.5,
-    "nees_in_interval_fraction": 0.9,
-}
-ROLLING_CRITERION_DEG = 0.5
+DUAL_POSITION_BAR_MM = 1.0
+"""haptic-dual: fused position RMS bar, mm (issue 4)."""
+DUAL_ORIENTATION_BAR_DEG = 0.5
+"""haptic-dual: fused orientation RMS bar, deg (issue 4)."""
+DUAL_NEES_FRACTION_BAR = 0.9
+"""haptic-dual: fraction of the tracking part's samples with NEES in its 95 % interval (issue 4)."""
+ROLLING_ORIENTATION_BAR_DEG = 0.5
+"""haptic-rolling: Eq. 6 orientation RMS bar, deg."""
 
 
 def _windows(config: HapticConfig, t: NDArray[np.float64]) -> dict[str, NDArray[np.bool_]]:
     """Sample masks: before the slip (all, when none) and after it."""
-    if config.slip_at_s is None:
+    slip = config.disturbance.slip_at_s
+    if slip is None:
         return {"": np.ones_like(t, dtype=bool)}
-    return {"": t < config.slip_at_s, "_after_slip": t >= config.slip_at_s}
+    return {"": t < slip, "_after_slip": t >= slip}
 
 
 def _rolling_metrics(config: HapticConfig, rec: Recorder) -> dict[str, object]:
@@ -166,20 +178,48 @@ def compute_metrics(config: HapticConfig, rec: Recorder) -> dict[str, object]:
     return _dual_metrics(config, rec)
 
 
-def criteria_failure(config: HapticConfig, m: dict[str, object]) -> str:
-    """Why the issue's done criteria were missed ("" when met), judged before any slip."""
+def trial_criteria(config: HapticConfig, m: Mapping[str, object]) -> list[Criterion]:
+    """The done criteria of a trial, judged before any slip (metrics without a suffix).
+
+    rolling: hand 1's Eq. 6 orientation RMS. dual: the fused estimate's position and orientation
+    RMS against Truth (start error included), and the NEES consistency of its tracking part
+    (``nees_given_start_in_interval_fraction``): the start error is one draw per trial, shared by
+    every sample, so a per-sample fraction cannot test it; its NEES is the metric ``start.nees``
+    (docs/haptic.md, "The NEES criterion").
+    """
     if config.mode == "rolling":
-        v = m.get("orientation_rms_error_deg")
-        if not isinstance(v, float) or not v <= ROLLING_CRITERION_DEG:
-            return f"goal missed: orientation RMS {v} deg > {ROLLING_CRITERION_DEG} deg"
-        return ""
+        return [
+            at_most(
+                "orientation_rms_error_deg",
+                _number(m.get("orientation_rms_error_deg")),
+                ROLLING_ORIENTATION_BAR_DEG,
+                "docs/haptic.md (haptic issue): Eq. 6 orientation RMS over the contact phase",
+            )
+        ]
     fused = m.get("fused")
-    if not isinstance(fused, dict):
-        return "goal missed: no fused estimate"
-    missed = []
-    for k, limit in DUAL_CRITERIA.items():
-        v = fused.get(k, float("nan"))
-        bad = not (v >= limit) if k.startswith("nees") else not (v <= limit)
-        if bad:
-            missed.append(f"fused {k} {v:.3g} (limit {limit:g})")
-    return "goal missed: " + ", ".join(missed) if missed else ""
+    f: Mapping[str, object] = fused if isinstance(fused, Mapping) else {}
+    return [
+        at_most(
+            "fused.position_rms_error_mm",
+            _number(f.get("position_rms_error_mm")),
+            DUAL_POSITION_BAR_MM,
+            "issue 4 (docs/haptic.md): fused position RMS against Truth, start error included",
+        ),
+        at_most(
+            "fused.orientation_rms_error_deg",
+            _number(f.get("orientation_rms_error_deg")),
+            DUAL_ORIENTATION_BAR_DEG,
+            "issue 4 (docs/haptic.md): fused orientation RMS against Truth, start error included",
+        ),
+        at_least(
+            "fused.nees_given_start_in_interval_fraction",
+            _number(f.get("nees_given_start_in_interval_fraction")),
+            DUAL_NEES_FRACTION_BAR,
+            "issue 4 (docs/haptic.md): samples with 3-dof NEES in the 95 % chi-square interval, "
+            "of the tracking part (the one start draw per trial taken out; its NEES: start.nees)",
+        ),
+    ]
+
+
+def _number(v: object) -> float | None:
+    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None

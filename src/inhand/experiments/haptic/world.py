@@ -39,7 +39,7 @@ from inhand.sim.disturbance import ObjectShove, ShovedPlant
 from inhand.sim.plant import SimPlantConfig, SimSensor
 from inhand.sim.truth import Truth
 
-from .config import HapticConfig, MocapConfig, noise_assignment
+from .config import DisturbanceConfig, HapticConfig, MocapConfig, SensorsConfig, noise_assignment
 
 __all__ = [
     "HAND_KEYS",
@@ -139,13 +139,14 @@ def _add_mocap(spec: mujoco.MjSpec, config: HapticConfig, obj: ObjectSpec) -> No
         spec.body(pda.OBJECT_BODY),
         name=_MARKER_SITE,
         tag_id=0,
-        tag_size_m=config.mocap.marker_size_m,
+        tag_size_m=config.sensors.mocap.marker_size_m,
         pos=(0.0, 0.0, float(obj.size[2])),  # the box's top face
     )
-    x, y, _ = config.object_pose_W
-    eye = np.array([x, y, pda.PLANE_Z_M + config.mocap.height_m])
+    mocap = config.sensors.mocap
+    x, y, _ = config.scene.object_pose_W
+    eye = np.array([x, y, pda.PLANE_Z_M + mocap.height_m])
     target = np.array([x, y, pda.PLANE_Z_M])
-    camera = PinholeCamera(name=_MOCAP_CAMERA, fovy_deg=config.mocap.fovy_deg)
+    camera = PinholeCamera(name=_MOCAP_CAMERA, fovy_deg=mocap.fovy_deg)
     quat = camera_quat_looking_at(eye, target, up=(0.0, 1.0, 0.0))
     add_camera(spec, spec.worldbody, camera, pos=eye, quat_wxyz=quat)
 
@@ -163,7 +164,7 @@ def _mocap_source(
     return StartPoseSource(X_WA=X_WC, cov_A=sensor.noise.covariance)
 
 
-def _shoves(config: HapticConfig) -> tuple[ObjectShove, ...]:
+def _shoves(config: DisturbanceConfig) -> tuple[ObjectShove, ...]:
     """The ``--slip-at`` shove: along the object's sides (its y axis), if configured."""
     if config.slip_at_s is None:
         return ()
@@ -174,7 +175,7 @@ def _shoves(config: HapticConfig) -> tuple[ObjectShove, ...]:
     )
 
 
-def _ft_configs(config: HapticConfig, rate_hz: float) -> tuple[WristFTConfig, WristFTConfig]:
+def _ft_configs(config: SensorsConfig, rate_hz: float) -> tuple[WristFTConfig, WristFTConfig]:
     c1, c2 = (
         paper_ft_config(
             hand,
@@ -197,24 +198,25 @@ def build_world(config: HapticConfig, sensor_rng: np.random.Generator) -> Haptic
     The F/T sensors and encoders draw from ``sensor_rng``; the motion capture from a generator
     spawned from it (which leaves ``sensor_rng``'s own stream unchanged).
     """
+    scene = config.scene
     obj = pda.rectangle_object(
-        width_m=config.object_width_m,
-        length_m=config.object_length_m,
-        mass_kg=config.object_mass_kg,
-        friction=config.object_friction,
+        width_m=scene.object_width_m,
+        length_m=scene.object_length_m,
+        mass_kg=scene.object_mass_kg,
+        friction=scene.object_friction,
     )
     spec = pda.build_dual_arm_scene(
         obj,
-        object_pose_W=config.object_pose_W,
-        config=config.robot,
-        physics=config.physics,
-        table_friction=config.table_friction,
+        object_pose_W=scene.object_pose_W,
+        config=scene.robot,
+        physics=scene.physics,
+        table_friction=scene.table_friction,
     )
     _add_mocap(spec, config, obj)
     model = spec.compile()
-    rate = min(1000.0, 1.0 / config.physics.timestep)
-    ft_configs = _ft_configs(config, rate)
-    mocap = mocap_config(config.mocap)
+    rate = min(1000.0, 1.0 / scene.physics.timestep)
+    ft_configs = _ft_configs(config.sensors, rate)
+    mocap = mocap_config(config.sensors.mocap)
     sensors: list[SimSensor] = [WristFTSensor(c, model) for c in ft_configs]
     sensors.append(_OwnNoise(NoisyPoseSensor(mocap, model), sensor_rng.spawn(1)[0]))
     encoder = JointEncoder(JointEncoderConfig(joint_names=pda.JOINT_NAMES, rate_hz=rate), model)
@@ -230,11 +232,11 @@ def build_world(config: HapticConfig, sensor_rng: np.random.Generator) -> Haptic
         joint_sensor=encoder,
         sensors=sensors,
         rng=sensor_rng,
-        shoves=_shoves(config),
+        shoves=_shoves(config.disturbance),
     )
     return HapticWorld(
         plant=plant,
-        arms=pda.arm_kinematics(config.robot),
+        arms=pda.arm_kinematics(scene.robot),
         ft_configs=ft_configs,
         obj=obj,
         model=model,
