@@ -46,6 +46,7 @@ def bench_haptic(
     us = np.asarray(outcome.tracker_wall_s) * 1e6
     bare = bare_step_times_us(outcome.world.model, outcome.world.plant.data, n_steps=2000)
     step = float(np.median(bare))
+    wall = outcome.metrics.get("wall_time_s")
     return {
         "tracker_update_p50_us": float(np.median(us)),
         "tracker_update_p99_us": float(np.percentile(us, 99)),
@@ -53,7 +54,7 @@ def bench_haptic(
         "tracker_over_step_ratio": float(np.median(us) / step),
         "updates": float(len(us)),
         "control_dt_s": config.control_dt,
-        "trial_wall_s": float(outcome.metrics.get("wall_time_s", float("nan"))),  # type: ignore[arg-type]
+        "trial_wall_s": float(wall) if isinstance(wall, float) else math.nan,
         "trial_sim_s": float(outcome.world.plant.time),
     }
 

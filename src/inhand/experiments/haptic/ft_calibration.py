@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import argparse
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -258,7 +258,9 @@ def write_plots(
     return names
 
 
-def _errors_table(outcome: FTCalibrationOutcome) -> list[tuple[str, list[str], list[list[str]]]]:
+def _errors_table(
+    outcome: FTCalibrationOutcome,
+) -> list[tuple[str, Sequence[str], Sequence[Sequence[Any]]]]:
     """Injected vs recovered gains and biases, per axis (none when the fit failed)."""
     inj, fit = outcome.injected, outcome.fitted
     if fit is None:
@@ -330,7 +332,7 @@ class FTCalibrationExperiment(Experiment[FTCalibrationExperimentConfig]):
             failure_reason=result.failure_reason,
             object=result.object,
             data=result,
-            tables=_errors_table(result),  # type: ignore[arg-type]
+            tables=_errors_table(result),
         )
 
     def criteria(self, config: FTCalibrationExperimentConfig, outcome: Outcome) -> list[Criterion]:
