@@ -115,3 +115,16 @@ def test_bad_tasks_and_configs_are_refused():
         DualArmRollingConfig(kp_nm_per_rad=0.0)
     with pytest.raises(ConfigError, match="two arms"):
         DualArmRolling(DualArmRollingConfig(kp_nm_per_rad=KP), ARMS[:1])
+
+
+def test_the_script_never_overshoots_a_keyframe_between_keyframes() -> None:
+    # a squeeze ramping to zero stays >= 0 at every time (the min-jerk weight within [0, 1])
+    from inhand.control.dual_arm_rolling import DualArmRollingTask, PairKeyframe
+
+    a = PairKeyframe(t_s=0.0, center_W=(0.0, 0.3), angle_rad=0.0, separation_m=0.1, squeeze_n=3.0)
+    b = PairKeyframe(t_s=0.5, center_W=(0.0, 0.3), angle_rad=0.0, separation_m=0.1, squeeze_n=0.0)
+    task = DualArmRollingTask(keyframes=(a, b))
+    times = [*np.linspace(0.0, 0.5, 501), *(0.5 - k * 1e-12 for k in range(1, 2000))]
+    for t in times:
+        f = task.at(float(t)).squeeze_n
+        assert 0.0 <= f <= 3.0, (t, f)

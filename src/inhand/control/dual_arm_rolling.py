@@ -129,7 +129,9 @@ class DualArmRollingTask(Task):
         i = int(np.searchsorted([k.t_s for k in kf], t_s, side="right")) - 1
         a, b = kf[i], kf[i + 1]
         s = (t_s - a.t_s) / (b.t_s - a.t_s)
-        w = s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
+        # min-jerk weight; rounding can put it a hair outside [0, 1] near the ends, which gave a
+        # squeeze of -1e-15 N (refused by the keyframe's check) on the way to a zero squeeze
+        w = min(max(s**3 * (10.0 - 15.0 * s + 6.0 * s**2), 0.0), 1.0)
 
         def mix(x: float, y: float) -> float:
             return x + w * (y - x)
