@@ -87,3 +87,15 @@ def test_fingertip_sensor_option_reaches_each_config():
         assert entry.config_from_args(parser.parse_args([])).fingertip_sensor == "force"
         args = parser.parse_args(["--fingertip-sensor", "tactile"])
         assert entry.config_from_args(args).fingertip_sensor == "tactile", name
+
+
+def test_list_shows_every_registered_controller_and_benchmark(capsys):
+    from inhand.control.registry import CONTROLLERS
+    from inhand.experiments.registry import BENCHMARKS
+
+    assert main(["list"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    controllers = lines[lines.index("controllers:") + 1 : lines.index("sensors:")]
+    assert [line.split()[0] for line in controllers] == sorted(CONTROLLERS)
+    benches = lines[lines.index("benchmarks (inhand bench NAME):") + 1 : lines.index("robots:")]
+    assert [line.split()[0] for line in benches] == sorted(BENCHMARKS)

@@ -41,6 +41,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _cmd_list(_: argparse.Namespace) -> int:
+    from inhand.control.registry import CONTROLLERS
     from inhand.experiments.registry import BENCHMARKS, EXPERIMENTS, load_builtin
     from inhand.models.objects import CATALOG
     from inhand.models.registry import ROBOTS
@@ -55,6 +56,9 @@ def _cmd_list(_: argparse.Namespace) -> int:
     print("robots:")
     for name, robot in sorted(ROBOTS.items()):
         print(f"  {name:<16} {robot.dof:>2} DOF  {robot.summary}")
+    print("controllers:")
+    for name, ctrl in sorted(CONTROLLERS.items()):
+        print(f"  {name:<24} {ctrl.summary} (inhand run {ctrl.experiment})")
     print("sensors:")
     print("  fingertip-force  3-axis fingertip force (s1), contact point from its direction")
     print("  tactile-array    16 x 16 taxels at 5 mm (s2) on pads or domes, from MuJoCo depths")
