@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from inhand.checks import check_fields
 from inhand.errors import ConfigError
 
 __all__ = ["DomeLayout", "direction_cosines_W"]
@@ -71,8 +72,7 @@ class DomeLayout:
     ring_of: NDArray[np.int_] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.radius_m) and self.radius_m > 0):
-            raise ConfigError(f"DomeLayout.radius_m must be finite and > 0 m, got {self.radius_m}")
+        check_fields(self, positive=("radius_m",))
         counts = tuple(int(c) for c in self.ring_counts)
         polar = tuple(float(a) for a in self.ring_polar_deg)
         phase = tuple(float(a) for a in self.ring_phase_deg)

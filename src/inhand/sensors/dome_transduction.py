@@ -23,12 +23,12 @@ a real sensor's identified curves.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from inhand.checks import check_fields
 from inhand.errors import ConfigError
 from inhand.sensors.stages import GaussianNoise, Quantize
 
@@ -55,10 +55,7 @@ class BilinearCurve:
     slope_2: float
 
     def __post_init__(self) -> None:
-        for name in ("x_knee", "y_knee", "slope_2"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ConfigError(f"BilinearCurve.{name} must be finite and > 0, got {v!r}")
+        check_fields(self, positive=("x_knee", "y_knee", "slope_2"))
 
     @property
     def slope_1(self) -> float:
@@ -145,14 +142,16 @@ class DomeTransduction:
     centroid_resolution_m: float = 0.5e-6
 
     def __post_init__(self) -> None:
-        for name in ("normal_range_n", "shear_range_n", "grey_resolution", "centroid_resolution_m"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ConfigError(f"DomeTransduction.{name} must be finite and > 0, got {v!r}")
-        for name in ("grey_noise_std", "grey_threshold", "centroid_noise_std_m"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0):
-                raise ConfigError(f"DomeTransduction.{name} must be finite and >= 0, got {v!r}")
+        check_fields(
+            self,
+            positive=(
+                "normal_range_n",
+                "shear_range_n",
+                "grey_resolution",
+                "centroid_resolution_m",
+            ),
+            non_negative=("grey_noise_std", "grey_threshold", "centroid_noise_std_m"),
+        )
         if self.grey_threshold >= float(self.g.inverse(self.normal_range_n)):
             raise ConfigError(
                 f"grey_threshold {self.grey_threshold} must be below the full-scale grey value "

@@ -37,10 +37,12 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from inhand.checks import check_fields
 from inhand.errors import ConfigError, ModelError
 from inhand.models.fiducials import R_CAMERA_OPTICAL, TAG36H11_COUNT, PinholeCamera, tag_detector
 from inhand.sensors.readings import PoseMeasurement
-from inhand.sensors.stages import GaussianNoise, SampleAndDelay, check_rate
+from inhand.sensors.sampled import SampledSensor
+from inhand.sensors.stages import GaussianNoise
 
 __all__ = [
     "FiducialCameraConfig",
@@ -58,11 +60,6 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 _LUMA = np.array([0.299, 0.587, 0.114])
 """ITU-R BT.601 weights: the grey value a monochrome sensor behind no filter would see."""
-
-
-def _positive(name: str, value: float) -> None:
-    if not (math.isfinite(value) and value > 0.0):
-        raise ConfigError(f"{name} must be finite and > 0, got {value!r}")
 
 
 def _camera_id(model: mujoco.MjModel, camera: str) -> int:
@@ -118,8 +115,44 @@ def _invalid(t: float, frame: str, reference: str) -> PoseMeasurement:
     )
 
 
+class _TagView:
+    """What both tag-pose configs share: the tag seen, the camera's image and its timing."""
+
+    name: str
+    camera: str
+    tag_id: int
+    tag_size_m: float
+    width: int
+    height: int
+    rate_hz: float
+    latency_s: float
+
+    def _check_view(self, *names: str) -> None:
+        who = type(self).__name__
+        for field_name in names:
+            if not getattr(self, field_name):
+                raise ConfigError(f"{who}.{field_name} must be a non-empty name")
+        if not (isinstance(self.tag_id, int) and 0 <= self.tag_id < TAG36H11_COUNT):
+            raise ConfigError(
+                f"{who}.tag_id must be in [0, {TAG36H11_COUNT - 1}], got {self.tag_id!r}"
+            )
+        check_fields(self, positive=("tag_size_m",))
+        PinholeCamera(name=self.camera, width=self.width, height=self.height)  # checks the size
+        check_fields(self, positive=("rate_hz",), non_negative=("latency_s",))
+
+    @property
+    def frame(self) -> str:
+        """Name of the measured frame T."""
+        return f"tag36h11_{self.tag_id}"
+
+    @property
+    def reference(self) -> str:
+        """Name of the reference frame C."""
+        return f"{self.camera}_optical"
+
+
 @dataclass(frozen=True, kw_only=True)
-class FiducialCameraConfig:
+class FiducialCameraConfig(_TagView):
     """A monocular camera that reports the pose of one AprilTag 36h11.
 
     Attributes:
@@ -154,30 +187,12 @@ class FiducialCameraConfig:
     max_hamming: int = 1
 
     def __post_init__(self) -> None:
-        for field_name in ("name", "camera"):
-            if not getattr(self, field_name):
-                raise ConfigError(f"FiducialCameraConfig.{field_name} must be a non-empty name")
-        if not (isinstance(self.tag_id, int) and 0 <= self.tag_id < TAG36H11_COUNT):
-            raise ConfigError(f"tag_id must be in [0, {TAG36H11_COUNT - 1}], got {self.tag_id!r}")
-        _positive("tag_size_m (m)", self.tag_size_m)
-        PinholeCamera(name=self.camera, width=self.width, height=self.height)  # checks the size
-        if not (math.isfinite(self.pixel_noise_std) and self.pixel_noise_std >= 0.0):
-            raise ConfigError(f"pixel_noise_std must be >= 0 DN, got {self.pixel_noise_std!r}")
+        self._check_view("name", "camera")
+        check_fields(self, non_negative=("pixel_noise_std",))
         if not (math.isfinite(self.quad_decimate) and self.quad_decimate >= 1.0):
             raise ConfigError(f"quad_decimate must be >= 1, got {self.quad_decimate!r}")
         if self.max_hamming not in (0, 1, 2):
             raise ConfigError(f"max_hamming must be 0, 1 or 2, got {self.max_hamming!r}")
-        SampleAndDelay(self.rate_hz, self.latency_s)  # validates rate_hz > 0, latency_s >= 0
-
-    @property
-    def frame(self) -> str:
-        """Name of the measured frame T."""
-        return f"tag36h11_{self.tag_id}"
-
-    @property
-    def reference(self) -> str:
-        """Name of the reference frame C."""
-        return f"{self.camera}_optical"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -202,7 +217,7 @@ class TagDetection:
     decision_margin: float
 
 
-class FiducialCameraSensor:
+class FiducialCameraSensor(SampledSensor[FiducialCameraConfig, "TagDetection | None"]):
     """Renders, detects and measures the tag pose at ``rate_hz``; see the module docstring.
 
     Args:
@@ -222,7 +237,6 @@ class FiducialCameraSensor:
     """
 
     def __init__(self, config: FiducialCameraConfig, model: mujoco.MjModel) -> None:
-        self.config = config
         self._model = model
         cid = _camera_id(model, config.camera)
         if np.any(np.asarray(model.cam_sensorsize[cid]) > 0):
@@ -236,7 +250,7 @@ class FiducialCameraSensor:
                 f"image {config.width}x{config.height} exceeds the model's offscreen buffer "
                 f"{off.offwidth}x{off.offheight}; raise visual.global offwidth/offheight"
             )
-        check_rate(config.rate_hz, float(model.opt.timestep), sensor=config.name)
+        super().__init__(config, model, rate_hz=config.rate_hz, delay_s=config.latency_s)
         self.camera = PinholeCamera(
             name=config.camera,
             fovy_deg=float(model.cam_fovy[cid]),
@@ -246,21 +260,9 @@ class FiducialCameraSensor:
         self._renderer = mujoco.Renderer(model, height=config.height, width=config.width)
         self._detector = tag_detector(families="tag36h11", quad_decimate=config.quad_decimate)
         self._noise = GaussianNoise(config.pixel_noise_std)
-        self._timing: SampleAndDelay[TagDetection | None] = SampleAndDelay(
-            config.rate_hz, config.latency_s
-        )
         self.last_frame: NDArray[np.uint8] | None = None
         self.last_detection: TagDetection | None = None
         self.frames_rendered = 0
-
-    @property
-    def name(self) -> str:
-        """The sensor's name (``config.name``), the key of its reading."""
-        return self.config.name
-
-    def reset(self) -> None:
-        """Drop every queued sample (call at the start of an episode)."""
-        self._timing.reset()
 
     def close(self) -> None:
         """Free the renderer's GL context."""
@@ -317,12 +319,7 @@ class FiducialCameraSensor:
         """
         t = float(data.time)
         cfg = self.config
-        if self._timing.due(t):
-            image = self.capture(data, rng)
-            detection = self.detect(image, t)
-            self.last_frame, self.last_detection = image, detection
-            self._timing.record(t, detection)
-        sample = self._timing.output(t)
+        sample = self.poll(t, lambda: self._take(data, rng, t))
         if sample is None:
             return _invalid(t, cfg.frame, cfg.reference)
         if sample.value is None:
@@ -335,6 +332,12 @@ class FiducialCameraSensor:
             frame=cfg.frame,
             reference=cfg.reference,
         )
+
+    def _take(self, data: mujoco.MjData, rng: np.random.Generator, t: float) -> TagDetection | None:
+        image = self.capture(data, rng)
+        detection = self.detect(image, t)
+        self.last_frame, self.last_detection = image, detection
+        return detection
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -430,7 +433,7 @@ def fit_noise_profile(
 
 
 @dataclass(frozen=True, kw_only=True)
-class NoisyPoseConfig:
+class NoisyPoseConfig(_TagView):
     """The fast pose sensor: true tag pose + fitted noise, same timing as the camera.
 
     Attributes:
@@ -461,21 +464,14 @@ class NoisyPoseConfig:
     max_view_angle_deg: float = 75.0
 
     def __post_init__(self) -> None:
-        for field_name in ("name", "camera", "tag_site"):
-            if not getattr(self, field_name):
-                raise ConfigError(f"NoisyPoseConfig.{field_name} must be a non-empty name")
-        if not (isinstance(self.tag_id, int) and 0 <= self.tag_id < TAG36H11_COUNT):
-            raise ConfigError(f"tag_id must be in [0, {TAG36H11_COUNT - 1}], got {self.tag_id!r}")
-        _positive("tag_size_m (m)", self.tag_size_m)
-        PinholeCamera(name=self.camera, width=self.width, height=self.height)
+        self._check_view("name", "camera", "tag_site")
         if not (0.0 < self.max_view_angle_deg < 90.0):
             raise ConfigError(
                 f"max_view_angle_deg must be in (0, 90), got {self.max_view_angle_deg}"
             )
-        SampleAndDelay(self.rate_hz, self.latency_s)
 
 
-class NoisyPoseSensor:
+class NoisyPoseSensor(SampledSensor[NoisyPoseConfig, "FloatArray | None"]):
     """True pose of the tag in C plus :class:`PoseNoiseProfile` noise; no rendering.
 
     Validity: the tag centre and its four corners must project inside the image, every ray from
@@ -484,14 +480,13 @@ class NoisyPoseSensor:
     """
 
     def __init__(self, config: NoisyPoseConfig, model: mujoco.MjModel) -> None:
-        self.config = config
         self._model = model
         cid = _camera_id(model, config.camera)
         self._site = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, config.tag_site))
         if self._site < 0:
             raise ModelError(f"no site named {config.tag_site!r} in the model (the tag frame)")
         self._body = int(model.site_bodyid[self._site])
-        check_rate(config.rate_hz, float(model.opt.timestep), sensor=config.name)
+        super().__init__(config, model, rate_hz=config.rate_hz, delay_s=config.latency_s)
         self.camera = PinholeCamera(
             name=config.camera,
             fovy_deg=float(model.cam_fovy[cid]),
@@ -502,19 +497,7 @@ class NoisyPoseSensor:
         self._bias = np.asarray(config.noise.bias)
         h = 0.5 * config.tag_size_m
         self._probe_T = np.array([[0, 0, 0], [h, h, 0], [-h, h, 0], [-h, -h, 0], [h, -h, 0]])
-        self._timing: SampleAndDelay[FloatArray | None] = SampleAndDelay(
-            config.rate_hz, config.latency_s
-        )
         self._cos_max = math.cos(math.radians(config.max_view_angle_deg))
-
-    @property
-    def name(self) -> str:
-        """The sensor's name (``config.name``), the key of its reading."""
-        return self.config.name
-
-    def reset(self) -> None:
-        """Drop every queued sample."""
-        self._timing.reset()
 
     def visible(self, data: mujoco.MjData) -> bool:
         """Whether the camera would see the tag now (field of view, facing, occlusion)."""
@@ -546,19 +529,8 @@ class NoisyPoseSensor:
     def read(self, data: mujoco.MjData, rng: np.random.Generator) -> PoseMeasurement:
         """Advance to ``data.time`` and return the latest delivered pose (SimSensor protocol)."""
         t = float(data.time)
-        cfg = self.config
-        frame, reference = f"tag36h11_{cfg.tag_id}", f"{cfg.camera}_optical"
-        if self._timing.due(t):
-            value: FloatArray | None = None
-            if self.visible(data) and rng.random() >= cfg.noise.dropout_prob:
-                X = tag_pose_in_camera(self._model, data, camera=cfg.camera, site=cfg.tag_site)
-                e = self._bias + self._L @ rng.standard_normal(6)
-                R = Rotation.from_rotvec(e[3:]).as_matrix() @ X[:3, :3]
-                value = np.concatenate(
-                    [X[:3, 3] + e[:3], Rotation.from_matrix(R).as_quat(scalar_first=True)]
-                )
-            self._timing.record(t, value)
-        sample = self._timing.output(t)
+        frame, reference = self.config.frame, self.config.reference
+        sample = self.poll(t, lambda: self._take(data, rng))
         if sample is None:
             return _invalid(t, frame, reference)
         if sample.value is None:
@@ -566,4 +538,16 @@ class NoisyPoseSensor:
         v = sample.value
         return PoseMeasurement(
             t=sample.t, p_AB=v[:3].copy(), quat_AB=v[3:].copy(), frame=frame, reference=reference
+        )
+
+    def _take(self, data: mujoco.MjData, rng: np.random.Generator) -> FloatArray | None:
+        """[p_CT (3,), q_CT (4,)] with noise, or None when the tag is not seen (or dropped)."""
+        cfg = self.config
+        if not (self.visible(data) and rng.random() >= cfg.noise.dropout_prob):
+            return None
+        X = tag_pose_in_camera(self._model, data, camera=cfg.camera, site=cfg.tag_site)
+        e = self._bias + self._L @ rng.standard_normal(6)
+        R = Rotation.from_rotvec(e[3:]).as_matrix() @ X[:3, :3]
+        return np.concatenate(
+            [X[:3, 3] + e[:3], Rotation.from_matrix(R).as_quat(scalar_first=True)]
         )

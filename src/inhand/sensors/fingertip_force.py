@@ -23,16 +23,11 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from inhand.checks import check_fields
 from inhand.errors import ConfigError
 from inhand.sensors.readings import Force3
-from inhand.sensors.stages import (
-    GaussianNoise,
-    Quantize,
-    SampleAndDelay,
-    Saturate,
-    check_rate,
-    unknown_name_error,
-)
+from inhand.sensors.sampled import SampledSensor, element_id
+from inhand.sensors.stages import GaussianNoise, Quantize, Saturate
 
 __all__ = ["FingertipForceConfig", "FingertipForceSensor", "contact_force_on_geom_W"]
 
@@ -75,15 +70,13 @@ class FingertipForceConfig:
         for field_name in ("name", "geom", "site"):
             if not getattr(self, field_name):
                 raise ConfigError(f"FingertipForceConfig.{field_name} must be a non-empty name")
-        if not (math.isfinite(self.noise_std_n) and self.noise_std_n >= 0.0):
-            raise ConfigError(f"noise_std_n must be finite and >= 0 N, got {self.noise_std_n}")
-        if not (math.isfinite(self.resolution_n) and self.resolution_n > 0.0):
-            raise ConfigError(f"resolution_n must be finite and > 0 N, got {self.resolution_n}")
+        check_fields(
+            self, positive=("resolution_n", "rate_hz"), non_negative=("noise_std_n", "delay_s")
+        )
         rng_n = tuple(float(r) for r in self.range_n)
         if len(rng_n) != 3 or not all(math.isfinite(r) and r > 0.0 for r in rng_n):
             raise ConfigError(f"range_n must be three finite values > 0 N, got {self.range_n!r}")
         object.__setattr__(self, "range_n", rng_n)
-        SampleAndDelay(self.rate_hz, self.delay_s)  # validates rate_hz > 0 and delay_s >= 0
 
 
 def contact_force_on_geom_W(model: mujoco.MjModel, data: mujoco.MjData, geom_id: int) -> FloatArray:
@@ -109,7 +102,7 @@ def contact_force_on_geom_W(model: mujoco.MjModel, data: mujoco.MjData, geom_id:
     return f_W
 
 
-class FingertipForceSensor:
+class FingertipForceSensor(SampledSensor[FingertipForceConfig, tuple[FloatArray, bool]]):
     """A fingertip force sensor on a compiled model; stateful only through its sample queue.
 
     Args:
@@ -122,27 +115,14 @@ class FingertipForceSensor:
     """
 
     def __init__(self, config: FingertipForceConfig, model: mujoco.MjModel) -> None:
-        self.config = config
         self._model = model
-        self.geom_id = _resolve(model, mujoco.mjtObj.mjOBJ_GEOM, config.geom, model.ngeom, "geom")
-        self.site_id = _resolve(model, mujoco.mjtObj.mjOBJ_SITE, config.site, model.nsite, "site")
-        check_rate(config.rate_hz, float(model.opt.timestep), sensor=config.name)
+        self.geom_id = element_id(model, "geom", config.geom)
+        self.site_id = element_id(model, "site", config.site)
+        super().__init__(config, model, rate_hz=config.rate_hz, delay_s=config.delay_s)
         r = np.asarray(config.range_n)
         self._noise = GaussianNoise(config.noise_std_n)
         self._quantize = Quantize(config.resolution_n)
         self._saturate = Saturate(-r, r)
-        self._timing: SampleAndDelay[tuple[FloatArray, bool]] = SampleAndDelay(
-            config.rate_hz, config.delay_s
-        )
-
-    @property
-    def name(self) -> str:
-        """The sensor's name (``config.name``), the key of its reading."""
-        return self.config.name
-
-    def reset(self) -> None:
-        """Drop every queued sample (call at the start of an episode)."""
-        self._timing.reset()
 
     def ideal_force_W(self, data: mujoco.MjData) -> FloatArray:
         """Ground truth: the force on the sensor geom, N, in the world frame (for Truth)."""
@@ -160,19 +140,10 @@ class FingertipForceSensor:
         Before the first sample is delivered the reading is ``valid=False`` with zero force.
         """
         t = float(data.time)
-        if self._timing.due(t):
-            f = self._quantize(self._noise(self.ideal_force_S(data), rng))
-            self._timing.record(t, self._saturate(f))
-        sample = self._timing.output(t)
+        sample = self.poll(
+            t, lambda: self._saturate(self._quantize(self._noise(self.ideal_force_S(data), rng)))
+        )
         if sample is None:
             return Force3(t=t, valid=False, force_S=np.zeros(3), frame=self.config.site)
         f_S, saturated = sample.value
         return Force3(t=sample.t, force_S=f_S.copy(), frame=self.config.site, saturated=saturated)
-
-
-def _resolve(model: mujoco.MjModel, objtype: mujoco.mjtObj, name: str, n: int, kind: str) -> int:
-    i = int(mujoco.mj_name2id(model, objtype, name))
-    if i < 0:
-        existing = [mujoco.mj_id2name(model, objtype, k) or "" for k in range(n)]
-        raise unknown_name_error(kind, name, [e for e in existing if e])
-    return i

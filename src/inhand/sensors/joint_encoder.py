@@ -13,15 +13,11 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from inhand.checks import check_fields
 from inhand.errors import ConfigError, SensorError
 from inhand.sensors.readings import JointState
-from inhand.sensors.stages import (
-    GaussianNoise,
-    Quantize,
-    SampleAndDelay,
-    check_rate,
-    unknown_name_error,
-)
+from inhand.sensors.sampled import SampledSensor, element_id
+from inhand.sensors.stages import GaussianNoise, Quantize
 
 __all__ = ["ALLEGRO_ENCODER_RESOLUTION_RAD", "JointEncoder", "JointEncoderConfig"]
 
@@ -57,14 +53,12 @@ class JointEncoderConfig:
         if not names or len(set(names)) != len(names):
             raise ConfigError(f"joint_names must be non-empty and unique, got {names!r}")
         object.__setattr__(self, "joint_names", names)
-        if not (math.isfinite(self.resolution_rad) and self.resolution_rad > 0.0):
-            raise ConfigError(f"resolution_rad must be finite and > 0, got {self.resolution_rad}")
-        if not (math.isfinite(self.noise_std_rad) and self.noise_std_rad >= 0.0):
-            raise ConfigError(f"noise_std_rad must be finite and >= 0, got {self.noise_std_rad}")
-        SampleAndDelay(self.rate_hz, self.delay_s)  # validates rate_hz > 0 and delay_s >= 0
+        check_fields(
+            self, positive=("resolution_rad", "rate_hz"), non_negative=("noise_std_rad", "delay_s")
+        )
 
 
-class JointEncoder:
+class JointEncoder(SampledSensor[JointEncoderConfig, FloatArray]):
     """Joint encoders on a compiled model; stateful only through its sample queue.
 
     Args:
@@ -77,30 +71,16 @@ class JointEncoder:
     """
 
     def __init__(self, config: JointEncoderConfig, model: mujoco.MjModel) -> None:
-        self.config = config
-        existing = [model.joint(j).name for j in range(model.njnt)]
         adr = []
         for name in config.joint_names:
-            j = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name))
-            if j < 0:
-                raise unknown_name_error("joint", name, existing)
+            j = element_id(model, "joint", name)
             if int(model.jnt_type[j]) != int(mujoco.mjtJoint.mjJNT_HINGE):
                 raise SensorError(f"joint {name!r} is not a hinge; encoders read hinge joints")
             adr.append(int(model.jnt_qposadr[j]))
         self.qpos_adr = np.asarray(adr, dtype=int)
-        check_rate(config.rate_hz, float(model.opt.timestep), sensor=config.name)
+        super().__init__(config, model, rate_hz=config.rate_hz, delay_s=config.delay_s)
         self._noise = GaussianNoise(config.noise_std_rad)
         self._quantize = Quantize(config.resolution_rad)
-        self._timing: SampleAndDelay[FloatArray] = SampleAndDelay(config.rate_hz, config.delay_s)
-
-    @property
-    def name(self) -> str:
-        """The sensor's name (``config.name``), the key of its reading."""
-        return self.config.name
-
-    def reset(self) -> None:
-        """Drop every queued sample (call at the start of an episode)."""
-        self._timing.reset()
 
     def ideal_q(self, data: mujoco.MjData) -> FloatArray:
         """Ground truth joint positions, rad, in the config's order."""
@@ -113,9 +93,7 @@ class JointEncoder:
         with zero positions.
         """
         t = float(data.time)
-        if self._timing.due(t):
-            self._timing.record(t, self._quantize(self._noise(self.ideal_q(data), rng)))
-        sample = self._timing.output(t)
+        sample = self.poll(t, lambda: self._quantize(self._noise(self.ideal_q(data), rng)))
         names = self.config.joint_names
         if sample is None:
             return JointState(t=t, valid=False, q=np.zeros(len(names)), names=names)

@@ -30,13 +30,15 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from inhand.checks import check_fields
 from inhand.errors import ConfigError, ModelError
 from inhand.models.sensor_domes import dome_names
 from inhand.sensors.dome_layout import DomeLayout, direction_cosines_W
 from inhand.sensors.dome_transduction import BilinearCurve, DomeImage, DomeTransduction
 from inhand.sensors.readings import OpticalDomeReading
+from inhand.sensors.sampled import SampledSensor, element_id
 from inhand.sensors.skin_area import grid_vertex_areas_m2
-from inhand.sensors.stages import Sample, SampleAndDelay, check_rate, unknown_name_error
+from inhand.sensors.stages import Sample
 
 __all__ = [
     "BilinearCurve",
@@ -79,15 +81,7 @@ class OpticalDomeConfig:
             raise ConfigError("OpticalDomeConfig.name must be a non-empty name")
         if not self.prefix:
             raise ConfigError("OpticalDomeConfig.prefix must be a non-empty prefix")
-        SampleAndDelay(self.rate_hz, self.delay_s)  # validates rate_hz > 0, delay_s >= 0
-
-
-def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str, n: int, what: str) -> int:
-    i = int(mujoco.mj_name2id(model, kind, name))
-    if i < 0:
-        existing = [mujoco.mj_id2name(model, kind, k) or "" for k in range(n)]
-        raise unknown_name_error(what, name, [e for e in existing if e])
-    return i
+        check_fields(self, positive=("rate_hz",), non_negative=("delay_s",))
 
 
 def _quat_to_mat(q: FloatArray) -> FloatArray:
@@ -96,7 +90,7 @@ def _quat_to_mat(q: FloatArray) -> FloatArray:
     return R.reshape(3, 3)
 
 
-class OpticalDomeSensor:
+class OpticalDomeSensor(SampledSensor[OpticalDomeConfig, DomeImage]):
     """The dome on a compiled model (SimSensor protocol); stateful only through its sample queue.
 
     Args:
@@ -111,18 +105,15 @@ class OpticalDomeSensor:
     """
 
     def __init__(self, config: OpticalDomeConfig, model: mujoco.MjModel) -> None:
-        self.config = config
         self.layout = config.layout
         self._model = model
         names = dome_names(config.prefix)
-        self.pad_geom_id = _id(model, mujoco.mjtObj.mjOBJ_GEOM, names.pad_geom, model.ngeom, "geom")
-        skin = _id(model, mujoco.mjtObj.mjOBJ_GEOM, names.skin_geom, model.ngeom, "geom")
-        self.site_id = _id(model, mujoco.mjtObj.mjOBJ_SITE, names.site, model.nsite, "site")
-        sensor = _id(
-            model, mujoco.mjtObj.mjOBJ_SENSOR, names.tactile_sensor, model.nsensor, "sensor"
-        )
+        self.pad_geom_id = element_id(model, "geom", names.pad_geom)
+        skin = element_id(model, "geom", names.skin_geom)
+        self.site_id = element_id(model, "site", names.site)
+        sensor = element_id(model, "sensor", names.tactile_sensor)
         mesh = int(model.sensor_objid[sensor])
-        check_rate(config.rate_hz, float(model.opt.timestep), sensor=config.name)
+        super().__init__(config, model, rate_hz=config.rate_hz, delay_s=config.delay_s)
         body = int(model.geom_bodyid[self.pad_geom_id])
         if int(model.geom_bodyid[skin]) != body or int(model.site_bodyid[self.site_id]) != body:
             raise ModelError(f"{config.name}: the dome's pad, skin and site must share one body")
@@ -149,17 +140,11 @@ class OpticalDomeSensor:
         self.taxel_element = self.layout.nearest_element(self.taxel_p_S)
         self._depth_adr = int(model.sensor_adr[sensor])
         self._n_taxels = nvert
-        self._timing: SampleAndDelay[DomeImage] = SampleAndDelay(config.rate_hz, config.delay_s)
         self._last: tuple[Sample[DomeImage], OpticalDomeReading] | None = None
-
-    @property
-    def name(self) -> str:
-        """The sensor's name (``config.name``), the key of its reading."""
-        return self.config.name
 
     def reset(self) -> None:
         """Drop every queued sample (call at the start of an episode)."""
-        self._timing.reset()
+        super().reset()
         self._last = None
 
     def frame_due(self, t: float) -> bool:
@@ -236,9 +221,7 @@ class OpticalDomeSensor:
         frames the same reading object is returned again (its arrays are read-only).
         """
         t = float(data.time)
-        if self._timing.due(t):
-            self._timing.record(t, self.sample(data, rng))
-        s = self._timing.output(t)
+        s = self.poll(t, lambda: self.sample(data, rng))
         if s is None:
             return self._empty_reading(t)
         if self._last is not None and self._last[0] is s:

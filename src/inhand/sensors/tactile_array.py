@@ -46,18 +46,13 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from inhand.checks import check_fields, check_int
 from inhand.errors import ConfigError, SensorError
 from inhand.models.sensor_mounts import tactile_element_names
 from inhand.sensors.readings import TactileImage
+from inhand.sensors.sampled import SampledSensor, element_id
 from inhand.sensors.skin_area import grid_vertex_areas_m2
-from inhand.sensors.stages import (
-    GaussianNoise,
-    Quantize,
-    SampleAndDelay,
-    Saturate,
-    check_rate,
-    unknown_name_error,
-)
+from inhand.sensors.stages import GaussianNoise, Quantize, Saturate
 
 __all__ = [
     "DEFAULT_SPREADING_WIDTH_TAXELS",
@@ -123,23 +118,13 @@ class TactileArrayConfig:
     def __post_init__(self) -> None:
         if not self.name:
             raise ConfigError("TactileArrayConfig.name must be a non-empty mount name")
-        if not (isinstance(self.rows, int) and isinstance(self.cols, int)):
-            raise ConfigError(f"rows and cols must be integers, got {self.rows!r}, {self.cols!r}")
-        if self.rows < 1 or self.cols < 1:
-            raise ConfigError(f"rows and cols must be >= 1, got {self.rows} x {self.cols}")
-        checks = {
-            "pitch_m": (self.pitch_m, True),
-            "spreading_width_taxels": (self.spreading_width_taxels, False),
-            "noise_std_n": (self.noise_std_n, False),
-            "threshold_n": (self.threshold_n, False),
-            "range_n": (self.range_n, True),
-            "resolution_n": (self.resolution_n, True),
-        }
-        for field_name, (value, strict) in checks.items():
-            ok = math.isfinite(value) and (value > 0.0 if strict else value >= 0.0)
-            if not ok:
-                rule = "> 0" if strict else ">= 0"
-                raise ConfigError(f"{field_name} must be finite and {rule}, got {value}")
+        check_int(self, "rows", minimum=1)
+        check_int(self, "cols", minimum=1)
+        check_fields(
+            self,
+            positive=("pitch_m", "range_n", "resolution_n", "rate_hz"),
+            non_negative=("spreading_width_taxels", "noise_std_n", "threshold_n", "delay_s"),
+        )
         if self.threshold_n >= self.range_n:
             raise ConfigError(
                 f"threshold_n {self.threshold_n} N must be below range_n {self.range_n} N"
@@ -149,7 +134,6 @@ class TactileArrayConfig:
                 f"spreading_kernel {self.spreading_kernel!r} unknown; "
                 "use 'boussinesq' or 'gaussian'"
             )
-        SampleAndDelay(self.rate_hz, self.delay_s)  # validates rate_hz > 0 and delay_s >= 0
 
 
 @dataclass(frozen=True)
@@ -180,8 +164,8 @@ class FoamSpreading:
     def __init__(
         self, taxel_p_P: FloatArray, width_m: float, kernel: SpreadingKernel = "boussinesq"
     ) -> None:
-        if not (math.isfinite(width_m) and width_m >= 0.0):
-            raise ConfigError(f"width_m must be finite and >= 0 m, got {width_m}")
+        self.width_m = width_m
+        check_fields(self, non_negative=("width_m",))
         if kernel not in ("boussinesq", "gaussian"):
             raise ConfigError(f"kernel {kernel!r} unknown; use 'boussinesq' or 'gaussian'")
         self.taxel_p_P = np.asarray(taxel_p_P, dtype=float).reshape(-1, 3)
@@ -209,21 +193,13 @@ class FoamSpreading:
         return np.asarray(np.asarray(f_n, dtype=float) @ self.weights(p_P), dtype=float)
 
 
-def _resolve(model: mujoco.MjModel, objtype: mujoco.mjtObj, name: str, n: int, kind: str) -> int:
-    i = int(mujoco.mj_name2id(model, objtype, name))
-    if i < 0:
-        existing = [mujoco.mj_id2name(model, objtype, k) or "" for k in range(n)]
-        raise unknown_name_error(kind, name, [e for e in existing if e])
-    return i
-
-
 def _pose(pos: FloatArray, quat: FloatArray) -> tuple[FloatArray, FloatArray]:
     R = np.zeros(9)
     mujoco.mju_quat2Mat(R, np.asarray(quat, dtype=float))
     return R.reshape(3, 3), np.asarray(pos, dtype=float)
 
 
-class TactileArraySensor:
+class TactileArraySensor(SampledSensor[TactileArrayConfig, tuple[FloatArray, bool]]):
     """A tactile array on a compiled model; stateful only through its sample queue.
 
     Args:
@@ -236,17 +212,15 @@ class TactileArraySensor:
     """
 
     def __init__(self, config: TactileArrayConfig, model: mujoco.MjModel) -> None:
-        self.config = config
         self._model = model
         names = tactile_element_names(config.name)
         self.frame = names.site
-        obj = mujoco.mjtObj
-        self.site_id = _resolve(model, obj.mjOBJ_SITE, names.site, model.nsite, "site")
-        self.pad_geom_id = _resolve(model, obj.mjOBJ_GEOM, names.pad_geom, model.ngeom, "geom")
-        skin = _resolve(model, obj.mjOBJ_GEOM, names.skin_geom, model.ngeom, "geom")
-        mesh = _resolve(model, obj.mjOBJ_MESH, names.mesh, model.nmesh, "mesh")
-        sensor = _resolve(model, obj.mjOBJ_SENSOR, names.sensor, model.nsensor, "sensor")
-        check_rate(config.rate_hz, float(model.opt.timestep), sensor=config.name)
+        self.site_id = element_id(model, "site", names.site)
+        self.pad_geom_id = element_id(model, "geom", names.pad_geom)
+        skin = element_id(model, "geom", names.skin_geom)
+        mesh = element_id(model, "mesh", names.mesh)
+        sensor = element_id(model, "sensor", names.sensor)
+        super().__init__(config, model, rate_hz=config.rate_hz, delay_s=config.delay_s)
         if int(model.site_bodyid[self.site_id]) != int(model.geom_bodyid[skin]):
             raise SensorError(f"{config.name}: site and skin geom are on different bodies")
         nvert = int(model.mesh_vertnum[mesh])
@@ -303,18 +277,6 @@ class TactileArraySensor:
         self._threshold = Threshold(config.threshold_n)
         self._saturate = Saturate(-np.inf, config.range_n)
         self._quantize = Quantize(config.resolution_n)
-        self._timing: SampleAndDelay[tuple[FloatArray, bool]] = SampleAndDelay(
-            config.rate_hz, config.delay_s
-        )
-
-    @property
-    def name(self) -> str:
-        """The sensor's name (``config.name``), the key of its reading."""
-        return self.config.name
-
-    def reset(self) -> None:
-        """Drop every queued sample (call at the start of an episode)."""
-        self._timing.reset()
 
     def depths_m(self, data: mujoco.MjData) -> FloatArray:
         """MuJoCo's raw per-vertex penetration depths, m, shape (n_vertices,)."""
@@ -369,16 +331,16 @@ class TactileArraySensor:
         Before the first sample is delivered the image is ``valid=False`` and zero.
         """
         t = float(data.time)
-        if self._timing.due(t):
-            f = self._threshold(self._noise(self.ideal_force_n(data), rng))
-            f, saturated = self._saturate(f)
-            self._timing.record(t, (self._quantize(f), saturated))
-        sample = self._timing.output(t)
+        sample = self.poll(t, lambda: self._take(data, rng))
         shape = (self.config.rows, self.config.cols)
         if sample is None:
             return self._image(t, np.zeros(shape), False, valid=False)
         img, saturated = sample.value
         return self._image(sample.t, img.copy(), saturated, valid=True)
+
+    def _take(self, data: mujoco.MjData, rng: np.random.Generator) -> tuple[FloatArray, bool]:
+        f, saturated = self._saturate(self._threshold(self._noise(self.ideal_force_n(data), rng)))
+        return self._quantize(f), saturated
 
     def _image(self, t: float, f: FloatArray, saturated: bool, *, valid: bool) -> TactileImage:
         return TactileImage(

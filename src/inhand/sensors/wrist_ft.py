@@ -35,16 +35,11 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from inhand.checks import check_fields
 from inhand.errors import ConfigError, SensorError
 from inhand.sensors.readings import Wrench
-from inhand.sensors.stages import (
-    CorrelatedGaussianNoise,
-    Quantize,
-    SampleAndDelay,
-    Saturate,
-    check_rate,
-    unknown_name_error,
-)
+from inhand.sensors.sampled import SampledSensor, element_id
+from inhand.sensors.stages import CorrelatedGaussianNoise, Quantize, Saturate
 
 __all__ = [
     "DATASHEET_RESOLUTION_N",
@@ -211,7 +206,7 @@ class WristFTConfig:
             object.__setattr__(self, name, _vec3(name, getattr(self, name)))
         for name in ("resolution_n", "resolution_nm", "range_n", "range_nm"):
             object.__setattr__(self, name, _vec3(name, getattr(self, name), positive=True))
-        SampleAndDelay(self.rate_hz, self.delay_s)  # validates rate_hz > 0 and delay_s >= 0
+        check_fields(self, positive=("rate_hz",), non_negative=("delay_s",))
 
     @property
     def covariance_matrix(self) -> FloatArray:
@@ -288,7 +283,7 @@ def planar_wrench(reading: Wrench) -> tuple[FloatArray, float]:
     return np.asarray(reading.force_S[:2], dtype=float).copy(), float(reading.torque_S[2])
 
 
-class WristFTSensor:
+class WristFTSensor(SampledSensor[WristFTConfig, tuple[FloatArray, bool]]):
     """A wrist F/T sensor on a compiled model; stateful only through its sample queue.
 
     Args:
@@ -301,13 +296,8 @@ class WristFTSensor:
     """
 
     def __init__(self, config: WristFTConfig, model: mujoco.MjModel) -> None:
-        self.config = config
         self._model = model
-        site = mujoco.mjtObj.mjOBJ_SITE
-        self.site_id = int(mujoco.mj_name2id(model, site, config.site))
-        if self.site_id < 0:
-            names = [mujoco.mj_id2name(model, site, k) or "" for k in range(model.nsite)]
-            raise unknown_name_error("site", config.site, [n for n in names if n])
+        self.site_id = element_id(model, "site", config.site)
         self.body_id = int(model.site_bodyid[self.site_id])
         if self.body_id == 0:
             raise SensorError(
@@ -316,7 +306,7 @@ class WristFTSensor:
             )
         self._subtree = _subtree(model, self.body_id)
         self._root = int(model.body_rootid[self.body_id])
-        check_rate(config.rate_hz, float(model.opt.timestep), sensor=config.name)
+        super().__init__(config, model, rate_hz=config.rate_hz, delay_s=config.delay_s)
         self._gain_bias = GainBias(
             config.force_gain, config.force_bias_n, config.torque_gain, config.torque_bias_nm
         )
@@ -324,18 +314,6 @@ class WristFTSensor:
         self._quantize = Quantize(np.concatenate([config.resolution_n, config.resolution_nm]))
         limit = np.concatenate([config.range_n, config.range_nm])
         self._saturate = Saturate(-limit, limit)
-        self._timing: SampleAndDelay[tuple[FloatArray, bool]] = SampleAndDelay(
-            config.rate_hz, config.delay_s
-        )
-
-    @property
-    def name(self) -> str:
-        """The sensor's name (``config.name``), the key of its reading."""
-        return self.config.name
-
-    def reset(self) -> None:
-        """Drop every queued sample (call at the start of an episode)."""
-        self._timing.reset()
 
     def external_wrench_S(self, data: mujoco.MjData) -> FloatArray:
         """Ground truth: the environment's wrench on the hand side, [f N, tau N m] (6,) in S.
@@ -355,10 +333,7 @@ class WristFTSensor:
         Before the first sample is delivered the reading is ``valid=False`` with zero wrench.
         """
         t = float(data.time)
-        if self._timing.due(t):
-            w = self._quantize(self._noise(self._gain_bias(self.ideal_wrench_S(data)), rng))
-            self._timing.record(t, self._saturate(w))
-        sample = self._timing.output(t)
+        sample = self.poll(t, lambda: self._take(data, rng))
         if sample is None:
             zeros = np.zeros(3)
             return Wrench(
@@ -372,6 +347,10 @@ class WristFTSensor:
             frame=self.config.site,
             saturated=saturated,
         )
+
+    def _take(self, data: mujoco.MjData, rng: np.random.Generator) -> tuple[FloatArray, bool]:
+        w = self._quantize(self._noise(self._gain_bias(self.ideal_wrench_S(data)), rng))
+        return self._saturate(w)
 
     def _wrench_S(self, data: mujoco.MjData, *, compensate: bool) -> FloatArray:
         mujoco.mj_rnePostConstraint(self._model, data)  # cfrc_int, cfrc_ext (no stepping)
