@@ -11,6 +11,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from numpy.typing import NDArray
 
+from inhand.viz.figure import save_figure
+
 __all__ = ["AXIS_LABELS", "plot_detection_overlay", "plot_pose_series", "project_points"]
 
 FloatArray = NDArray[np.float64]
@@ -84,10 +86,7 @@ def plot_detection_overlay(
             ax.legend(loc="lower right", fontsize=7)
         ax.set_xlabel("u (px)")
         ax.set_ylabel("v (px)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_pose_series(
@@ -120,8 +119,4 @@ def plot_pose_series(
     axs[0, 0].legend(fontsize=8)
     axs[2, 0].set_xlabel("t (s)")
     axs[2, 1].set_xlabel("t (s)")
-    fig.suptitle(title or "pose error vs truth, camera optical frame")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, title=title or "pose error vs truth, camera optical frame")

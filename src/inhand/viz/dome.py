@@ -19,6 +19,7 @@ from matplotlib.axes import Axes
 from numpy.typing import ArrayLike, NDArray
 
 from inhand.sensors.dome_layout import DomeLayout
+from inhand.viz.figure import save_figure
 
 __all__ = ["plot_dome_forces", "plot_element_map", "top_view_xy"]
 
@@ -115,12 +116,7 @@ def plot_dome_forces(
     ax3.set_box_aspect((1, 1, 0.5))
     ax3.legend(loc="upper left", fontsize=7)
     ax3.set_title("element force vectors in S")
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, title=title)
 
 
 def plot_element_map(
@@ -142,7 +138,4 @@ def plot_element_map(
     shown = np.where(missing, np.nan, vals)
     _top_map(ax, layout, shown, label, cmap)
     ax.set_title(title or label)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)

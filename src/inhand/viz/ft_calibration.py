@@ -11,6 +11,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from numpy.typing import ArrayLike
 
+from inhand.viz.figure import save_figure
+
 __all__ = ["plot_expected_vs_measured", "plot_residuals"]
 
 _LABELS = (
@@ -56,12 +58,7 @@ def plot_expected_vs_measured(
         ax.grid(alpha=0.3)
         if k == 0:
             ax.legend(fontsize=8, loc="upper left")
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, title=title)
 
 
 def plot_residuals(
@@ -85,9 +82,4 @@ def plot_residuals(
         ax.set_ylabel(f"|measured - expected| [{unit}]")
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=8)
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, title=title)

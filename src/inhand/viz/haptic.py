@@ -12,9 +12,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 from numpy.typing import NDArray
 
+from inhand.viz.figure import legend_and_grid, save_figure
+
 __all__ = ["plot_dual_errors", "plot_dual_tracking", "plot_rolling_orientation"]
 
 FloatArray = NDArray[np.float64]
+_SCALE = (1e3, 1e3, np.degrees(1.0))
+"""From [x m, y m, theta rad] to the plotted [mm, mm, deg]."""
 
 
 def _shade_false(ax: plt.Axes, t: FloatArray, mask: NDArray[np.bool_], label: str) -> None:
@@ -25,6 +29,16 @@ def _shade_false(ax: plt.Axes, t: FloatArray, mask: NDArray[np.bool_], label: st
         t_end = t[min(b, len(t) - 1)]
         ax.axvspan(t[a], t_end, color="0.85", label=label if first else None, lw=0)
         first = False
+
+
+def _finish_panel(ax: plt.Axes, ylabel: str, t0_s: float | None, slip_at_s: float | None) -> None:
+    """One x / y / theta panel: the start (dotted) and the injected slip (dashed), label, grid."""
+    if t0_s is not None:
+        ax.axvline(t0_s, color="0.5", ls=":", lw=1)
+    if slip_at_s is not None:
+        ax.axvline(slip_at_s, color="C3", ls="--", lw=1)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
 
 
 def plot_rolling_orientation(
@@ -45,12 +59,8 @@ def plot_rolling_orientation(
         ax.axvline(slip_at_s, color="C3", ls="--", lw=1, label="injected slip")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("object orientation theta [deg]")
-    ax.legend(loc="best", fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    legend_and_grid(ax)
+    return save_figure(fig, path)
 
 
 def plot_dual_tracking(
@@ -65,28 +75,19 @@ def plot_dual_tracking(
     """x, y, theta over time: truth, each estimate (pose (n, 3), std (n, 3)) with 3-sigma bands
     (Fig. 7). NaN rows of an estimate are gaps."""
     fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
-    scale = (1e3, 1e3, np.degrees(1.0))
     labels = ("x [mm]", "y [mm]", "theta [deg]")
     for j, ax in enumerate(axes):
-        ax.plot(t_s, truth[:, j] * scale[j], "k-", lw=1.6, label="truth")
+        ax.plot(t_s, truth[:, j] * _SCALE[j], "k-", lw=1.6, label="truth")
         for k, (name, (pose, std)) in enumerate(estimates.items()):
-            m = pose[:, j] * scale[j]
-            s = 3.0 * std[:, j] * scale[j]
+            m = pose[:, j] * _SCALE[j]
+            s = 3.0 * std[:, j] * _SCALE[j]
             color = f"C{k}"
             ax.plot(t_s, m, color=color, lw=0.9, label=name)
             ax.fill_between(t_s, m - s, m + s, color=color, alpha=0.2, lw=0)
-        if t0_s is not None:
-            ax.axvline(t0_s, color="0.5", ls=":", lw=1)
-        if slip_at_s is not None:
-            ax.axvline(slip_at_s, color="C3", ls="--", lw=1)
-        ax.set_ylabel(labels[j])
-        ax.grid(alpha=0.3)
+        _finish_panel(ax, labels[j], t0_s, slip_at_s)
     axes[0].legend(loc="best", fontsize=8, ncol=4, title="bands: 3 sigma", title_fontsize=8)
     axes[-1].set_xlabel("time [s]")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_dual_errors(
@@ -101,24 +102,15 @@ def plot_dual_errors(
     (n, 3), std (n, 3) per estimate; NaN rows are gaps): where the covariance is honest the
     error stays inside its band."""
     fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
-    scale = (1e3, 1e3, np.degrees(1.0))
     labels = ("x error [mm]", "y error [mm]", "theta error [deg]")
     for j, ax in enumerate(axes):
         for k, (name, (err, std)) in enumerate(errors.items()):
-            e, s = err[:, j] * scale[j], 3.0 * std[:, j] * scale[j]
+            e, s = err[:, j] * _SCALE[j], 3.0 * std[:, j] * _SCALE[j]
             color = f"C{k}"
             ax.plot(t_s, e, color=color, lw=0.8, label=name)
             ax.fill_between(t_s, -s, s, color=color, alpha=0.15, lw=0)
         ax.axhline(0.0, color="k", lw=0.8)
-        if t0_s is not None:
-            ax.axvline(t0_s, color="0.5", ls=":", lw=1)
-        if slip_at_s is not None:
-            ax.axvline(slip_at_s, color="C3", ls="--", lw=1)
-        ax.set_ylabel(labels[j])
-        ax.grid(alpha=0.3)
+        _finish_panel(ax, labels[j], t0_s, slip_at_s)
     axes[0].legend(loc="best", fontsize=8, ncol=3, title="bands: +-3 sigma", title_fontsize=8)
     axes[-1].set_xlabel("time [s]")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)

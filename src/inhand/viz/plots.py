@@ -12,6 +12,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from numpy.typing import NDArray
 
+from inhand.viz.figure import legend_and_grid, save_figure
+
 __all__ = ["plot_commanded_vs_achieved", "plot_finger_forces", "plot_rotation"]
 
 FloatArray = NDArray[np.float64]
@@ -39,12 +41,8 @@ def plot_finger_forces(
     ax.set_xlabel("time [s]")
     ax.set_ylabel("fingertip force magnitude [N]")
     ax.set_title("Fingertip forces (simulator truth; dotted: each finger's target)")
-    ax.legend(loc="best", fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    legend_and_grid(ax)
+    return save_figure(fig, path)
 
 
 def plot_rotation(
@@ -65,20 +63,15 @@ def plot_rotation(
     ax.axhspan(0.9 * goal_deg, 1.1 * goal_deg, color="g", alpha=0.08, label="goal +-10 %")
     ax.set_ylabel("rotation about u [deg]")
     ax.set_title("Object rotation about the commanded axis")
-    ax.legend(loc="best", fontsize=8)
-    ax.grid(alpha=0.3)
+    legend_and_grid(ax)
     if off_axis_deg:
         ax2 = axes[1, 0]
         for name, y in off_axis_deg.items():
             ax2.plot(t_s, y, label=name, lw=1.2)
         ax2.set_ylabel("off-axis [deg]")
-        ax2.legend(loc="best", fontsize=8)
-        ax2.grid(alpha=0.3)
+        legend_and_grid(ax2)
     axes[-1, 0].set_xlabel("time [s]")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_commanded_vs_achieved(
@@ -100,7 +93,4 @@ def plot_commanded_vs_achieved(
     ax.set_title("Commanded vs achieved rotation")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3, axis="y")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)

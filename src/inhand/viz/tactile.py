@@ -12,6 +12,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from numpy.typing import NDArray
 
+from inhand.viz.figure import save_figure
+
 __all__ = ["plot_probe_errors", "plot_probe_positions", "plot_tactile_heatmaps"]
 
 FloatArray = NDArray[np.float64]
@@ -66,9 +68,7 @@ def plot_tactile_heatmaps(
         if k == 0:
             ax.set_ylabel("y_P [mm]")
     fig.colorbar(im, ax=axes[0].tolist(), shrink=0.8, label="taxel force [N]")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, tight=False)
 
 
 def plot_probe_positions(
@@ -88,10 +88,7 @@ def plot_probe_positions(
     ax.set_ylabel("computed contact position (cog) x_P [mm]")
     ax.set_title("probe moved between two adjacent taxels")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_probe_errors(
@@ -105,7 +102,4 @@ def plot_probe_errors(
     ax.set_xlabel("probe step")
     ax.set_ylabel("cog - true [mm]")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
