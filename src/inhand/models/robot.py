@@ -8,7 +8,6 @@ kinematics-layer object without MuJoCo), never the builder.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -18,6 +17,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from inhand.checks import check_fields
 from inhand.errors import ConfigError
 from inhand.kinematics.tip_chain import KinematicChain
 
@@ -46,11 +46,7 @@ class ServoGains:
     damping_nms_per_rad: float
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.kp_nm_per_rad) and self.kp_nm_per_rad > 0):
-            raise ConfigError(f"ServoGains.kp_nm_per_rad must be > 0, got {self.kp_nm_per_rad}")
-        d = self.damping_nms_per_rad
-        if not (math.isfinite(d) and d >= 0):
-            raise ConfigError(f"ServoGains.damping_nms_per_rad must be >= 0, got {d}")
+        check_fields(self, positive=("kp_nm_per_rad",), non_negative=("damping_nms_per_rad",))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -87,8 +83,7 @@ class FingerOpening:
     approach_side: float
 
     def __post_init__(self) -> None:
-        if not math.isfinite(self.lateral_offset_m):
-            raise ConfigError(f"lateral_offset_m must be finite, got {self.lateral_offset_m}")
+        check_fields(self, finite=("lateral_offset_m",))
         if self.approach_side not in (-1.0, 1.0):
             raise ConfigError(f"approach_side must be +1 or -1, got {self.approach_side}")
 
@@ -127,9 +122,7 @@ class GraspLayout:
             if c.shape != (3,) or not np.all(np.isfinite(c)):
                 raise ConfigError(f"GraspLayout.center_B must be 3 finite numbers (m), got {c}")
             object.__setattr__(self, "center_B", (float(c[0]), float(c[1]), float(c[2])))
-        w = self.opening_m
-        if w is not None and not (math.isfinite(w) and w > 0):
-            raise ConfigError(f"GraspLayout.opening_m must be None or > 0 m, got {w}")
+        check_fields(self, positive=("opening_m",))  # None: the experiment must be told
 
     def tip_target(self, finger: str, center_B: FloatArray, opening_m: float) -> FloatArray:
         """Where ``finger``'s tip waits, m in B, ``opening_m`` from ``center_B`` (m)."""

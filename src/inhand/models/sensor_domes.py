@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import mujoco
 
 from inhand.errors import ConfigError
+from inhand.models.tactile_skin import add_skin_geom, add_tactile_sensor
 
 __all__ = ["DomeGeometry", "DomeNames", "add_optical_dome", "dome_names"]
 
@@ -138,24 +139,7 @@ def add_optical_dome(
         condim=3,
         rgba=list(geo.rgba),
     )
-    frame.add_geom(
-        name=names.skin_geom,
-        type=mujoco.mjtGeom.mjGEOM_MESH,
-        meshname=names.mesh,
-        quat=[0.0, 1.0, 0.0, 0.0],  # the wedge faces -z: turn it to cover z_S >= 0
-        contype=0,
-        conaffinity=0,
-        group=3,
-        mass=0.0,
-        density=0.0,
-        rgba=[0.2, 0.4, 0.9, 0.3],
-    )
-    spec.add_sensor(
-        name=names.tactile_sensor,
-        type=mujoco.mjtSensor.mjSENS_TACTILE,
-        objtype=mujoco.mjtObj.mjOBJ_MESH,
-        objname=names.mesh,
-        reftype=mujoco.mjtObj.mjOBJ_GEOM,
-        refname=names.skin_geom,
-    )
+    # the wedge faces -z: flipped, it covers z_S >= 0
+    add_skin_geom(frame, name=names.skin_geom, mesh=names.mesh, rgba=(0.2, 0.4, 0.9, 0.3))
+    add_tactile_sensor(spec, name=names.tactile_sensor, mesh=names.mesh, skin_geom=names.skin_geom)
     return names

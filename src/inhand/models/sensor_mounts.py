@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import mujoco
 
 from inhand.errors import ConfigError
+from inhand.models.tactile_skin import add_skin_geom, add_tactile_sensor
 
 __all__ = [
     "DOME_SOLIMP",
@@ -52,8 +53,6 @@ DOME_SOLREF: tuple[float, float] = (0.005, 1.0)
 """Dome contact (time constant s, damping ratio)."""
 DOME_SOLIMP: tuple[float, float, float] = (0.0, 0.95, 0.003)
 """Dome contact impedance (FACTS: soft fingertip contacts ``0 0.95 0.003`` give mm footprints)."""
-
-_FLIP_X = (0.0, 1.0, 0.0, 0.0)  # 180 deg about x, wxyz: the skin's -z becomes P's +z
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -117,20 +116,41 @@ def _mount(
     return tactile_element_names(name)
 
 
-def _child_spec() -> tuple[mujoco.MjSpec, mujoco.MjsBody, mujoco.MjsMesh]:
+def _child_spec(
+    pad_type: mujoco.mjtGeom,
+    pad_size: list[float],
+    *,
+    pad_pos: list[float],
+    friction: float,
+    solref: tuple[float, float],
+    solimp: tuple[float, float, float],
+    mass_kg: float,
+) -> tuple[mujoco.MjSpec, mujoco.MjsMesh]:
+    """The mount as a spec to attach: body, site P, colliding pad, skin geom and sensor.
+
+    The skin geom sits at ``pad_pos`` (the plate's back face is the box centre; the wedge's
+    centre is the sphere's), flipped so it senses out of P's +z. Returns the spec and its skin
+    mesh, whose shape the caller makes.
+    """
     child = mujoco.MjSpec()
     child.compiler.degree = False
     skin_mesh = child.add_mesh(name="skin_mesh")
     mount = child.worldbody.add_body(name="body")
-    child.add_sensor(
-        name="taxels",
-        type=mujoco.mjtSensor.mjSENS_TACTILE,
-        objtype=mujoco.mjtObj.mjOBJ_MESH,
-        objname="skin_mesh",
-        reftype=mujoco.mjtObj.mjOBJ_GEOM,
-        refname="skin",
+    add_tactile_sensor(child, name="taxels", mesh="skin_mesh", skin_geom="skin")
+    mount.add_site(name="site", size=[0.002, 0.0, 0.0])
+    pad = mount.add_geom(
+        name="pad",
+        type=pad_type,
+        size=pad_size,
+        pos=pad_pos,
+        friction=[friction, 0.005, 0.0001],
+        rgba=[0.25, 0.25, 0.3, 1.0],
     )
-    return child, mount, skin_mesh
+    pad.solref = list(solref)
+    pad.solimp[:3] = list(solimp)
+    _set_mass(pad, mass_kg)
+    add_skin_geom(mount, name="skin", mesh="skin_mesh", pos=pad_pos, rgba=(0.9, 0.6, 0.2, 0.3))
+    return child, skin_mesh
 
 
 def add_tactile_pad(
@@ -178,36 +198,19 @@ def add_tactile_pad(
     _check_pose(pos, quat)
     _check_contact(solref, solimp)
     hx, hy, hz = cols * pitch_m / 2, rows * pitch_m / 2, thickness_m / 2
-    child, mount, skin_mesh = _child_spec()
-    skin_mesh.make_plate([cols * oversample, rows * oversample])
-    skin_mesh.scale = [hx, hy, hz]
-    mount.add_site(name="site", size=[0.002, 0.0, 0.0])
-    pad = mount.add_geom(
-        name="pad",
-        type=mujoco.mjtGeom.mjGEOM_BOX,
-        size=[hx, hy, hz],
-        pos=[0.0, 0.0, -hz],
-        friction=[friction, 0.005, 0.0001],
-        rgba=[0.25, 0.25, 0.3, 1.0],
-    )
-    pad.solref = list(solref)
-    pad.solimp[:3] = list(solimp)
-    _set_mass(pad, mass_kg)
     # the plate lies at the skin's z = -hz and senses towards -z: flipped, at P's z = -hz,
     # it lies on the face (P's z = 0) and senses out of it
-    mount.add_geom(
-        name="skin",
-        type=mujoco.mjtGeom.mjGEOM_MESH,
-        meshname="skin_mesh",
-        pos=[0.0, 0.0, -hz],
-        quat=list(_FLIP_X),
-        contype=0,
-        conaffinity=0,
-        group=3,
-        rgba=[0.9, 0.6, 0.2, 0.3],
-        mass=0.0,
-        density=0.0,  # a sensing surface, not material
+    child, skin_mesh = _child_spec(
+        mujoco.mjtGeom.mjGEOM_BOX,
+        [hx, hy, hz],
+        pad_pos=[0.0, 0.0, -hz],
+        friction=friction,
+        solref=solref,
+        solimp=solimp,
+        mass_kg=mass_kg,
     )
+    skin_mesh.make_plate([cols * oversample, rows * oversample])
+    skin_mesh.scale = [hx, hy, hz]
     return _mount(body, child, name, pos, quat)
 
 
@@ -265,30 +268,15 @@ def add_tactile_dome(
         raise ConfigError(f"fov_deg must be (0, 180] x (0, 90) deg, got {fov_deg!r}")
     _check_pose(pos, quat)
     _check_contact(solref, solimp)
-    child, mount, skin_mesh = _child_spec()
+    child, skin_mesh = _child_spec(
+        mujoco.mjtGeom.mjGEOM_SPHERE,
+        [radius_m, 0.0, 0.0],
+        pad_pos=[0.0, 0.0, 0.0],
+        friction=friction,
+        solref=solref,
+        solimp=solimp,
+        mass_kg=mass_kg,
+    )
     skin_mesh.make_wedge([int(resolution[0]), int(resolution[1])], list(fov_deg), 0.0)
     skin_mesh.scale = [radius_m] * 3
-    mount.add_site(name="site", size=[0.002, 0.0, 0.0])
-    dome = mount.add_geom(
-        name="pad",
-        type=mujoco.mjtGeom.mjGEOM_SPHERE,
-        size=[radius_m, 0.0, 0.0],
-        friction=[friction, 0.005, 0.0001],
-        rgba=[0.25, 0.25, 0.3, 1.0],
-    )
-    dome.solref = list(solref)
-    dome.solimp[:3] = list(solimp)
-    _set_mass(dome, mass_kg)
-    mount.add_geom(
-        name="skin",
-        type=mujoco.mjtGeom.mjGEOM_MESH,
-        meshname="skin_mesh",
-        quat=list(_FLIP_X),
-        contype=0,
-        conaffinity=0,
-        group=3,
-        rgba=[0.9, 0.6, 0.2, 0.3],
-        mass=0.0,
-        density=0.0,  # a sensing surface, not material
-    )
     return _mount(body, child, name, pos, quat)

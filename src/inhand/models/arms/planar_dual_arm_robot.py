@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from inhand.checks import check_fields
 from inhand.errors import ConfigError
 from inhand.kinematics.planar_arm import PlanarArm
 from inhand.kinematics.planar_arm_chain import planar_arm_chain
@@ -109,24 +110,20 @@ class DualArmConfig:
     elbow_signs: tuple[int, int] = (-1, 1)
 
     def __post_init__(self) -> None:
-        positive = (
-            "l1_m",
-            "l2_m",
-            "base_spacing_m",
-            "hand_radius_m",
-            "hand_half_height_m",
-            "hand_mass_kg",
-            "link_mass_kg",
-            "kp_nm_per_rad",
+        check_fields(
+            self,
+            positive=(
+                "l1_m",
+                "l2_m",
+                "base_spacing_m",
+                "hand_radius_m",
+                "hand_half_height_m",
+                "hand_mass_kg",
+                "link_mass_kg",
+                "kp_nm_per_rad",
+            ),
+            non_negative=("kv_nms_per_rad",),
         )
-        for name in positive:
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ConfigError(f"DualArmConfig.{name} must be finite and > 0, got {v!r}")
-        if not (math.isfinite(self.kv_nms_per_rad) and self.kv_nms_per_rad >= 0):
-            raise ConfigError(
-                f"DualArmConfig.kv_nms_per_rad must be >= 0, got {self.kv_nms_per_rad}"
-            )
         if not (math.isfinite(self.hand_friction) and 0 < self.hand_friction <= 5):
             raise ConfigError(
                 f"DualArmConfig.hand_friction must be in (0, 5], got {self.hand_friction}"

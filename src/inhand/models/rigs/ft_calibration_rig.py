@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from inhand.checks import check_fields
 from inhand.errors import ConfigError
 
 __all__ = [
@@ -69,8 +70,7 @@ class FTCalibrationRigConfig:
     gravity_m_s2: float = 9.81
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.mass_kg) and self.mass_kg > 0.0):
-            raise ConfigError(f"mass_kg must be finite and > 0 kg, got {self.mass_kg}")
+        check_fields(self, positive=("mass_kg", "gravity_m_s2"), non_negative=("sensor_offset_m",))
         for name in ("p_S_com", "half_size_m", "p_S_imu"):
             v = np.asarray(getattr(self, name), dtype=float)
             if v.shape != (3,) or not np.all(np.isfinite(v)):
@@ -89,12 +89,8 @@ class FTCalibrationRigConfig:
         if q.shape != (4,) or not np.all(np.isfinite(q)) or abs(np.linalg.norm(q) - 1.0) > 1e-6:
             raise ConfigError(f"quat_S_imu must be a unit quaternion wxyz, got {q.tolist()}")
         object.__setattr__(self, "quat_S_imu", tuple(float(x) for x in q))
-        if not (math.isfinite(self.sensor_offset_m) and self.sensor_offset_m >= 0.0):
-            raise ConfigError(f"sensor_offset_m must be >= 0 m, got {self.sensor_offset_m}")
         if not (math.isfinite(self.timestep) and 0.0 < self.timestep <= 0.01):
             raise ConfigError(f"timestep must be in (0, 0.01] s, got {self.timestep}")
-        if not (math.isfinite(self.gravity_m_s2) and self.gravity_m_s2 > 0.0):
-            raise ConfigError(f"gravity_m_s2 must be > 0, got {self.gravity_m_s2}")
 
 
 def build_ft_calibration_rig(config: FTCalibrationRigConfig | None = None) -> mujoco.MjSpec:
