@@ -8,12 +8,12 @@ descent, not the global one: a target behind a joint limit from q0 may be missed
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
+from inhand.checks import check_fields, check_int
 from inhand.errors import ConfigError
 from inhand.kinematics.chain import SerialChain, forward_kinematics, point_jacobian
 from inhand.kinematics.tip_chain import IkResult
@@ -43,16 +43,12 @@ class DlsIk:
     max_step_rad: float = 0.2
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.damping_m) and self.damping_m > 0):
-            raise ConfigError(f"DlsIk.damping_m must be finite and > 0 m, got {self.damping_m}")
-        if self.max_iterations < 1:
-            raise ConfigError(f"DlsIk.max_iterations must be >= 1, got {self.max_iterations}")
+        check_fields(self, positive=("damping_m", "max_step_rad"))
+        check_int(self, "max_iterations", minimum=1)
         if not 0 < self.converged_m <= self.tol_m:
             raise ConfigError(
                 f"DlsIk needs 0 < converged_m <= tol_m, got {self.converged_m}, {self.tol_m}"
             )
-        if not self.max_step_rad > 0:
-            raise ConfigError(f"DlsIk.max_step_rad must be > 0 rad, got {self.max_step_rad}")
 
     def __call__(
         self, chain: SerialChain, p_L: FloatArray, p_B_target: FloatArray, q0: FloatArray

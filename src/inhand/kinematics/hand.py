@@ -9,6 +9,7 @@ closed form for FINGER / THUMB fingers, its own solver (e.g. damped least square
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,7 +19,13 @@ from inhand.errors import ConfigError, ModelError
 from inhand.kinematics.chain import SerialChain
 from inhand.kinematics.finger_ik import ClosedFormFingerIk
 from inhand.kinematics.finger_kind import FingerKind
-from inhand.kinematics.tip_chain import ChainIkSolver, IkResult, KinematicChain, tip_pose
+from inhand.kinematics.tip_chain import (
+    ChainIkSolver,
+    ChainLimits,
+    IkResult,
+    KinematicChain,
+    tip_pose,
+)
 
 __all__ = ["FingerKind", "FingerKinematics", "HandKinematics"]
 
@@ -26,7 +33,7 @@ FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True, kw_only=True)
-class FingerKinematics:
+class FingerKinematics(ChainLimits):
     """One finger: its chain from the palm frame {W} and its fingertip sensor geometry.
 
     Attributes:
@@ -51,11 +58,7 @@ class FingerKinematics:
     ik_solver: ChainIkSolver | None = None
 
     def __post_init__(self) -> None:
-        if len(self.joint_indices) != self.chain.dof:
-            raise ConfigError(
-                f"finger {self.name}: {len(self.joint_indices)} joint indices for a chain of "
-                f"{self.chain.dof} joints"
-            )
+        self._check_joint_indices("finger")
         if self.tip_radius <= 0:
             raise ConfigError(f"finger {self.name}: tip_radius must be > 0, got {self.tip_radius}")
         if self.kind is FingerKind.GENERIC and self.ik_solver is None:
@@ -73,16 +76,6 @@ class FingerKinematics:
     def tip_site(self) -> str:
         """The fingertip frame's site in the hand's model: ``<finger>_tip`` (every hand's)."""
         return f"{self.name}_tip"
-
-    @property
-    def lower(self) -> FloatArray:
-        """Lower joint limits, rad, shape (dof,)."""
-        return self.chain.lower
-
-    @property
-    def upper(self) -> FloatArray:
-        """Upper joint limits, rad, shape (dof,)."""
-        return self.chain.upper
 
     def fk(self, q: ArrayLike) -> FloatArray:
         """X_WT (4x4): the fingertip frame (L's axes at the dome centre) at joints q, rad."""
@@ -125,17 +118,17 @@ class HandKinematics:
     @property
     def lower(self) -> FloatArray:
         """Lower joint limits in joint-vector order, rad."""
-        out = np.empty(self.n_joints)
-        for f in self.fingers:
-            out[list(f.joint_indices)] = f.chain.lower
-        return out
+        return self._in_joint_order(lambda f: f.lower)
 
     @property
     def upper(self) -> FloatArray:
         """Upper joint limits in joint-vector order, rad."""
+        return self._in_joint_order(lambda f: f.upper)
+
+    def _in_joint_order(self, per_finger: Callable[[FingerKinematics], FloatArray]) -> FloatArray:
         out = np.empty(self.n_joints)
         for f in self.fingers:
-            out[list(f.joint_indices)] = f.chain.upper
+            out[list(f.joint_indices)] = per_finger(f)
         return out
 
     def finger(self, name: str) -> FingerKinematics:

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from inhand.checks import check_fields
 from inhand.errors import ConfigError
 
 __all__ = [
@@ -54,10 +55,7 @@ class PlanarArm:
     elbow_sign: int = 1
 
     def __post_init__(self) -> None:
-        for name in ("l1_m", "l2_m"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ConfigError(f"{name} must be finite and > 0 m, got {v}")
+        check_fields(self, positive=("l1_m", "l2_m"))
         if len(self.base_W) != 2 or not all(math.isfinite(v) for v in self.base_W):
             raise ConfigError(f"base_W must be two finite numbers (m), got {self.base_W!r}")
         if len(self.lower) != 2 or len(self.upper) != 2:

@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 from inhand.errors import ConfigError
 from inhand.kinematics.chain import SerialChain, forward_kinematics
 
-__all__ = ["ChainIkSolver", "IkResult", "KinematicChain", "TipChain", "tip_pose"]
+__all__ = ["ChainIkSolver", "ChainLimits", "IkResult", "KinematicChain", "TipChain", "tip_pose"]
 
 FloatArray = NDArray[np.float64]
 
@@ -93,8 +93,36 @@ def tip_pose(chain: SerialChain, p_LT: FloatArray, q: ArrayLike) -> FloatArray:
     return X
 
 
+class ChainLimits:
+    """What every robot chain with a ``chain`` and its ``joint_indices`` derives from them: the
+    joint limits and the check that the indices cover the chain's joints (mixed into
+    :class:`TipChain` and the fingers of :class:`~inhand.kinematics.hand.HandKinematics`)."""
+
+    name: str
+    chain: SerialChain
+    joint_indices: tuple[int, ...]
+
+    def _check_joint_indices(self, what: str) -> None:
+        """ConfigError unless there is one joint index per joint of the chain."""
+        if len(self.joint_indices) != self.chain.dof:
+            raise ConfigError(
+                f"{what} {self.name}: {len(self.joint_indices)} joint indices for a chain of "
+                f"{self.chain.dof} joints"
+            )
+
+    @property
+    def lower(self) -> FloatArray:
+        """Lower joint limits, rad, shape (dof,)."""
+        return self.chain.lower
+
+    @property
+    def upper(self) -> FloatArray:
+        """Upper joint limits, rad, shape (dof,)."""
+        return self.chain.upper
+
+
 @dataclass(frozen=True, kw_only=True)
-class TipChain:
+class TipChain(ChainLimits):
     """A chain with its tip frame and its IK solver (an arm; fingers use FingerKinematics).
 
     Attributes:
@@ -117,23 +145,9 @@ class TipChain:
         p = np.asarray(self.p_LT, dtype=float)
         if p.shape != (3,) or not np.all(np.isfinite(p)):
             raise ConfigError(f"chain {self.name}: p_LT must be 3 finite numbers (m), got {p!r}")
-        if len(self.joint_indices) != self.chain.dof:
-            raise ConfigError(
-                f"chain {self.name}: {len(self.joint_indices)} joint indices for a chain of "
-                f"{self.chain.dof} joints"
-            )
+        self._check_joint_indices("chain")
         p.setflags(write=False)
         object.__setattr__(self, "p_LT", p)
-
-    @property
-    def lower(self) -> FloatArray:
-        """Lower joint limits, rad, shape (dof,)."""
-        return self.chain.lower
-
-    @property
-    def upper(self) -> FloatArray:
-        """Upper joint limits, rad, shape (dof,)."""
-        return self.chain.upper
 
     def fk(self, q: ArrayLike) -> FloatArray:
         """X_BT (4x4) at the chain's joint angles q (rad, shape (dof,))."""
