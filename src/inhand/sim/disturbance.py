@@ -8,7 +8,6 @@ sets the shoves' force before every physics step, from the object's pose at that
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -16,6 +15,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from inhand.checks import check_fields
 from inhand.errors import ConfigError
 from inhand.sim.plant import JointSensor, SimPlant, SimPlantConfig, SimSensor
 
@@ -42,13 +42,7 @@ class ObjectShove:
     direction_O: tuple[float, float, float] = (0.0, 1.0, 0.0)
 
     def __post_init__(self) -> None:
-        for name, v, ok in (
-            ("start_s", self.start_s, self.start_s >= 0.0),
-            ("duration_s", self.duration_s, self.duration_s > 0.0),
-            ("force_n", self.force_n, self.force_n >= 0.0),
-        ):
-            if not (math.isfinite(v) and ok):
-                raise ConfigError(f"ObjectShove.{name} out of range, got {v!r}")
+        check_fields(self, positive=("duration_s",), non_negative=("start_s", "force_n"))
         d = np.asarray(self.direction_O, dtype=float)
         n = float(np.linalg.norm(d)) if d.shape == (3,) and np.all(np.isfinite(d)) else 0.0
         if not n > 0.0:
@@ -90,9 +84,6 @@ class ShovedPlant(SimPlant):
     ) -> None:
         super().__init__(model, config=config, joint_sensor=joint_sensor, sensors=sensors, rng=rng)
         self.shoves = tuple(shoves)
-        self._shoved_body = int(
-            mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, config.object_body)
-        )
 
     def step(self, n_steps: int = 1) -> None:
         """Advance physics one step at a time, each with the shoves' force at its start."""
@@ -101,7 +92,7 @@ class ShovedPlant(SimPlant):
             return
         d = self.data
         for _ in range(n_steps):
-            R_WO = d.xmat[self._shoved_body].reshape(3, 3)
+            R_WO = d.xmat[self._obj].reshape(3, 3)
             f = sum((s.force_W(float(d.time), R_WO) for s in self.shoves), np.zeros(3))
             self.apply_object_wrench(np.concatenate([f, np.zeros(3)]))
             super().step(1)

@@ -9,7 +9,6 @@ package is the only one that steps MuJoCo, so the pressing and the sensor timing
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -18,7 +17,7 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from inhand.errors import ConfigError
+from inhand.checks import check_fields, check_int
 from inhand.models.sensor_domes import DomeGeometry, add_optical_dome
 from inhand.sensors.optical_dome import OpticalDomeSensor
 from inhand.sensors.readings import OpticalDomeReading
@@ -61,12 +60,10 @@ class ProbeRigConfig:
     noslip_iterations: int = 5
 
     def __post_init__(self) -> None:
-        for name in ("probe_radius_m", "probe_mass_kg", "probe_damping", "timestep"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ConfigError(f"ProbeRigConfig.{name} must be finite and > 0, got {v!r}")
-        if self.noslip_iterations < 0:
-            raise ConfigError(f"noslip_iterations must be >= 0, got {self.noslip_iterations}")
+        check_fields(
+            self, positive=("probe_radius_m", "probe_mass_kg", "probe_damping", "timestep")
+        )
+        check_int(self, "noslip_iterations", minimum=0)
 
 
 def build_probe_rig(config: ProbeRigConfig) -> mujoco.MjModel:

@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from inhand.checks import check_fields, check_int
 from inhand.errors import ConfigError
 from inhand.models.sensor_mounts import PAD_SOLIMP, PAD_SOLREF, add_tactile_pad
 
@@ -59,15 +60,11 @@ class ProbeRigConfig:
     friction: float = 0.5
 
     def __post_init__(self) -> None:
-        for name in ("pitch_m", "probe_radius_m", "probe_mass_kg", "servo_kp", "timestep"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ConfigError(f"{name} must be finite and > 0, got {v}")
-        if self.rows < 1 or self.cols < 1 or self.oversample < 1:
-            raise ConfigError(
-                f"rows, cols, oversample must be >= 1, got {self.rows}, {self.cols}, "
-                f"{self.oversample}"
-            )
+        check_fields(
+            self, positive=("pitch_m", "probe_radius_m", "probe_mass_kg", "servo_kp", "timestep")
+        )
+        for name in ("rows", "cols", "oversample"):
+            check_int(self, name, minimum=1)
 
 
 def build_probe_rig(config: ProbeRigConfig) -> mujoco.MjModel:

@@ -19,15 +19,12 @@ def bare_step_times_us(
     Steps a private copy of ``data`` with its controls held: the same world with no sensors,
     estimation, controller or safety layer.
     """
-    d = mujoco.MjData(model)
-    mujoco.mj_copyData(d, model, data)
-    out = []
-    for _ in range(max(1, n_steps // chunk)):
-        t0 = time.perf_counter()
+
+    def steps(d: mujoco.MjData) -> None:
         for _ in range(chunk):
             mujoco.mj_step(model, d)
-        out.append((time.perf_counter() - t0) / chunk * 1e6)
-    return np.asarray(out)
+
+    return _chunk_times_us(model, data, steps, n_steps=n_steps, chunk=chunk)
 
 
 def step_with_times_us(
@@ -44,13 +41,29 @@ def step_with_times_us(
     the same world from the same state; the difference is the cost of ``after_step`` (e.g. a
     sensor's ``read``).
     """
+
+    def steps(d: mujoco.MjData) -> None:
+        for _ in range(chunk):
+            mujoco.mj_step(model, d)
+            after_step(d)
+
+    return _chunk_times_us(model, data, steps, n_steps=n_steps, chunk=chunk)
+
+
+def _chunk_times_us(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    steps: Callable[[mujoco.MjData], None],
+    *,
+    n_steps: int,
+    chunk: int,
+) -> np.ndarray:
+    """Per-step wall time (us) of each call ``steps(d)`` (``chunk`` steps) on a copy d of data."""
     d = mujoco.MjData(model)
     mujoco.mj_copyData(d, model, data)
     out = []
     for _ in range(max(1, n_steps // chunk)):
         t0 = time.perf_counter()
-        for _ in range(chunk):
-            mujoco.mj_step(model, d)
-            after_step(d)
+        steps(d)
         out.append((time.perf_counter() - t0) / chunk * 1e6)
     return np.asarray(out)
