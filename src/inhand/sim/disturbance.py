@@ -84,6 +84,9 @@ class ShovedPlant(SimPlant):
     ) -> None:
         super().__init__(model, config=config, joint_sensor=joint_sensor, sensors=sensors, rng=rng)
         self.shoves = tuple(shoves)
+        self._shoved_body = int(
+            mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, config.object_body)
+        )
 
     def step(self, n_steps: int = 1) -> None:
         """Advance physics one step at a time, each with the shoves' force at its start."""
@@ -92,7 +95,7 @@ class ShovedPlant(SimPlant):
             return
         d = self.data
         for _ in range(n_steps):
-            R_WO = d.xmat[self._obj].reshape(3, 3)
+            R_WO = d.xmat[self._shoved_body].reshape(3, 3)
             f = sum((s.force_W(float(d.time), R_WO) for s in self.shoves), np.zeros(3))
             self.apply_object_wrench(np.concatenate([f, np.zeros(3)]))
             super().step(1)
