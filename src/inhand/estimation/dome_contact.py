@@ -26,6 +26,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from inhand.checks import check_fields
 from inhand.errors import ConfigError, SensorError
 from inhand.sensors.dome_layout import DomeLayout, direction_cosines_W
 from inhand.sensors.readings import OpticalDomeReading
@@ -66,17 +67,17 @@ class DomeContactConfig:
     contact_element_n: float = 0.02
 
     def __post_init__(self) -> None:
-        for name in (
-            "stop_element_n",
-            "evade_element_n",
-            "stop_total_n",
-            "evade_total_n",
-            "slip_centroid_change_m",
-            "contact_element_n",
-        ):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ConfigError(f"DomeContactConfig.{name} must be finite and > 0, got {v!r}")
+        check_fields(
+            self,
+            positive=(
+                "stop_element_n",
+                "evade_element_n",
+                "stop_total_n",
+                "evade_total_n",
+                "slip_centroid_change_m",
+                "contact_element_n",
+            ),
+        )
         if not self.stop_element_n < self.evade_element_n:
             raise ConfigError(
                 f"stop_element_n {self.stop_element_n} must be below evade_element_n "

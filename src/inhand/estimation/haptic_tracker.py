@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from inhand.checks import check_fields
 from inhand.errors import ConfigError
 from inhand.estimation.gaussian_fusion import fuse_hand_estimates
 from inhand.estimation.haptic_floats import (
@@ -118,22 +119,18 @@ class HapticTrackerConfig:
     def __post_init__(self) -> None:
         if len(self.arms) != 2 or len(self.sigma_W) != 2 or len(self.side_offset_rad) != 2:
             raise ConfigError("the tracker needs two arms, two Sigma_W and two side offsets")
-        positive = {"r0_m": self.r0_m, "init_window_s": self.init_window_s}
-        nonneg = {
-            "state_lag_s": self.state_lag_s,
-            "min_force_n": self.min_force_n,
-            "slip_std_m": self.slip_std_m,
-            "normal_std_m": self.normal_std_m,
-            "floor_angle_std_deg": self.floor_angle_std_deg,
-        }
-        for name, v in positive.items():
-            if not (math.isfinite(v) and v > 0.0):
-                raise ConfigError(f"{name} must be finite and > 0, got {v!r}")
-        for name, v in nonneg.items():
-            if not (math.isfinite(v) and v >= 0.0):
-                raise ConfigError(f"{name} must be finite and >= 0, got {v!r}")
-        if self.t0_s is not None and not math.isfinite(self.t0_s):
-            raise ConfigError(f"t0_s must be a finite time in s or None, got {self.t0_s!r}")
+        check_fields(
+            self,
+            positive=("r0_m", "init_window_s"),
+            non_negative=(
+                "state_lag_s",
+                "min_force_n",
+                "slip_std_m",
+                "normal_std_m",
+                "floor_angle_std_deg",
+            ),
+            finite=("t0_s",),  # None: no tracking
+        )
         if self.t0_s is not None and self.start is None:
             raise ConfigError("tracking from t0 needs a start pose source (start=...)")
         S = (_matrix3(self.sigma_W[0], "sigma_W[0]"), _matrix3(self.sigma_W[1], "sigma_W[1]"))

@@ -73,6 +73,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from inhand.checks import check_fields
 from inhand.errors import ConfigError, SensorError
 from inhand.estimation.wrench_contact import (
     DEFAULT_MIN_FORCE_N,
@@ -121,15 +122,9 @@ class HapticTrackInit:
     alpha_h0_var_rad2: float = 0.0
 
     def __post_init__(self) -> None:
-        if not np.isfinite(self.alpha_h0_rad):
-            raise ConfigError(
-                f"alpha_h0_rad must be a finite angle in rad, got {self.alpha_h0_rad!r}"
-            )
-        v = self.alpha_h0_var_rad2
-        if not (np.isfinite(v) and v >= 0.0):
-            raise ConfigError(f"alpha_h0_var_rad2 must be a finite variance >= 0 rad^2, got {v!r}")
+        check_fields(self, non_negative=("alpha_h0_var_rad2",), finite=("alpha_h0_rad",))
         object.__setattr__(self, "alpha_h0_rad", float(self.alpha_h0_rad))
-        object.__setattr__(self, "alpha_h0_var_rad2", float(v))
+        object.__setattr__(self, "alpha_h0_var_rad2", float(self.alpha_h0_var_rad2))
         object.__setattr__(self, "X_W3_0", _frozen_pose(self.X_W3_0, "X_W3_0"))
         object.__setattr__(self, "X_WH_0", _frozen_pose(self.X_WH_0, "X_WH_0"))
 
@@ -290,6 +285,21 @@ def _radius(r0_m: float) -> float:
     return float(r0_m)
 
 
+def _roll(
+    init: HapticTrackInit,
+    X_WH_t: ArrayLike,
+    f_H: ArrayLike,
+    tau_H: float,
+    r0_m: float,
+    min_force_n: float,
+    ratio_tol: float,
+) -> tuple[CircularContact, float, tuple[FloatArray, FloatArray, float, FloatArray]]:
+    """Algorithm 1 at a contact that must be valid: (the contact, r0, :func:`_rolled_pose`)."""
+    r0 = _radius(r0_m)
+    contact = _contact(f_H, tau_H, r0, min_force_n, ratio_tol)
+    return contact, r0, _rolled_pose(init, X_WH_t, contact.alpha_rad, r0)
+
+
 def track_object_pose(
     init: HapticTrackInit,
     X_WH_t: ArrayLike,
@@ -314,9 +324,7 @@ def track_object_pose(
         ConfigError: bad shapes or values.
         SensorError: a non-finite wrench or no valid contact at t.
     """
-    r0 = _radius(r0_m)
-    contact = _contact(f_H, tau_H, r0, min_force_n, ratio_tol)
-    return _rolled_pose(init, X_WH_t, contact.alpha_rad, r0)[0]
+    return _roll(init, X_WH_t, f_H, tau_H, r0_m, min_force_n, ratio_tol)[2][0]
 
 
 def tracking_jacobian(
@@ -340,9 +348,7 @@ def tracking_jacobian(
         SensorError: a non-finite wrench, no valid contact at t, or a purely tangential force
             (|tau| = r0 |f|, where alpha* is not differentiable).
     """
-    r0 = _radius(r0_m)
-    contact = _contact(f_H, tau_H, r0, min_force_n, ratio_tol)
-    _, dpose, _, _ = _rolled_pose(init, X_WH_t, contact.alpha_rad, r0)
+    _, r0, (_, dpose, _, _) = _roll(init, X_WH_t, f_H, tau_H, r0_m, min_force_n, ratio_tol)
     return np.outer(dpose, contact_angle_gradient(f_H, tau_H, r0))
 
 
@@ -365,9 +371,7 @@ def initial_angle_jacobian(
         ConfigError: bad shapes or values.
         SensorError: a non-finite wrench or no valid contact at t.
     """
-    r0 = _radius(r0_m)
-    contact = _contact(f_H, tau_H, r0, min_force_n, ratio_tol)
-    return _rolled_pose(init, X_WH_t, contact.alpha_rad, r0)[3]
+    return _roll(init, X_WH_t, f_H, tau_H, r0_m, min_force_n, ratio_tol)[2][3]
 
 
 def _invalid_estimate() -> HandPoseEstimate:
