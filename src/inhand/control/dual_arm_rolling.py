@@ -80,16 +80,16 @@ class PairKeyframe:
             raise ConfigError(
                 f"keyframe pivot must be 0 (midpoint), 1 or 2 (a hand), got {self.pivot}"
             )
-        vals = (self.t_s, *self.center_W, self.angle_rad, self.separation_m, self.shear_m)
-        if len(self.center_W) != 2 or not all(math.isfinite(v) for v in vals):
-            raise ConfigError(f"keyframe values must be finite (center_W two numbers), got {self}")
-        if self.t_s < 0 or self.separation_m <= 0:
+        if len(self.center_W) != 2 or not all(math.isfinite(v) for v in self.center_W):
             raise ConfigError(
-                f"keyframe t_s must be >= 0 s and separation_m > 0 m, got {self.t_s}, "
-                f"{self.separation_m}"
+                f"PairKeyframe.center_W must be two finite numbers (m), got {self.center_W!r}"
             )
-        if not (math.isfinite(self.squeeze_n) and self.squeeze_n >= 0):
-            raise ConfigError(f"keyframe squeeze_n must be >= 0 N, got {self.squeeze_n}")
+        check_fields(
+            self,
+            positive=("separation_m",),
+            non_negative=("t_s", "squeeze_n"),
+            finite=("angle_rad", "shear_m"),
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
