@@ -51,6 +51,7 @@ __all__ = [
     "NoisyPoseSensor",
     "PoseNoiseProfile",
     "TagDetection",
+    "TagView",
     "camera_pose_W",
     "fit_noise_profile",
     "pose_error_C",
@@ -115,21 +116,36 @@ def _invalid(t: float, frame: str, reference: str) -> PoseMeasurement:
     )
 
 
-class _TagView:
-    """What both tag-pose configs share: the tag seen, the camera's image and its timing."""
+@dataclass(frozen=True, kw_only=True)
+class TagView:
+    """What both tag-pose sensors are configured with: the tag, the camera's image and timing.
+
+    Attributes:
+        name: sensor name, the key of its reading in an Observation.
+        camera: the MuJoCo camera's name (its ``fovy`` with ``width`` x ``height`` gives the
+            intrinsics, :class:`~inhand.models.fiducials.PinholeCamera`); the reference frame C
+            is its optical frame.
+        tag_id: the tag's id in tag36h11; detections of other ids are ignored.
+        tag_size_m: edge of the tag's black square, m.
+        width: image width, px. Default 640 (VGA, a common machine-vision camera of s2's era).
+        height: image height, px. Default 480.
+        rate_hz: frame rate, Hz (s2: 30 Hz, "the full camera frame rate").
+        latency_s: from exposure to delivery, s. Default 0.05: our estimate of a 30 Hz camera
+            pipeline (half an exposure + readout/transfer ~1 frame + detection), not from s2.
+    """
 
     name: str
     camera: str
     tag_id: int
     tag_size_m: float
-    width: int
-    height: int
-    rate_hz: float
-    latency_s: float
+    width: int = 640
+    height: int = 480
+    rate_hz: float = 30.0
+    latency_s: float = 0.05
 
-    def _check_view(self, *names: str) -> None:
+    def __post_init__(self) -> None:
         who = type(self).__name__
-        for field_name in names:
+        for field_name in ("name", "camera"):
             if not getattr(self, field_name):
                 raise ConfigError(f"{who}.{field_name} must be a non-empty name")
         if not (isinstance(self.tag_id, int) and 0 <= self.tag_id < TAG36H11_COUNT):
@@ -152,20 +168,10 @@ class _TagView:
 
 
 @dataclass(frozen=True, kw_only=True)
-class FiducialCameraConfig(_TagView):
+class FiducialCameraConfig(TagView):
     """A monocular camera that reports the pose of one AprilTag 36h11.
 
-    Attributes:
-        name: sensor name, the key of its reading in an Observation.
-        camera: the MuJoCo camera's name (its ``fovy`` with ``width`` x ``height`` gives the
-            intrinsics, :class:`~inhand.models.fiducials.PinholeCamera`).
-        tag_id: the tag's id in tag36h11; detections of other ids are ignored.
-        tag_size_m: edge of the tag's black square, m.
-        width: image width, px. Default 640 (VGA, a common machine-vision camera of s2's era).
-        height: image height, px. Default 480.
-        rate_hz: frame rate, Hz (s2: 30 Hz, "the full camera frame rate").
-        latency_s: from exposure to delivery, s. Default 0.05: our estimate of a 30 Hz camera
-            pipeline (half an exposure + readout/transfer ~1 frame + detection), not from s2.
+    Attributes (beyond :class:`TagView`'s name, camera, tag, image size and timing):
         pixel_noise_std: temporal noise of a pixel, in 8-bit grey levels (DN). Default 2 DN:
             shot noise of a machine-vision CMOS pixel at half of a ~10 000 e- full well is
             sqrt(5000) e- = 0.7 % of full scale = 1.8 DN, plus a few e- read noise. Without it
@@ -174,20 +180,12 @@ class FiducialCameraConfig(_TagView):
         max_hamming: most bit errors a detection may have had corrected to be accepted.
     """
 
-    name: str
-    camera: str
-    tag_id: int
-    tag_size_m: float
-    width: int = 640
-    height: int = 480
-    rate_hz: float = 30.0
-    latency_s: float = 0.05
     pixel_noise_std: float = 2.0
     quad_decimate: float = 1.0
     max_hamming: int = 1
 
     def __post_init__(self) -> None:
-        self._check_view("name", "camera")
+        super().__post_init__()
         check_fields(self, non_negative=("pixel_noise_std",))
         if not (math.isfinite(self.quad_decimate) and self.quad_decimate >= 1.0):
             raise ConfigError(f"quad_decimate must be >= 1, got {self.quad_decimate!r}")
@@ -433,38 +431,27 @@ def fit_noise_profile(
 
 
 @dataclass(frozen=True, kw_only=True)
-class NoisyPoseConfig(_TagView):
+class NoisyPoseConfig(TagView):
     """The fast pose sensor: true tag pose + fitted noise, same timing as the camera.
 
-    Attributes:
-        name: sensor name, the key of its reading.
-        camera: the MuJoCo camera's name (reference frame C is its optical frame).
+    The :class:`TagView` fields name the camera and the tag; the tag size and the image size
+    serve the visibility and field-of-view tests.
+
+    Attributes (beyond :class:`TagView`'s):
         tag_site: the site at the tag frame T (``models.fiducials.add_tag``).
-        tag_id: the tag's id (names the frame like the camera does).
-        tag_size_m: edge of the black square, m (for the visibility test).
-        width: image width, px (field of view test).
-        height: image height, px.
-        rate_hz: sample rate, Hz.
-        latency_s: delivery latency, s.
         noise: the noise profile (fit it with :func:`fit_noise_profile`).
         max_view_angle_deg: samples viewing the face more obliquely than this are invalid,
             deg (the detector's limit is similar; ours is a choice).
     """
 
-    name: str
-    camera: str
     tag_site: str
-    tag_id: int
-    tag_size_m: float
-    width: int = 640
-    height: int = 480
-    rate_hz: float = 30.0
-    latency_s: float = 0.05
     noise: PoseNoiseProfile = field(default_factory=PoseNoiseProfile)
     max_view_angle_deg: float = 75.0
 
     def __post_init__(self) -> None:
-        self._check_view("name", "camera", "tag_site")
+        super().__post_init__()
+        if not self.tag_site:
+            raise ConfigError("NoisyPoseConfig.tag_site must be a non-empty name")
         if not (0.0 < self.max_view_angle_deg < 90.0):
             raise ConfigError(
                 f"max_view_angle_deg must be in (0, 90), got {self.max_view_angle_deg}"
