@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from inhand.checks import check_fields
 from inhand.errors import ConfigError, ModelError
 from inhand.kinematics.chain import SerialChain, forward_kinematics
 from inhand.kinematics.finger_kind import FingerKind
@@ -469,8 +470,7 @@ class ClosedFormFingerIk:
     def __post_init__(self) -> None:
         if self.kind is FingerKind.GENERIC:
             raise ConfigError("ClosedFormFingerIk needs kind FINGER or THUMB, got GENERIC")
-        if not self.tol_m > 0:
-            raise ConfigError(f"ClosedFormFingerIk.tol_m must be > 0 m, got {self.tol_m!r}")
+        check_fields(self, positive=("tol_m",))
 
     def __call__(
         self, chain: SerialChain, p_L: FloatArray, p_B_target: FloatArray, q0: FloatArray

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from inhand.checks import check_int
 from inhand.errors import ConfigError
 from inhand.models.objects import ObjectSpec, add_object
 
@@ -66,8 +67,7 @@ class PhysicsOptions:
             raise ConfigError(f"cone {self.cone!r} unknown; use one of {sorted(_CONES)}")
         if not self.impratio >= 1:
             raise ConfigError(f"impratio must be >= 1, got {self.impratio}")
-        if self.noslip_iterations < 0:
-            raise ConfigError(f"noslip_iterations must be >= 0, got {self.noslip_iterations}")
+        check_int(self, "noslip_iterations", minimum=0)
 
     def apply(self, spec: mujoco.MjSpec) -> None:
         """Write these options into ``spec``."""
