@@ -72,6 +72,13 @@ def _camera_id(model: mujoco.MjModel, camera: str) -> int:
     return i
 
 
+def _pinhole(model: mujoco.MjModel, cid: int, view: TagView) -> PinholeCamera:
+    """The intrinsics of the model's camera ``cid`` (its fovy) at the view's image size."""
+    return PinholeCamera(
+        name=view.camera, fovy_deg=float(model.cam_fovy[cid]), width=view.width, height=view.height
+    )
+
+
 def camera_pose_W(model: mujoco.MjModel, data: mujoco.MjData, camera: str) -> FloatArray:
     """X_WC: pose of the camera's optical frame C in the world, 4 x 4 (needs mj_forward)."""
     cid = _camera_id(model, camera)
@@ -249,12 +256,7 @@ class FiducialCameraSensor(SampledSensor[FiducialCameraConfig, "TagDetection | N
                 f"{off.offwidth}x{off.offheight}; raise visual.global offwidth/offheight"
             )
         super().__init__(config, model, rate_hz=config.rate_hz, delay_s=config.latency_s)
-        self.camera = PinholeCamera(
-            name=config.camera,
-            fovy_deg=float(model.cam_fovy[cid]),
-            width=config.width,
-            height=config.height,
-        )
+        self.camera = _pinhole(model, cid, config)
         self._renderer = mujoco.Renderer(model, height=config.height, width=config.width)
         self._detector = tag_detector(families="tag36h11", quad_decimate=config.quad_decimate)
         self._noise = GaussianNoise(config.pixel_noise_std)
@@ -474,12 +476,7 @@ class NoisyPoseSensor(SampledSensor[NoisyPoseConfig, "FloatArray | None"]):
             raise ModelError(f"no site named {config.tag_site!r} in the model (the tag frame)")
         self._body = int(model.site_bodyid[self._site])
         super().__init__(config, model, rate_hz=config.rate_hz, delay_s=config.latency_s)
-        self.camera = PinholeCamera(
-            name=config.camera,
-            fovy_deg=float(model.cam_fovy[cid]),
-            width=config.width,
-            height=config.height,
-        )
+        self.camera = _pinhole(model, cid, config)
         self._L = config.noise.noise_factor()
         self._bias = np.asarray(config.noise.bias)
         h = 0.5 * config.tag_size_m
