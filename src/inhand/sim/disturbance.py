@@ -8,7 +8,6 @@ sets the shoves' force before every physics step, from the object's pose at that
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -16,6 +15,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from inhand.checks import check_fields
 from inhand.errors import ConfigError
 from inhand.sim.plant import JointSensor, SimPlant, SimPlantConfig, SimSensor
 
@@ -42,13 +42,7 @@ class ObjectShove:
     direction_O: tuple[float, float, float] = (0.0, 1.0, 0.0)
 
     def __post_init__(self) -> None:
-        for name, v, ok in (
-            ("start_s", self.start_s, self.start_s >= 0.0),
-            ("duration_s", self.duration_s, self.duration_s > 0.0),
-            ("force_n", self.force_n, self.force_n >= 0.0),
-        ):
-            if not (math.isfinite(v) and ok):
-                raise ConfigError(f"ObjectShove.{name} out of range, got {v!r}")
+        check_fields(self, positive=("duration_s",), non_negative=("start_s", "force_n"))
         d = np.asarray(self.direction_O, dtype=float)
         n = float(np.linalg.norm(d)) if d.shape == (3,) and np.all(np.isfinite(d)) else 0.0
         if not n > 0.0:
