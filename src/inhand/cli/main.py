@@ -47,18 +47,19 @@ def _cmd_list(_: argparse.Namespace) -> int:
     from inhand.models.registry import ROBOTS
 
     load_builtin()
-    print("experiments (inhand run NAME):")
-    for name, entry in sorted(EXPERIMENTS.items()):
-        print(f"  {name:<16} {entry.summary}")
-    print("benchmarks (inhand bench NAME):")
-    for name, entry in sorted(BENCHMARKS.items()):
-        print(f"  {name:<16} {entry.summary}")
-    print("robots:")
-    for name, robot in sorted(ROBOTS.items()):
-        print(f"  {name:<16} {robot.dof:>2} DOF  {robot.summary}")
-    print("controllers:")
-    for name, ctrl in sorted(CONTROLLERS.items()):
-        print(f"  {name:<24} {ctrl.summary} (inhand run {ctrl.experiment})")
+    sections = {
+        "experiments (inhand run NAME):": {n: e.summary for n, e in EXPERIMENTS.items()},
+        "benchmarks (inhand bench NAME):": {n: e.summary for n, e in BENCHMARKS.items()},
+        "robots:": {n: f"{r.dof:>2} DOF  {r.summary}" for n, r in ROBOTS.items()},
+        "controllers:": {
+            n: f"{c.summary} (inhand run {c.experiment})" for n, c in CONTROLLERS.items()
+        },
+    }
+    for title, rows in sections.items():
+        print(title)
+        width = max(16, *(len(n) + 1 for n in rows))
+        for name, text in sorted(rows.items()):
+            print(f"  {name:<{width}} {text}")
     print("sensors:")
     print("  fingertip-force  3-axis fingertip force (s1), contact point from its direction")
     print("  tactile-array    16 x 16 taxels at 5 mm (s2) on pads or domes, from MuJoCo depths")
