@@ -20,6 +20,8 @@ from inhand.control.circular_reorientation import (
     FeedbackMode,
     PushDirection,
     ReorientConfig,
+    RotationSpeedConfig,
+    StoppingConfig,
 )
 from inhand.control.grasp_keeping import ForceKeepingConfig
 from inhand.control.interface import ControlStatus, Observation, Status
@@ -92,6 +94,11 @@ def _finite(telemetry: object) -> bool:
     return all(np.all(np.isfinite(np.asarray(v, dtype=float))) for v in telemetry.values())  # type: ignore[attr-defined]
 
 
+def _constant(step_deg: float) -> RotationSpeedConfig:
+    """A constant theta of ``step_deg`` per tick (no speed ramps)."""
+    return RotationSpeedConfig(step_deg=step_deg, ramp_s=0.0, ramp_down_deg=0.0)
+
+
 def _rigid(**overrides: object) -> ReorientConfig:
     """The paper's loop as stated: open loop, {F} rotated rigidly, no centroid hold, constant
     theta (no speed ramps)."""
@@ -99,8 +106,7 @@ def _rigid(**overrides: object) -> ReorientConfig:
         "feedback": FeedbackMode.NONE,
         "rolling_compensation": False,
         "keeping": _keeping(centroid_gain=0.0),
-        "ramp_s": 0.0,
-        "ramp_down_deg": 0.0,
+        "speed": _constant(RotationSpeedConfig().step_deg),
         "control_dt": DT,
     }
     kw.update(overrides)
@@ -135,7 +141,7 @@ def test_open_loop_rotates_the_fingertip_points_rigidly_and_stops_at_gamma(
     p_f is the initial one rotated about (u, c) by the angle commanded so far; each tick turns
     by at most theta (less where the controller slows down for its servos); DONE on the tick
     after the commanded angle reaches gamma."""
-    ctrl = CircularReorientation(_rigid(step_deg=step_deg), HAND)
+    ctrl = CircularReorientation(_rigid(speed=_constant(step_deg)), HAND)
     task = ReorientTask(axis_W=np.array(axis), angle_rad=math.radians(gamma_deg))
     ctrl.reset(_obs(0.0, Q_GRASP), task)
     c_W = ctrl.rotation_point_W
@@ -172,7 +178,7 @@ def test_open_loop_takes_ceil_gamma_over_theta_steps_at_full_speed() -> None:
     """Small steps (the joints move < 1 mrad a tick): every tick turns by theta, the last by the
     rest, DONE on tick ceil(gamma / theta) + 1."""
     for gamma_deg, step_deg in ((5.0, 0.05), (1.0, 0.03)):  # 100 steps; 33.3 -> 34 steps
-        ctrl = CircularReorientation(_rigid(step_deg=step_deg), HAND)
+        ctrl = CircularReorientation(_rigid(speed=_constant(step_deg)), HAND)
         task = ReorientTask(axis_W=np.array([1.0, 0, 0]), angle_rad=math.radians(gamma_deg))
         ctrl.reset(_obs(0.0, Q_GRASP), task)
         records = _run(ctrl, Q_GRASP, 200)
@@ -192,11 +198,11 @@ def test_speed_ramps_up_over_ramp_s_and_in_touch_down_over_the_last_ramp_down_de
     floor x theta (the estimate follows the fingers exactly here); NONE keeps the full step to
     gamma (s1 Algorithm 1). Either way the goal is reached."""
     step, ramp_s, down_deg, floor, gamma = 0.1, 0.2, 2.0, 0.2, 6.0
+    speed = RotationSpeedConfig(
+        step_deg=step, ramp_s=ramp_s, ramp_down_deg=down_deg, ramp_down_floor=floor
+    )
     cfg = _rigid(
-        step_deg=step,
-        ramp_s=ramp_s,
-        ramp_down_deg=down_deg,
-        ramp_down_floor=floor,
+        speed=speed,
         feedback=feedback,
         max_joint_step_rad=1.0,
     )
@@ -236,10 +242,9 @@ def test_ramp_down_slows_at_most_two_thirds_of_a_small_rotation() -> None:
     """A 3 deg task with a 10 deg ramp-down: the slow zone is the last 2 deg, so the first tick
     takes the full step and the steps shrink only once less than 2 deg remain."""
     step, gamma = 0.1, 3.0
+    speed = RotationSpeedConfig(step_deg=step, ramp_s=0.0, ramp_down_deg=10.0, ramp_down_floor=0.1)
     cfg = _rigid(
-        step_deg=step,
-        ramp_down_deg=10.0,
-        ramp_down_floor=0.1,
+        speed=speed,
         feedback=FeedbackMode.TOUCH,
         max_joint_step_rad=1.0,
     )
@@ -259,7 +264,7 @@ def test_ramp_down_slows_at_most_two_thirds_of_a_small_rotation() -> None:
 
 def test_rotation_point_from_the_task_is_used() -> None:
     c = np.array([0.08, 0.0, 0.03])
-    ctrl = CircularReorientation(_rigid(step_deg=0.5), HAND)
+    ctrl = CircularReorientation(_rigid(speed=_constant(0.5)), HAND)
     task = ReorientTask(axis_W=np.array([1.0, 0.0, 0.0]), angle_rad=math.radians(2.0), point_W=c)
     ctrl.reset(_obs(0.0, Q_GRASP), task)
     assert np.array_equal(ctrl.rotation_point_W, c)
@@ -284,7 +289,7 @@ def test_force_law_moves_the_commanded_points_along_the_push_axis(
 ) -> None:
     """s1 Sec. II.B: p_f* = p_f + delta z with delta = +lambda|e| (push in) for f < f_d and
     -lambda|e| for f > f_d; at the start every push axis is the contact normal."""
-    cfg = _rigid(step_deg=1e-9, push=push, keeping=_keeping(centroid_gain=0.05))
+    cfg = _rigid(speed=_constant(1e-9), push=push, keeping=_keeping(centroid_gain=0.05))
     ctrl = CircularReorientation(cfg, HAND)
     ctrl.reset(_obs(0.0, Q_GRASP), ReorientTask(axis_W=np.array([1.0, 0, 0]), angle_rad=0.5))
     cmd, status = ctrl.step(_obs(DT, Q_GRASP, scale))
@@ -302,7 +307,9 @@ def test_force_law_moves_the_commanded_points_along_the_push_axis(
 
 
 def test_force_law_with_rolling_compensation_still_pushes_towards_the_object() -> None:
-    cfg = ReorientConfig(feedback=FeedbackMode.NONE, step_deg=1e-6, control_dt=DT)
+    cfg = ReorientConfig(
+        feedback=FeedbackMode.NONE, speed=RotationSpeedConfig(step_deg=1e-6), control_dt=DT
+    )
     ctrl = CircularReorientation(cfg, HAND)
     ctrl.reset(_obs(0.0, Q_GRASP), ReorientTask(axis_W=np.array([1.0, 0, 0]), angle_rad=0.5))
     cmd, _ = ctrl.step(_obs(DT, Q_GRASP, 0.5))
@@ -321,7 +328,9 @@ REACH_STEP_DEG = 2.0
 
 
 def _reach_limit_run(patience: int) -> tuple[list, CircularReorientation]:
-    cfg = _rigid(step_deg=REACH_STEP_DEG, reach_patience_ticks=patience)
+    cfg = _rigid(
+        speed=_constant(REACH_STEP_DEG), stopping=StoppingConfig(reach_patience_ticks=patience)
+    )
     ctrl = CircularReorientation(cfg, HAND)
     task = ReorientTask(axis_W=REACH_AXIS_W, angle_rad=math.pi, point_W=REACH_POINT_W)
     ctrl.reset(_obs(0.0, Q_GRASP), task)
@@ -378,9 +387,7 @@ def test_touch_feedback_tracks_the_commanded_rotation_and_stops_at_the_goal(roll
         feedback=FeedbackMode.TOUCH,
         rolling_compensation=rolling,
         keeping=_keeping(centroid_gain=0.05 if rolling else 0.0),
-        step_deg=step_deg,
-        ramp_s=0.0,  # constant theta (the ramps are tested above)
-        ramp_down_deg=0.0,
+        speed=_constant(step_deg),  # constant theta (the ramps are tested above)
         control_dt=DT,
     )
     ctrl = CircularReorientation(cfg, HAND)
@@ -400,15 +407,16 @@ def test_touch_feedback_tracks_the_commanded_rotation_and_stops_at_the_goal(roll
         cmd, est = float(tel["commanded_angle_rad"]), float(tel["estimated_angle_rad"])
         assert est == pytest.approx(cmd, rel=rel, abs=1e-6)
         assert float(tel["estimated_off_axis_rad"]) < math.radians(0.05)
-        assert float(tel["odometry_residual_lp_m_s"]) < cfg.slip_alarm_m_s
+        assert float(tel["odometry_residual_lp_m_s"]) < cfg.stopping.slip_alarm_m_s
     done = records[-1][1].telemetry
     est_deg = math.degrees(float(done["estimated_angle_rad"]))
     cmd_deg = math.degrees(float(done["commanded_angle_rad"]))
     # DONE once the estimate is within done_tolerance of gamma, not before
-    assert gamma_deg - cfg.done_tolerance_deg <= est_deg <= gamma_deg + cfg.done_tolerance_deg
+    tol_deg = cfg.stopping.done_tolerance_deg
+    assert gamma_deg - tol_deg <= est_deg <= gamma_deg + tol_deg
     assert cmd_deg <= gamma_deg + step_deg
     prev = math.degrees(float(records[-2][1].telemetry["estimated_angle_rad"]))
-    assert prev < gamma_deg - cfg.done_tolerance_deg
+    assert prev < gamma_deg - tol_deg
 
 
 @pytest.mark.parametrize("bound", [1.0, None])
@@ -421,11 +429,10 @@ def test_touch_stops_at_the_command_bound_when_odometry_reads_low(bound: float |
         feedback=FeedbackMode.TOUCH,
         rolling_compensation=False,
         keeping=_keeping(centroid_gain=0.0),
-        ramp_s=0.0,
-        ramp_down_deg=0.0,
-        command_bound=bound,
+        speed=_constant(RotationSpeedConfig().step_deg),
+        # half-followed commands are no slip here
+        stopping=StoppingConfig(command_bound=bound, slip_alarm_m_s=1.0),
         control_dt=DT,
-        slip_alarm_m_s=1.0,  # half-followed commands are no slip here
     )
     ctrl = CircularReorientation(cfg, HAND)
     ctrl.reset(_obs(0.0, Q_GRASP), ReorientTask(axis_W=np.array([1.0, 0, 0]), angle_rad=gamma))
@@ -439,17 +446,19 @@ def test_touch_stops_at_the_command_bound_when_odometry_reads_low(bound: float |
     commanded = float(status.telemetry["commanded_angle_rad"])
     estimated = float(status.telemetry["estimated_angle_rad"])
     if bound is None:
-        assert estimated == pytest.approx(gamma, abs=math.radians(cfg.done_tolerance_deg))
+        assert estimated == pytest.approx(gamma, abs=math.radians(cfg.stopping.done_tolerance_deg))
         assert commanded > 1.5 * gamma
     else:
-        assert commanded == pytest.approx(gamma, abs=math.radians(cfg.step_deg))
+        assert commanded == pytest.approx(gamma, abs=math.radians(cfg.speed.step_deg))
         assert estimated < 0.7 * gamma
 
 
 def test_touch_feedback_reports_slipping_when_the_fingers_slide() -> None:
     """Encoders that move without the commands (a finger sliding over the object) leave a
     residual no rigid motion explains; filtered past slip_alarm_m_s it is SLIPPING."""
-    cfg = ReorientConfig(feedback=FeedbackMode.TOUCH, control_dt=DT, slip_alarm_m_s=0.005)
+    cfg = ReorientConfig(
+        feedback=FeedbackMode.TOUCH, control_dt=DT, stopping=StoppingConfig(slip_alarm_m_s=0.005)
+    )
     ctrl = CircularReorientation(cfg, HAND)
     ctrl.reset(_obs(0.0, Q_GRASP), ReorientTask(axis_W=np.array([1.0, 0, 0]), angle_rad=0.5))
     q = Q_GRASP.copy()
@@ -506,26 +515,69 @@ def test_reorient_task_normalises_the_axis_and_accepts_180_deg() -> None:
     assert np.allclose(task.axis_W, [0.0, 0.6, 0.8])
 
 
+def test_defaults_are_the_former_flat_ones() -> None:
+    """Nesting by concern changed no default (the figures in docs/reorient.md are with these)."""
+    cfg = ReorientConfig()
+    assert cfg.keeping == ForceKeepingConfig(loop_gain=0.01)
+    assert cfg.speed == RotationSpeedConfig(
+        step_deg=0.05, ramp_s=2.0, ramp_down_deg=10.0, ramp_down_floor=0.1
+    )
+    assert cfg.stopping == StoppingConfig(
+        command_bound=1.0, done_tolerance_deg=0.5, reach_patience_ticks=25,
+        contact_patience_ticks=50, slip_alarm_m_s=0.004, slip_window_s=0.5,
+    )  # fmt: skip
+    assert (cfg.feedback, cfg.push, cfg.rolling_compensation) == (
+        FeedbackMode.TOUCH, PushDirection.CARRIED_NORMAL, True
+    )  # fmt: skip
+    assert (cfg.min_contact_force_n, cfg.orientation_weight, cfg.max_joint_step_rad) == (
+        0.5, 0.5, 0.002
+    )  # fmt: skip
+    assert cfg.control_dt == 0.01
+
+
 @pytest.mark.parametrize(
-    ("kwargs", "needle"),
+    ("cls", "kwargs", "needle"),
     [
-        ({"step_deg": 0.0}, r"ReorientConfig\.step_deg must be finite and > 0, got 0\.0"),
-        ({"step_deg": float("nan")}, r"ReorientConfig\.step_deg .* got nan"),
-        ({"control_dt": -0.01}, r"ReorientConfig\.control_dt .* got -0\.01"),
-        ({"keeping": {"centroid_gain": 0.0}}, r"keeping must be a ForceKeepingConfig, got \{"),
-        ({"orientation_weight": 1.5}, r"orientation_weight must be .*got 1\.5"),
-        ({"ramp_s": -1.0}, r"ReorientConfig\.ramp_s must be finite and >= 0, got -1\.0"),
-        ({"ramp_down_deg": float("inf")}, r"ramp_down_deg must be finite and >= 0, got inf"),
-        ({"ramp_down_floor": 0.0}, r"ramp_down_floor must be in \(0, 1\], got 0\.0"),
-        ({"command_bound": 0.9}, r"command_bound must be None or >= 1, got 0\.9"),
-        ({"reach_patience_ticks": 0}, r"reach_patience_ticks must be an integer >= 1, got 0"),
-        ({"feedback": "touch"}, r"feedback must be a FeedbackMode, got 'touch'"),
-        ({"push": "z"}, r"push must be a PushDirection, got 'z'"),
+        (RotationSpeedConfig, {"step_deg": 0.0},
+         r"RotationSpeedConfig\.step_deg must be finite and > 0, got 0\.0"),
+        (RotationSpeedConfig, {"step_deg": float("nan")}, r"RotationSpeedConfig\.step_deg .* nan"),
+        (RotationSpeedConfig, {"ramp_s": -1.0},
+         r"RotationSpeedConfig\.ramp_s must be finite and >= 0, got -1\.0"),
+        (RotationSpeedConfig, {"ramp_down_deg": float("inf")},
+         r"ramp_down_deg must be finite and >= 0, got inf"),
+        (RotationSpeedConfig, {"ramp_down_floor": 0.0},
+         r"ramp_down_floor must be in \(0, 1\], got 0\.0"),
+        (RotationSpeedConfig, {"ramp_down_floor": 1.5}, r"ramp_down_floor .* got 1\.5"),
+        (StoppingConfig, {"command_bound": 0.9},
+         r"StoppingConfig\.command_bound must be None or >= 1, got 0\.9"),
+        (StoppingConfig, {"command_bound": float("inf")}, r"command_bound .* got inf"),
+        (StoppingConfig, {"reach_patience_ticks": 0},
+         r"StoppingConfig\.reach_patience_ticks must be an integer >= 1, got 0"),
+        (StoppingConfig, {"contact_patience_ticks": 2.5}, r"contact_patience_ticks .* got 2\.5"),
+        (StoppingConfig, {"done_tolerance_deg": 0.0}, r"done_tolerance_deg .* 0\.0"),
+        (StoppingConfig, {"slip_alarm_m_s": -1.0}, r"StoppingConfig\.slip_alarm_m_s .* -1\.0"),
+        (StoppingConfig, {"slip_window_s": float("nan")}, r"slip_window_s .* got nan"),
+        (ReorientConfig, {"control_dt": -0.01}, r"ReorientConfig\.control_dt .* got -0\.01"),
+        (ReorientConfig, {"max_joint_step_rad": 0.0}, r"\.max_joint_step_rad .* 0\.0"),
+        (ReorientConfig, {"keeping": {"centroid_gain": 0.0}},
+         r"ReorientConfig\.keeping must be a ForceKeepingConfig, got \{"),
+        (ReorientConfig, {"speed": {"step_deg": 0.1}},
+         r"ReorientConfig\.speed must be a RotationSpeedConfig, got \{"),
+        (ReorientConfig, {"stopping": StoppingConfig},
+         r"ReorientConfig\.stopping must be a StoppingConfig, got <class"),
+        (ReorientConfig, {"orientation_weight": 1.5},
+         r"ReorientConfig\.orientation_weight must be in \[0, 1\], got 1\.5"),
+        (ReorientConfig, {"orientation_weight": "half"}, r"orientation_weight .* got 'half'"),
+        (ReorientConfig, {"feedback": "touch"},
+         r"ReorientConfig\.feedback must be a FeedbackMode, got 'touch'"),
+        (ReorientConfig, {"push": "z"}, r"push must be a PushDirection, got 'z'"),
     ],
-)
-def test_reorient_config_rejects_bad_values_naming_them(kwargs: dict, needle: str) -> None:
+)  # fmt: skip
+def test_reorient_configs_reject_bad_values_naming_them(
+    cls: type, kwargs: dict, needle: str
+) -> None:
     with pytest.raises(ConfigError, match=needle):
-        ReorientConfig(**kwargs)
+        cls(**kwargs)
 
 
 def test_the_tip_turn_is_learnt_from_full_steps_only_and_stays_bounded() -> None:
@@ -551,6 +603,6 @@ def test_the_tip_turn_is_learnt_from_full_steps_only_and_stays_bounded() -> None
         np.testing.assert_array_equal(ctrl._plans[f.name].tip_turn_W, before[f.name])
     q_back = {n: IkResult(Q_GRASP[list(HAND.finger(n).joint_indices)], True, 0.0, 0.0)
               for n in before}  # fmt: skip
-    ctrl._commit(q_back, axis, math.radians(cfg.step_deg))  # a full step turning 0.01 rad
+    ctrl._commit(q_back, axis, math.radians(cfg.speed.step_deg))  # a full step turning 0.01 rad
     for f in HAND.fingers:
         assert 1.0 < float(np.linalg.norm(ctrl._plans[f.name].tip_turn_W)) <= 2.0 + 1e-12

@@ -80,7 +80,6 @@ def test_defaults_are_the_controllers_former_ones() -> None:
     )  # fmt: skip
     assert GraspConfig().keeping == keep
     assert ReorientConfig().keeping == dataclasses.replace(keep, loop_gain=0.01)
-    assert ReorientConfig().f_desired_n == 5.0
 
 
 @pytest.mark.parametrize(

@@ -76,8 +76,8 @@ def test_the_grasp_was_acquired_and_the_object_turned_about_the_axis(
     assert 1.0 < m["achieved_angle_deg"] < 1.2 * 5.0
     assert m["off_axis_deg"] < 20.0
     # the contact forces stay near f_d: not crushed, not released
-    assert 0.5 * CONFIG.controller.f_desired_n < m["peak_force_n"] < 40.0
-    assert 0.0 <= m["force_rms_error_n"] < CONFIG.controller.f_desired_n
+    assert 0.5 * CONFIG.controller.keeping.f_desired_n < m["peak_force_n"] < 40.0
+    assert 0.0 <= m["force_rms_error_n"] < CONFIG.controller.keeping.f_desired_n
     t = rec.column("t")
     assert m["sim_time_s"] == pytest.approx(float(t[-1]))
     assert m["sim_time_s"] < (
@@ -92,7 +92,7 @@ def test_the_grasp_was_acquired_and_the_object_turned_about_the_axis(
         m["achieved_angle_deg"] / (rot_t[-1] - rot_t[0]), rel=1e-9
     )
     if m["controller_status"] == "done":  # TOUCH stops on the estimate within its tolerance
-        tol = CONFIG.controller.done_tolerance_deg
+        tol = CONFIG.controller.stopping.done_tolerance_deg
         assert abs(m["estimated_angle_deg"] - 5.0) <= tol + 1e-6
     assert m["wall_time_s"] > 0.0
 

@@ -18,20 +18,27 @@ modes: the force law along a push axis (:class:`PushDirection`; by default the c
 the start carried by the commanded rotation rather than the force direction, which friction
 tilts), targets balanced over the push axes, and the fingertips' centroid held on its commanded
 circle (the reference is the measured centroid at ``reset``, turned with every step taken).
+
+The parameters are in :mod:`inhand.control.reorient_config`, re-exported here.
 """
 
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
-from inhand.checks import check_fields, check_int
 from inhand.control.fingertips import FingertipState, finger_q, read_fingertips
-from inhand.control.grasp_keeping import ForceKeepingConfig, keep_grasp, tip_centroid
+from inhand.control.grasp_keeping import keep_grasp, tip_centroid
 from inhand.control.interface import Command, ControlStatus, Observation, Status, Task, fault_hold
+from inhand.control.reorient_config import (
+    FeedbackMode,
+    PushDirection,
+    ReorientConfig,
+    RotationSpeedConfig,
+    StoppingConfig,
+)
 from inhand.control.tasks import ReorientTask
 from inhand.errors import ConfigError
 from inhand.estimation.touch_odometry import (
@@ -45,7 +52,14 @@ from inhand.kinematics.hand import FingerKind, HandKinematics
 from inhand.spatial.rotations import axis_angle_to_matrix, so3_log, swing_twist
 from inhand.spatial.transforms import apply, make, rotation_about_line
 
-__all__ = ["CircularReorientation", "FeedbackMode", "PushDirection", "ReorientConfig"]
+__all__ = [
+    "CircularReorientation",
+    "FeedbackMode",
+    "PushDirection",
+    "ReorientConfig",
+    "RotationSpeedConfig",
+    "StoppingConfig",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -53,146 +67,10 @@ _IK_TOL_M = 1e-4  # a fingertip within 0.1 mm of its target has reached it
 _RAMP_DOWN_SHARE = 2.0 / 3.0  # the ramp-down slows at most this share of the task's angle
 #: The distal link's turn per radian of a step is learnt only from steps of at least this share
 #: of the full step: in a smaller one (the start ramp, a step cut by the joint-step limit) the
-#: tip's turn is the force adjustment's, and dividing it by the tiny angle gave 5e5 rad/rad,
-#: a 5.8 m rolling-compensation target on the next full step (reorient-suite seed 1, trial 6).
+#: tip's turn is mostly the force adjustment's, not the rotation's (docs/reorient.md, item 5).
 _TIP_TURN_MIN_STEP_SHARE = 0.25
-#: Bound on that turn, rad per rad: a finger asked for half the object's turn (orientation_weight
-#: 0.5) turns about that much; rolling compensation must never ask for many times the step.
+#: Bound on that turn, rad per rad, so rolling compensation never asks for many times the step.
 _TIP_TURN_MAX = 2.0
-
-
-class FeedbackMode(enum.Enum):
-    """What closes the loop on the object's orientation."""
-
-    NONE = "none"
-    """The paper's method: open loop, stop at the commanded angle."""
-    TOUCH = "touch"
-    """Touch odometry: stop at the estimated angle, steer out the off-axis swing."""
-
-
-class PushDirection(enum.Enum):
-    """Along which axis the force law moves the commanded fingertip point."""
-
-    CONTACT_NORMAL = "contact_normal"
-    """z_c from this tick's force direction (s1 Sec. II.B literally)."""
-    FINGERTIP_FRAME = "fingertip_frame"
-    """z_f of the commanded fingertip frame {F}, fixed on the sensor at the initial contact."""
-    CARRIED_NORMAL = "carried_normal"
-    """The contact normal at the start, rotated by the rotation commanded since: the normal of
-    the object's surface under the finger if the object turns as commanded. Unlike z_f it does
-    not depend on the fingertip orientation a 4-DOF finger cannot follow, and unlike z_c it is
-    not tilted by friction."""
-
-
-@dataclass(frozen=True, kw_only=True)
-class ReorientConfig:
-    """Parameters of the s1 controller.
-
-    Attributes:
-        keeping: the force law, balanced targets and centroid hold (:class:`ForceKeepingConfig`;
-            loop gain 0.01, softer than the grasp's 0.05).
-        step_deg: rotation step theta per tick, deg (s1 Sec. III: 0.005 deg per iteration; at
-            100 Hz that is 0.5 deg/s, so the default is 10x larger).
-        ramp_s: the step grows linearly from 0 to ``step_deg`` over this time, s (0: full step
-            from the first tick, as in s1; beyond the paper). The grasp twists about its squeeze
-            axis by an angle that grows with the rotation speed, driven by the index and ring
-            fingers' joint damping (a cube turned 9.5 deg about the palm's z within 0.4 s of a
-            sudden 5 deg/s start about x); a gentle start lets the grasp take the motion up.
-        ramp_down_deg: TOUCH only: within this estimated angle of the goal (at most two thirds
-            of the task's angle) the step shrinks linearly with the rotation still to go, down to
-            ``ramp_down_floor`` x ``step_deg``, deg (0: full step to the end; beyond the paper).
-            The speed-dependent twist relaxes as the motion slows (9.6 -> 4.1 deg while the x
-            case slowed down), so the rotation ends with less of it. NONE keeps the paper's
-            constant theta to gamma: there the slow end prolonged a shaking of the cube near the
-            end of the y case (achieved 7.4 deg of 15, off-axis 9.8, against 12.3 and 5.0
-            without it).
-        ramp_down_floor: the smallest fraction of ``step_deg`` the ramp-down goes to, in (0, 1].
-        command_bound: TOUCH only: also stop when the commanded rotation reaches this multiple
-            of gamma, >= 1 (None: no bound; beyond the paper). Touch odometry reads low when the
-            object's face slides under the fingertips (it sees the fingers' motion, not the
-            face's: z case 39-41 deg estimated for 49-51 turned), and the loop then turned on
-            past the goal until a finger lost contact. With the bound at 1 the touch loop stops
-            at whichever of the estimate and the command reaches gamma first, and keeps its
-            axis steering and its slow end: the three paper cases within 3 % and 4.9 deg
-            off-axis on seeds 0-2, the touch suite 23 / 30 (22 / 30 unbounded).
-        feedback: what closes the loop on the object's orientation.
-        push: the axis of the force adjustment (see :class:`PushDirection`).
-        rolling_compensation: move each dome centre so its contact rolls without sliding when
-            the finger cannot turn its tip as the object turns (see ``_solve``); False: rotate
-            {F} rigidly as the paper states.
-        min_contact_force_n: a fingertip force below this is no contact, N.
-        orientation_weight: kappa in [0, 1]: the IK is asked to turn the distal link by
-            kappa x theta with each step (1: the paper's full T_wf' in position and orientation,
-            s1 Sec. II.D; 0: position only, the finger keeps its in-plane angle). The thumb is
-            always position only (s1 Sec. III).
-        max_joint_step_rad: when a step would move any joint target by more, theta is scaled
-            down for that tick, rad (beyond the paper: the position servos lag by ~0.1 s, and
-            near an awkward posture a small turn of the tip needs a large joint motion).
-        reach_patience_ticks: consecutive unreachable ticks before REACH_LIMIT.
-        contact_patience_ticks: consecutive ticks with some finger out of contact before
-            LOST_CONTACT.
-        done_tolerance_deg: TOUCH: the goal counts as reached within this angle, deg.
-        slip_alarm_m_s: TOUCH: the odometry residual (RMS contact-velocity misfit), low-pass
-            filtered over ``slip_window_s``, above which the fingers slide rather than roll, m/s.
-        slip_window_s: time constant of that filter, s.
-        control_dt: control period, s (the odometry differentiates encoders over it).
-    """
-
-    keeping: ForceKeepingConfig = field(default_factory=lambda: ForceKeepingConfig(loop_gain=0.01))
-    step_deg: float = 0.05
-    ramp_s: float = 2.0
-    ramp_down_deg: float = 10.0
-    ramp_down_floor: float = 0.1
-    command_bound: float | None = 1.0
-    feedback: FeedbackMode = FeedbackMode.TOUCH
-    push: PushDirection = PushDirection.CARRIED_NORMAL
-    rolling_compensation: bool = True
-    min_contact_force_n: float = 0.5
-    orientation_weight: float = 0.5
-    max_joint_step_rad: float = 0.002
-    reach_patience_ticks: int = 25
-    contact_patience_ticks: int = 50
-    done_tolerance_deg: float = 0.5
-    slip_alarm_m_s: float = 0.004
-    slip_window_s: float = 0.5
-    control_dt: float = 0.01
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.keeping, ForceKeepingConfig):
-            raise ConfigError(
-                f"ReorientConfig.keeping must be a ForceKeepingConfig, got {self.keeping!r}"
-            )
-        check_fields(
-            self,
-            positive=("step_deg", "min_contact_force_n", "done_tolerance_deg", "slip_alarm_m_s",
-                      "slip_window_s", "control_dt", "max_joint_step_rad"),
-            non_negative=("ramp_s", "ramp_down_deg"),
-        )  # fmt: skip
-        if not 0 < self.ramp_down_floor <= 1:
-            raise ConfigError(
-                f"ReorientConfig.ramp_down_floor must be in (0, 1], got {self.ramp_down_floor}"
-            )
-        if self.command_bound is not None and not (
-            np.isfinite(self.command_bound) and self.command_bound >= 1.0
-        ):
-            raise ConfigError(
-                f"ReorientConfig.command_bound must be None or >= 1, got {self.command_bound}"
-            )
-        if not 0.0 <= self.orientation_weight <= 1.0:
-            raise ConfigError(
-                f"orientation_weight must be in [0, 1], got {self.orientation_weight}"
-            )
-        for name in ("reach_patience_ticks", "contact_patience_ticks"):
-            check_int(self, name, minimum=1)
-        if not isinstance(self.feedback, FeedbackMode):
-            raise ConfigError(f"feedback must be a FeedbackMode, got {self.feedback!r}")
-        if not isinstance(self.push, PushDirection):
-            raise ConfigError(f"push must be a PushDirection, got {self.push!r}")
-
-    @property
-    def f_desired_n(self) -> float:
-        """The nominal force f_d, N (``keeping.f_desired_n``; read by the experiments' metrics)."""
-        return self.keeping.f_desired_n
 
 
 @dataclass
@@ -279,12 +157,13 @@ class CircularReorientation:
         if self._task is None:
             return fault_hold(observation, "step before reset")
         cfg, task, prog = self.config, self._task, self._progress
+        stop = cfg.stopping
         tips = read_fingertips(self.hand, observation, min_force_n=cfg.min_contact_force_n)
         telemetry: dict[str, float] = {f"{n}_force_n": t.contact.force_n for n, t in tips.items()}
         lost = [n for n, t in tips.items() if not t.contact.valid]
 
         self._update_odometry(observation, tips)
-        alpha = min(1.0, cfg.control_dt / cfg.slip_window_s)
+        alpha = min(1.0, cfg.control_dt / stop.slip_window_s)
         prog.residual_lp_m_s += alpha * (prog.odometry.residual_rms_m_s - prog.residual_lp_m_s)
         prog.ticks += 1
         telemetry["odometry_residual_lp_m_s"] = prog.residual_lp_m_s
@@ -299,16 +178,16 @@ class CircularReorientation:
         )
         if goal_code is not None:
             return self._hold(), ControlStatus(code=goal_code, telemetry=telemetry)
-        settled = prog.ticks * cfg.control_dt >= cfg.slip_window_s
+        settled = prog.ticks * cfg.control_dt >= stop.slip_window_s
         if (
             cfg.feedback is FeedbackMode.TOUCH
             and settled
-            and prog.residual_lp_m_s > cfg.slip_alarm_m_s
+            and prog.residual_lp_m_s > stop.slip_alarm_m_s
         ):
             return self._hold(), ControlStatus(
                 code=Status.SLIPPING,
                 reason=f"odometry residual {prog.residual_lp_m_s * 1e3:.1f} mm/s over "
-                f"{cfg.slip_window_s:g} s (alarm {cfg.slip_alarm_m_s * 1e3:.1f} mm/s)",
+                f"{stop.slip_window_s:g} s (alarm {stop.slip_alarm_m_s * 1e3:.1f} mm/s)",
                 telemetry=telemetry,
             )
 
@@ -339,7 +218,7 @@ class CircularReorientation:
                 self._plans[f.name].X_WL = forward_kinematics(f.chain, finger_q(f, self._q_cmd))
         prog.commanded_rad += theta
         telemetry["ik_position_error_m"] = max(s.position_error_m for s in tried.values())
-        if prog.unreachable_ticks >= cfg.reach_patience_ticks:
+        if prog.unreachable_ticks >= stop.reach_patience_ticks:
             worst = max(tried, key=lambda n: tried[n].position_error_m)
             return self._hold(), ControlStatus(
                 code=Status.REACH_LIMIT,
@@ -349,7 +228,7 @@ class CircularReorientation:
                 telemetry=telemetry,
             )
         prog.lost_ticks = prog.lost_ticks + 1 if lost else 0
-        if prog.lost_ticks >= cfg.contact_patience_ticks:
+        if prog.lost_ticks >= stop.contact_patience_ticks:
             return self._hold(), ControlStatus(
                 code=Status.LOST_CONTACT,
                 reason=f"no contact for {prog.lost_ticks} ticks: {', '.join(lost)}",
@@ -393,9 +272,9 @@ class CircularReorientation:
         """The axis and angle of this tick's rotation step, or a terminal status."""
         cfg, task, prog = self.config, self._task, self._progress
         assert task is not None
-        step = np.radians(cfg.step_deg)
-        if cfg.ramp_s > 0:
-            step *= min(1.0, prog.ticks * cfg.control_dt / cfg.ramp_s)
+        step = np.radians(cfg.speed.step_deg)
+        if cfg.speed.ramp_s > 0:
+            step *= min(1.0, prog.ticks * cfg.control_dt / cfg.speed.ramp_s)
         sign = float(np.sign(task.angle_rad))
         if cfg.feedback is FeedbackMode.NONE:
             remaining = abs(task.angle_rad) - abs(prog.commanded_rad)
@@ -405,9 +284,9 @@ class CircularReorientation:
         R_goal = axis_angle_to_matrix(task.axis_W, task.angle_rad)
         e_W = so3_log(R_goal @ prog.odometry.R_WO.T)  # rotation still to go, {W}
         e = float(np.linalg.norm(e_W))
-        if e <= np.radians(cfg.done_tolerance_deg):
+        if e <= np.radians(cfg.stopping.done_tolerance_deg):
             return task.axis_W, 0.0, Status.DONE
-        bound = cfg.command_bound
+        bound = cfg.stopping.command_bound
         if bound is not None and abs(prog.commanded_rad) >= bound * abs(task.angle_rad):
             return task.axis_W, 0.0, Status.DONE
         step *= self._ramp_down(e)
@@ -416,16 +295,16 @@ class CircularReorientation:
     def _ramp_down(self, remaining_rad: float) -> float:
         """Fraction of the full step near the goal: linear in the rotation still to go.
 
-        The slow zone is ``ramp_down_deg``, at most two thirds of the task's angle, so a small
+        The slow zone is ``speed.ramp_down_deg``, at most two thirds of the task's angle, so a small
         rotation is not slowed from its first tick (it must still finish in the time a trial
         allows).
         """
         cfg, task = self.config, self._task
         assert task is not None
-        zone = min(np.radians(cfg.ramp_down_deg), _RAMP_DOWN_SHARE * abs(task.angle_rad))
+        zone = min(np.radians(cfg.speed.ramp_down_deg), _RAMP_DOWN_SHARE * abs(task.angle_rad))
         if zone <= 0:
             return 1.0
-        return float(np.clip(remaining_rad / zone, cfg.ramp_down_floor, 1.0))
+        return float(np.clip(remaining_rad / zone, cfg.speed.ramp_down_floor, 1.0))
 
     def _solve(
         self, axis_W: FloatArray, theta: float, normals_W: dict[str, FloatArray]
@@ -492,7 +371,7 @@ class CircularReorientation:
             self._q_cmd[list(f.joint_indices)] = q_f
             plan = self._plans[f.name]
             X_new = forward_kinematics(f.chain, q_f)
-            if abs(theta) >= _TIP_TURN_MIN_STEP_SHARE * np.radians(self.config.step_deg):
+            if abs(theta) >= _TIP_TURN_MIN_STEP_SHARE * np.radians(self.config.speed.step_deg):
                 turn = so3_log(X_new[:3, :3] @ plan.X_WL[:3, :3].T) / theta
                 n = float(np.linalg.norm(turn))
                 plan.tip_turn_W = turn * min(1.0, _TIP_TURN_MAX / n) if n > 0 else turn

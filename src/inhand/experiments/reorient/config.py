@@ -161,5 +161,5 @@ class ReorientExperimentConfig:
         """Time allowed for the rotation phase, s."""
         if self.rotation_time_limit_s is not None:
             return self.rotation_time_limit_s
-        nominal = abs(self.angle_deg) / self.controller.step_deg * self.control_dt
+        nominal = abs(self.angle_deg) / self.controller.speed.step_deg * self.control_dt
         return 3.0 * nominal + 2.0

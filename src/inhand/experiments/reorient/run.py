@@ -326,7 +326,9 @@ def _metrics(
         dropped=dropped,
         broken=broken,
         force_rms_error_n=force_rms_error(forces[rot], targets[rot]),
-        force_rms_error_nominal_n=force_rms_error(forces[rot], config.controller.f_desired_n),
+        force_rms_error_nominal_n=force_rms_error(
+            forces[rot], config.controller.keeping.f_desired_n
+        ),
         estimated_angle_deg=float(np.degrees(_column_or_nan(rec, "estimated_angle_rad")[last_rot])),
         rotation_rate_deg_s=achieved_deg / rotation_time if rotation_time > 0 else 0.0,
         peak_force_n=float(np.nanmax(forces)),
@@ -367,7 +369,7 @@ def _plot_forces(
     plot_finger_forces(
         t,
         forces,
-        cfg.controller.f_desired_n,
+        cfg.controller.keeping.f_desired_n,
         out_dir / "forces.png",
         phases=starts,
         targets_n=targets,
