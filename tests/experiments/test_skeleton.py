@@ -137,6 +137,8 @@ def test_ctrl_c_writes_partial_results_and_exits_130(tmp_path: Path, toy: Toy) -
     assert doc["status"] == "interrupted"
     assert "Ctrl-C" in doc["failure_reason"]
     assert doc["metrics"]["steps_done"] == 2
+    log = (tmp_path / "error.log").read_text()
+    assert log.startswith("interrupted (Ctrl-C)") and "KeyboardInterrupt" in log
 
 
 def test_a_plot_that_fails_never_loses_the_results(tmp_path: Path) -> None:

@@ -209,6 +209,7 @@ def run_experiment(
         outcome = experiment.run(config, ctx)
     except KeyboardInterrupt:
         status, reason = "interrupted", "interrupted by the user (Ctrl-C)"
+        (out / "error.log").write_text("interrupted (Ctrl-C) at:\n" + traceback.format_exc())
     except Exception as exc:  # an internal error: keep what we know
         status, reason = "error", f"internal error: {type(exc).__name__}: {exc}"
         (out / "error.log").write_text(traceback.format_exc())
