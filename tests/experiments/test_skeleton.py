@@ -141,6 +141,14 @@ def test_ctrl_c_writes_partial_results_and_exits_130(tmp_path: Path, toy: Toy) -
     assert log.startswith("interrupted (Ctrl-C)") and "KeyboardInterrupt" in log
 
 
+def test_a_clean_run_leaves_no_error_log_of_a_former_failed_one(tmp_path: Path, toy: Toy) -> None:
+    assert main(["run", "toy", "--out", str(tmp_path), "--fail-at", "1"]) == 1
+    assert (tmp_path / "error.log").exists()
+    assert main(["run", "toy", "--out", str(tmp_path)]) == 0
+    assert not (tmp_path / "error.log").exists()
+    assert _doc(tmp_path)["status"] == "ok"
+
+
 def test_a_plot_that_fails_never_loses_the_results(tmp_path: Path) -> None:
     class BadPlot(Toy):
         def plots(self, config: ToyConfig, outcome: Outcome, out_dir: Path) -> list[str]:

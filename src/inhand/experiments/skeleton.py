@@ -201,6 +201,7 @@ def run_experiment(
     out = ensure_out_dir(out_dir)
     seed = check_seed(getattr(config, "seed", 0))
     ctx = RunContext(out, seed, show_progress)
+    (out / "error.log").unlink(missing_ok=True)  # a former run's log would tell of another run
     _result(experiment, config, "running", "", None, [], 0.0).write(out)
     t0 = time.perf_counter()
     outcome: Outcome | None = None
