@@ -85,7 +85,9 @@ def test_registering_a_duplicate_name_is_a_config_error() -> None:
 
 
 def test_unknown_names_list_the_registered_robots() -> None:
-    with pytest.raises(ConfigError, match=r"unknown robot 'teapot'.*allegro, planar-dual-arm"):
+    with pytest.raises(
+        ConfigError, match=r"unknown robot 'teapot'.*allegro, kuka-pair, planar-dual-arm"
+    ):
         get_robot("teapot")
     with pytest.raises(ConfigError, match="teapot"):
         unregister_robot("teapot")

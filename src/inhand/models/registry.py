@@ -13,7 +13,7 @@ from typing import Any, TypeVar, cast
 
 from inhand.errors import ConfigError
 from inhand.kinematics.hand import HandKinematics
-from inhand.models.arms import planar_dual_arm_robot
+from inhand.models.arms import kuka_pair, planar_dual_arm_robot
 from inhand.models.hands import allegro
 from inhand.models.robot import RobotDescription
 
@@ -66,5 +66,5 @@ def get_hand(name: str) -> RobotDescription[HandKinematics]:
     return cast(RobotDescription[HandKinematics], robot)
 
 
-for _builtin in (allegro.DESCRIPTION, planar_dual_arm_robot.DESCRIPTION):
+for _builtin in (allegro.DESCRIPTION, planar_dual_arm_robot.DESCRIPTION, kuka_pair.DESCRIPTION):
     register_robot(_builtin)
