@@ -4,7 +4,9 @@ Source: MuJoCo Menagerie ``kuka_iiwa_14/iiwa14.xml`` (BSD-3-Clause, derived from
 URDF): every body offset (``pos``, ``quat`` wxyz, unnormalised as written there), every joint
 axis (z of its link), joint range, link mass, centre of mass and diagonal inertia below is that
 file's. The torque limits are not in that file (its actuators have no ``forcerange``): they are
-KUKA's rated maximum joint torques of the LBR iiwa 14 R820 (320, 320, 176, 176, 110, 40, 40 N m).
+KUKA's maximum joint torques of the LBR iiwa 14 R820 (320, 320, 176, 176, 110, 40, 40 N m), from
+the axis-data table on p. 30 of KUKA's "Sensitive robotics_LBR iiwa" brochure, as recorded in
+Drake's ``manipulation/models/iiwa_description/README.md`` (BSD-3-Clause).
 The servo gains are the Menagerie actuators' (``gainprm 2000``, ``biasprm 0 -2000 -200``).
 
 Paper s2 used two KUKA LWR arms (Sec. IV); the iiwa 14 (the LWR's successor, the same 7-DOF
