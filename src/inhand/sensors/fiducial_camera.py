@@ -319,7 +319,7 @@ class FiducialCameraSensor(SampledSensor[FiducialCameraConfig, "TagDetection | N
         """
         t = float(data.time)
         cfg = self.config
-        sample = self.poll(t, lambda: self._take(data, rng, t))
+        sample = self.poll(t, self._take, data, rng, t)
         if sample is None:
             return _invalid(t, cfg.frame, cfg.reference)
         if sample.value is None:
@@ -514,7 +514,7 @@ class NoisyPoseSensor(SampledSensor[NoisyPoseConfig, "FloatArray | None"]):
         """Advance to ``data.time`` and return the latest delivered pose (SimSensor protocol)."""
         t = float(data.time)
         frame, reference = self.config.frame, self.config.reference
-        sample = self.poll(t, lambda: self._take(data, rng))
+        sample = self.poll(t, self._take, data, rng)
         if sample is None:
             return _invalid(t, frame, reference)
         if sample.value is None:

@@ -133,6 +133,10 @@ class FingertipForceSensor(SampledSensor[FingertipForceConfig, tuple[FloatArray,
         R_WS = np.asarray(data.site_xmat[self.site_id]).reshape(3, 3)
         return np.asarray(R_WS.T @ self.ideal_force_W(data), dtype=float)
 
+    def _take(self, data: mujoco.MjData, rng: np.random.Generator) -> tuple[FloatArray, bool]:
+        """One sample: the ideal force, noise, quantisation, saturation."""
+        return self._saturate(self._quantize(self._noise(self.ideal_force_S(data), rng)))
+
     def read(self, data: mujoco.MjData, rng: np.random.Generator) -> Force3:
         """Advance the sensor to ``data.time`` and return its latest delivered reading.
 
@@ -140,9 +144,7 @@ class FingertipForceSensor(SampledSensor[FingertipForceConfig, tuple[FloatArray,
         Before the first sample is delivered the reading is ``valid=False`` with zero force.
         """
         t = float(data.time)
-        sample = self.poll(
-            t, lambda: self._saturate(self._quantize(self._noise(self.ideal_force_S(data), rng)))
-        )
+        sample = self.poll(t, self._take, data, rng)
         if sample is None:
             return Force3(t=t, valid=False, force_S=np.zeros(3), frame=self.config.site)
         f_S, saturated = sample.value

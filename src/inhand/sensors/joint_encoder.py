@@ -86,6 +86,10 @@ class JointEncoder(SampledSensor[JointEncoderConfig, FloatArray]):
         """Ground truth joint positions, rad, in the config's order."""
         return np.asarray(data.qpos[self.qpos_adr], dtype=float)
 
+    def _take(self, data: mujoco.MjData, rng: np.random.Generator) -> FloatArray:
+        """One sample: true positions, noise, quantisation."""
+        return self._quantize(self._noise(self.ideal_q(data), rng))
+
     def read(self, data: mujoco.MjData, rng: np.random.Generator) -> JointState:
         """Advance to ``data.time`` and return the latest delivered reading.
 
@@ -93,7 +97,7 @@ class JointEncoder(SampledSensor[JointEncoderConfig, FloatArray]):
         with zero positions.
         """
         t = float(data.time)
-        sample = self.poll(t, lambda: self._quantize(self._noise(self.ideal_q(data), rng)))
+        sample = self.poll(t, self._take, data, rng)
         names = self.config.joint_names
         if sample is None:
             return JointState(t=t, valid=False, q=np.zeros(len(names)), names=names)

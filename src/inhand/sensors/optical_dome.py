@@ -221,7 +221,7 @@ class OpticalDomeSensor(SampledSensor[OpticalDomeConfig, DomeImage]):
         frames the same reading object is returned again (its arrays are read-only).
         """
         t = float(data.time)
-        s = self.poll(t, lambda: self.sample(data, rng))
+        s = self.poll(t, self.sample, data, rng)
         if s is None:
             return self._empty_reading(t)
         if self._last is not None and self._last[0] is s:

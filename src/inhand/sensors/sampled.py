@@ -10,7 +10,7 @@ when one is due (:meth:`SampledSensor.poll`), so noise is drawn only then.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Generic, Literal, Protocol, TypeVar
+from typing import Any, Generic, Literal, Protocol, TypeVar
 
 import mujoco
 
@@ -81,12 +81,14 @@ class SampledSensor(Generic[C, T]):
         """Drop every queued sample (call at the start of an episode)."""
         self._timing.reset()
 
-    def poll(self, t: float, take: Callable[[], T]) -> Sample[T] | None:
-        """Record ``take()`` if a sample is due at ``t`` (s), then the sample delivered by ``t``.
+    def poll(self, t: float, take: Callable[..., T], *args: Any) -> Sample[T] | None:
+        """Record ``take(*args)`` if a sample is due at ``t`` (s), then the sample delivered by
+        ``t``.
 
         ``take`` is called only when a sample is due (it may draw noise); None before the first
-        sample is delivered.
+        sample is delivered. (Arguments, not a closure: this runs on every physics step.)
         """
-        if self._timing.due(t):
-            self._timing.record(t, take())
-        return self._timing.output(t)
+        timing = self._timing
+        if timing.due(t):
+            timing.record(t, take(*args))
+        return timing.output(t)

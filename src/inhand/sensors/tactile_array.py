@@ -331,7 +331,7 @@ class TactileArraySensor(SampledSensor[TactileArrayConfig, tuple[FloatArray, boo
         Before the first sample is delivered the image is ``valid=False`` and zero.
         """
         t = float(data.time)
-        sample = self.poll(t, lambda: self._take(data, rng))
+        sample = self.poll(t, self._take, data, rng)
         shape = (self.config.rows, self.config.cols)
         if sample is None:
             return self._image(t, np.zeros(shape), False, valid=False)

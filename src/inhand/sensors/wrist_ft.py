@@ -333,7 +333,7 @@ class WristFTSensor(SampledSensor[WristFTConfig, tuple[FloatArray, bool]]):
         Before the first sample is delivered the reading is ``valid=False`` with zero wrench.
         """
         t = float(data.time)
-        sample = self.poll(t, lambda: self._take(data, rng))
+        sample = self.poll(t, self._take, data, rng)
         if sample is None:
             zeros = np.zeros(3)
             return Wrench(
