@@ -296,14 +296,19 @@ def recorded(tmp_path_factory: pytest.TempPathFactory) -> Recorded:
             exp = get_experiment(experiment)
             out = tmp_path_factory.mktemp(experiment)
             report = run_experiment(exp, exp.fast_config(), out, echo=False)
-            rec.statuses[experiment] = report.result.status
+            # the trial ran to its end (met its criteria or not): not an error, not interrupted
+            r = report.result
+            met = all(c["passed"] for c in r.criteria) and not r.failure_reason
+            completed = r.status == ("ok" if met else "failed") and "error" not in r.failure_reason
+            rec.statuses[experiment] = (
+                "completed" if completed else f"{r.status}: {r.failure_reason}"
+            )
     return rec
 
 
 def test_every_registered_controller_ran_in_its_trial(recorded: Recorded) -> None:
     assert set(recorded.classes.values()) == set(CONTROLLERS)
-    for experiment, status in recorded.statuses.items():
-        assert status in ("ok", "failed"), f"{experiment} ended {status}"
+    assert recorded.statuses == {e: "completed" for e in recorded.statuses}
     for i, events in recorded.events.items():
         steps = sum(e[0] == "step" for e in events)
         assert steps >= 25, (recorded.classes[i], steps)

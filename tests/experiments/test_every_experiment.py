@@ -25,11 +25,14 @@ def test_runs_short_and_writes_valid_results(command: str, name: str, tmp_path: 
     jsonschema.validate(doc, RESULTS_SCHEMA)
     assert doc["experiment"] == name
     assert doc["kind"] == ("benchmark" if command == "bench" else "experiment")
-    assert doc["status"] in ("ok", "failed"), doc["failure_reason"]
     assert doc["metrics"], "no figures written"
     assert doc["criteria"], "every experiment states its criteria"
+    # the status follows from the criteria and the procedure: never an error or interruption
     passed = all(c["passed"] for c in doc["criteria"])
-    assert doc["status"] == ("ok" if passed else "failed") or doc["failure_reason"]
+    procedure_failed = doc["failure_reason"] and not doc["failure_reason"].startswith("criteria")
+    assert doc["status"] == ("ok" if passed and not procedure_failed else "failed"), doc[
+        "failure_reason"
+    ]
     for artifact in doc["artifacts"]:
         assert (tmp_path / artifact).is_file(), artifact
     assert not (tmp_path / "error.log").exists()
