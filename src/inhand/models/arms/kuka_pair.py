@@ -40,6 +40,7 @@ from inhand.kinematics.tip_chain import TipChain
 from inhand.models.arms import iiwa14
 from inhand.models.robot import RobotDescription, SensorMount, ServoGains
 from inhand.models.sensor_mounts import add_tactile_pad, tactile_element_names
+from inhand.models.servos import add_position_servo
 from inhand.spatial.rotations import quat_to_matrix
 
 __all__ = [
@@ -139,7 +140,13 @@ def build_kuka_pair() -> mujoco.MjSpec:
             parent, name=PAD_NAMES[i], pos=(0.0, 0.0, PAD_FACE_Z_M), thickness_m=PAD_THICKNESS_M
         )
     for j, joint in enumerate(JOINT_NAMES):
-        _add_servo(spec, joint, iiwa14.LINKS[j % 7].torque_limit_nm)
+        add_position_servo(
+            spec,
+            joint,
+            kp_nm_per_rad=iiwa14.KP_NM_PER_RAD,
+            kv_nms_per_rad=iiwa14.KV_NMS_PER_RAD,
+            torque_limit_nm=iiwa14.LINKS[j % 7].torque_limit_nm,
+        )
     spec.add_key(name="open", qpos=list(OPEN_POSE), ctrl=list(OPEN_POSE))
     return spec
 
@@ -170,20 +177,6 @@ def _add_capsule(body: mujoco.MjsBody, name: str, to_m: tuple[float, float, floa
         mass=0.0,
         rgba=[0.95, 0.45, 0.1, 1.0],
     )
-
-
-def _add_servo(spec: mujoco.MjSpec, joint: str, torque_limit_nm: float) -> None:
-    """tau = clamp(KP (q_ref - q) - KV qdot, +-torque_limit_nm)."""
-    act = spec.add_actuator(name=joint, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
-    act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
-    act.biastype = mujoco.mjtBias.mjBIAS_AFFINE
-    gain = np.zeros(len(act.gainprm))
-    gain[0] = iiwa14.KP_NM_PER_RAD
-    bias = np.zeros(len(act.biasprm))
-    bias[1], bias[2] = -iiwa14.KP_NM_PER_RAD, -iiwa14.KV_NMS_PER_RAD
-    act.gainprm, act.biasprm = gain, bias
-    act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
-    act.forcerange = [-torque_limit_nm, torque_limit_nm]
 
 
 def _arm_chain(arm: int) -> TipChain:

@@ -29,7 +29,6 @@ import math
 from dataclasses import dataclass
 
 import mujoco
-import numpy as np
 
 from inhand.checks import check_fields
 from inhand.errors import ConfigError
@@ -37,6 +36,7 @@ from inhand.kinematics.planar_arm import PlanarArm
 from inhand.kinematics.planar_arm_chain import planar_arm_chain
 from inhand.kinematics.tip_chain import TipChain
 from inhand.models.robot import RobotDescription, SensorMount, ServoGains
+from inhand.models.servos import add_position_servo
 
 __all__ = [
     "ACTUATOR_NAMES",
@@ -224,15 +224,9 @@ def build_planar_dual_arm(config: DualArmConfig | None = None) -> mujoco.MjSpec:
             objname=FT_SITES[i],
         )
     for joint in JOINT_NAMES:
-        act = spec.add_actuator(name=joint, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
-        act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
-        act.biastype = mujoco.mjtBias.mjBIAS_AFFINE
-        gain = np.zeros(len(act.gainprm))
-        gain[0] = c.kp_nm_per_rad
-        bias = np.zeros(len(act.biasprm))
-        bias[1], bias[2] = -c.kp_nm_per_rad, -c.kv_nms_per_rad
-        act.gainprm = gain
-        act.biasprm = bias
+        add_position_servo(
+            spec, joint, kp_nm_per_rad=c.kp_nm_per_rad, kv_nms_per_rad=c.kv_nms_per_rad
+        )
     return spec
 
 
