@@ -413,6 +413,9 @@ sys.modules["mujoco"] = None  # a robot computer without the simulator installed
 import inhand.control.registry
 import inhand.estimation
 import inhand.loop
+# the kinematics the controllers are given, including every chain's IK solver
+import inhand.kinematics.tip_chain, inhand.kinematics.hand, inhand.kinematics.finger_ik
+import inhand.kinematics.dls_ik, inhand.kinematics.planar_arm_chain
 """
 
 

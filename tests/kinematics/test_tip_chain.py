@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -150,20 +148,4 @@ def test_tip_chain_validates_its_fields() -> None:
         dataclasses.replace(chain, joint_indices=(0, 1, 2))
 
 
-_IMPORT_WITHOUT_MUJOCO = r"""
-import sys
-sys.modules["mujoco"] = None  # a controller's computer without the simulator
-import inhand.kinematics.tip_chain, inhand.kinematics.hand, inhand.kinematics.finger_ik
-import inhand.kinematics.dls_ik, inhand.kinematics.planar_arm_chain
-"""
-
-
-def test_the_kinematics_layer_types_import_without_mujoco() -> None:
-    proc = subprocess.run(
-        [sys.executable, "-c", _IMPORT_WITHOUT_MUJOCO],
-        capture_output=True,
-        text=True,
-        timeout=60,
-        check=False,
-    )
-    assert proc.returncode == 0, proc.stderr[-2000:]
+# (that the kinematics layer imports without mujoco is checked in tests/test_honesty.py)
