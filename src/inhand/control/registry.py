@@ -12,9 +12,8 @@ from dataclasses import dataclass
 from inhand.control.circular_reorientation import CircularReorientation
 from inhand.control.dual_arm_rolling import DualArmRolling
 from inhand.control.grasp_acquisition import GraspAcquisition
-from inhand.errors import ConfigError
 
-__all__ = ["CONTROLLERS", "ControllerEntry", "get_controller"]
+__all__ = ["CONTROLLERS", "ControllerEntry"]
 
 
 @dataclass(frozen=True)
@@ -58,12 +57,3 @@ CONTROLLERS: dict[str, ControllerEntry] = {
     )
 }
 """The registered controllers."""
-
-
-def get_controller(name: str) -> ControllerEntry:
-    """The controller called ``name``; ConfigError listing those that exist."""
-    if name not in CONTROLLERS:
-        raise ConfigError(
-            f"unknown controller {name!r}; available: {', '.join(sorted(CONTROLLERS))}"
-        )
-    return CONTROLLERS[name]

@@ -86,17 +86,15 @@ class Outcome:
 
 
 class RunContext:
-    """What the skeleton gives a run: where to write, the seed, progress, a place for partials.
+    """What the skeleton gives a run: where to write, progress bars, a place for partials.
 
     Attributes:
         out_dir: the output folder (exists and is writable).
-        seed: the run's seed.
         show_progress: whether progress bars are drawn (stderr is a terminal).
     """
 
-    def __init__(self, out_dir: Path, seed: int, show_progress: bool) -> None:
+    def __init__(self, out_dir: Path, show_progress: bool) -> None:
         self.out_dir = out_dir
-        self.seed = seed
         self.show_progress = show_progress
         self.kept: Outcome | None = None
         self._bars: list[tqdm] = []
@@ -199,8 +197,8 @@ def run_experiment(
     failure is reported in the result instead.
     """
     out = ensure_out_dir(out_dir)
-    seed = check_seed(getattr(config, "seed", 0))
-    ctx = RunContext(out, seed, show_progress)
+    check_seed(getattr(config, "seed", 0))
+    ctx = RunContext(out, show_progress)
     (out / "error.log").unlink(missing_ok=True)  # a former run's log would tell of another run
     _result(experiment, config, "running", "", None, [], 0.0).write(out)
     t0 = time.perf_counter()
