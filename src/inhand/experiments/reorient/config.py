@@ -15,6 +15,7 @@ from inhand.errors import ConfigError
 from inhand.experiments.hand_world import HandWorldConfig
 from inhand.experiments.handover import HandoverConfig
 from inhand.experiments.skeleton import check_seed
+from inhand.models.hands import allegro
 from inhand.spatial.rotations import normalize_axis
 
 __all__ = [
@@ -36,9 +37,12 @@ PAPER_CASES: dict[str, tuple[tuple[float, float, float], float]] = {
     "z": ((0.0, 0.0, 1.0), 50.0),
 }
 
-#: The s1 trial's hand world: the object held out 80 mm in front of the palm, fingertips 65 mm
-#: beyond it (the Allegro layout's defaults, stated here so the trial does not change with them).
-REORIENT_WORLD = HandWorldConfig(center_B=(0.08, 0.01, 0.025), opening_m=0.065)
+#: The s1 trial's hand world: the object held out at the Allegro layout's grasp centre (80 mm in
+#: front of the palm), the fingertips at its opening (65 mm beyond it), both set explicitly so the
+#: config echo states them.
+REORIENT_WORLD = HandWorldConfig(
+    center_B=allegro.OPEN_LAYOUT.center_B, opening_m=allegro.OPEN_LAYOUT.opening_m
+)
 
 _NAMED_AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 
