@@ -5,7 +5,7 @@ import pytest
 
 from inhand.control.grasp_acquisition import GraspAcquisition, GraspConfig
 from inhand.experiments.reorient.config import ReorientExperimentConfig
-from inhand.experiments.reorient.world import build_world, grasp_task
+from inhand.experiments.reorient.world import build_world
 from inhand.loop.phase import run_phase
 from inhand.loop.safety import SafetyConfig, SafetyFilter
 from inhand.models.objects import ObjectSpec
@@ -18,7 +18,7 @@ def test_grasping_a_fragile_object_breaks_it_only_above_its_crush_force(crush_n,
     cfg = ReorientExperimentConfig()
     world = build_world(cfg, obj, np.random.default_rng(0))
     grasp = GraspAcquisition(GraspConfig(), world.hand)
-    grasp.reset(world.plant.read(), grasp_task(np.asarray(cfg.grasp_center_W)))
+    grasp.reset(world.plant.read(), world.grasp_task())
     safety = SafetyFilter(
         SafetyConfig(q_lower=world.hand.lower, q_upper=world.hand.upper),
         world.plant.read().q_command,

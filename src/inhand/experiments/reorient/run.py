@@ -23,7 +23,7 @@ from inhand.spatial.rotations import normalize_axis
 
 from .config import ReorientExperimentConfig
 from .metrics import ReorientMetrics, force_rms_error, rotation_about_axis, success
-from .world import ReorientWorld, build_world, choose_object, grasp_task
+from .world import ReorientWorld, build_world, choose_object
 
 __all__ = ["TrialOutcome", "run_trial"]
 
@@ -228,7 +228,7 @@ def _goal_missed(config: ReorientExperimentConfig, metrics: ReorientMetrics) -> 
 def _grasp_and_release(trial: _Trial) -> str:
     """Grasp the held-out object, let the hand-over go, check it holds; the failure or ""."""
     config, plant, hand = trial.config, trial.world.plant, trial.world.hand
-    task = grasp_task(np.asarray(config.grasp_center_W))
+    task = trial.world.grasp_task()
     r = trial.run(
         trial.grasp,
         task,
@@ -279,7 +279,7 @@ def _rotate_and_hold(trial: _Trial, record_rotation: bool) -> tuple[str, PhaseRe
         failure = f"{rotate.status.code.value}: {rotate.status.reason}"
     hold = trial.run(
         trial.grasp,
-        grasp_task(np.asarray(config.grasp_center_W)),
+        trial.world.grasp_task(),
         "hold",
         config.handover.final_hold_s,
     )

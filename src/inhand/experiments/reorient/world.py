@@ -7,26 +7,21 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from inhand.control.tasks import GraspTask
 from inhand.experiments.hand_world import (
     HandWorld,
     TipSensorFactory,
     build_hand_world,
     choose_object,
-    grasp_layout,
-    open_posture,
 )
-from inhand.experiments.hand_world import grasp_task as layout_grasp_task
-from inhand.kinematics.hand import FingerKinematics, HandKinematics
+from inhand.kinematics.hand import FingerKinematics
 from inhand.models.hands import allegro
 from inhand.models.objects import ObjectSpec
 from inhand.models.registry import get_hand
-from inhand.models.robot import GraspLayout
 from inhand.sensors.tactile_array import FOAM_THICKNESS_M, TactileArrayConfig, TactileArraySensor
 
 from .config import ReorientExperimentConfig
 
-__all__ = ["ReorientWorld", "build_world", "choose_object", "grasp_task", "pregrasp_pose"]
+__all__ = ["ReorientWorld", "build_world", "choose_object"]
 
 _ROBOT = "allegro"
 """The registered hand of the reorientation trials (its builder options are Allegro's)."""
@@ -89,26 +84,3 @@ def _tactile_sensor(
         ),
         model,
     )
-
-
-def _layout(layout: GraspLayout | None) -> GraspLayout:
-    """``layout``, or the trial hand's own from its registry description."""
-    return layout if layout is not None else grasp_layout(get_hand(_ROBOT))
-
-
-def grasp_task(center_W: np.ndarray, layout: GraspLayout | None = None) -> GraspTask:
-    """Close each finger along its layout's approach towards the grasp centre (default: the
-    Allegro's, along the palm's z; see :func:`pregrasp_pose`)."""
-    return layout_grasp_task(_layout(layout), center_W)
-
-
-def pregrasp_pose(
-    hand: HandKinematics,
-    center_W: np.ndarray,
-    opening_m: float,
-    layout: GraspLayout | None = None,
-) -> np.ndarray:
-    """Joints that open the hand around ``center_W`` (:func:`~inhand.experiments.hand_world.
-    open_posture`; default layout: the Allegro's: the fingers beyond the centre along the palm's
-    z, the thumb before it, so each closes roughly along z, opposing the others)."""
-    return open_posture(hand, _layout(layout), center_W, opening_m)
