@@ -9,7 +9,7 @@ import pytest
 
 from inhand.errors import ConfigError, ModelError
 from inhand.kinematics.pose_diff_ik import PoseDiffIk, PoseDiffIkConfig
-from inhand.models.arms.kuka_pair import OPEN_POSE, TIP_SITES, build_kuka_pair
+from inhand.models.arms.kuka_pair import OPEN_POSE, OPEN_SEPARATION_M, TIP_SITES, build_kuka_pair
 from inhand.spatial.rotations import axis_angle_to_matrix, rotation_angle
 
 MODEL = build_kuka_pair().compile()
@@ -80,7 +80,7 @@ def test_targets_at_the_current_poses_give_zero_velocity() -> None:
 
 def test_tip_poses_match_the_open_layout() -> None:
     X1, X2 = _ik().tip_poses(Q_OPEN)
-    assert np.linalg.norm(X1[:3, 3] - X2[:3, 3]) == pytest.approx(0.2982, abs=1e-4)
+    assert np.linalg.norm(X1[:3, 3] - X2[:3, 3]) == pytest.approx(OPEN_SEPARATION_M, abs=1e-4)
     assert X1[:3, 2] @ X2[:3, 2] == pytest.approx(-1.0, abs=1e-6)  # pad faces face each other
 
 
