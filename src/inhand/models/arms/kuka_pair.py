@@ -22,18 +22,20 @@ encoders only (no joint torques) and commands joint angles through FRI at
 the pad centre, damped least-squares position IK.
 
 Open posture (``OPEN_POSE``, both arms the same joints): joints 1, 3, 5, 7 at 0, the shoulder
-pitched forward, the elbow bent 1.4 rad, the wrist turned so the pads face each other along x,
-``OPEN_SEPARATION_M`` apart at ``OPEN_HEIGHT_M``; an object of ~0.2 m between them is grasped by
-moving each pad in ~0.05 m along x, the elbows staying bent.
+pitched forward 0.734 rad, the elbow bent 1.771 rad, the wrist turned so the pads face each other
+along x, ``OPEN_SEPARATION_M`` apart at ``OPEN_HEIGHT_M``; an object of ~0.16 m between them is
+grasped by moving each pad in ~0.07 m along x, the elbows staying bent.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
+from inhand.checks import check_fields
 from inhand.kinematics.chain import RevoluteJoint, SerialChain
 from inhand.kinematics.dls_ik import DlsIk
 from inhand.kinematics.tip_chain import TipChain
@@ -58,6 +60,7 @@ __all__ = [
     "PAD_NAMES",
     "ROBOT_BASE_BODY",
     "TIP_SITES",
+    "PadFoam",
     "arm_chains",
     "build_kuka_pair",
 ]
@@ -72,7 +75,7 @@ ACTUATOR_NAMES: tuple[str, ...] = JOINT_NAMES
 PAD_NAMES: tuple[str, str] = ("arm1_tactile", "arm2_tactile")
 TIP_SITES: tuple[str, str] = tuple(tactile_element_names(p).site for p in PAD_NAMES)  # type: ignore[assignment]
 
-BASE_SEPARATION_M = 1.72
+BASE_SEPARATION_M = 1.6
 """Distance between the two arm bases along x, m."""
 CONTROL_RATE_HZ = 125.0
 """Joint angle read-out and command rate (KUKA FRI, s2 Sec. IV), Hz."""
@@ -80,14 +83,20 @@ PAD_THICKNESS_M = 0.005
 """Thickness of each tactile pad behind its face, m."""
 PAD_FACE_Z_M = iiwa14.FLANGE_Z_M + PAD_THICKNESS_M
 """The pad's sensing face (the tip T) along link 7's z, m."""
-_SHOULDER, _ELBOW = 0.5, -1.4
+_SHOULDER, _ELBOW = 0.734, -1.771
 _WRIST = math.pi / 2 - _SHOULDER + _ELBOW  # joints 2, 4, 6 sum (signed) to a horizontal flange
 _ARM: tuple[float, ...] = (0.0, _SHOULDER, 0.0, _ELBOW, 0.0, _WRIST, 0.0)
 OPEN_POSE: tuple[float, ...] = _ARM + _ARM
-"""Both arms, rad: joint 2 at 0.5, joint 4 at -1.4, joint 6 at pi/2 - 0.5 - 1.4 (-0.329)."""
-OPEN_SEPARATION_M = 0.2982
+"""Both arms, rad: joint 2 at 0.734, joint 4 at -1.771, joint 6 at pi/2 - 0.734 - 1.771 (-0.934).
+
+Chosen with the base spacing for the s2 workspace (moves of 10 cm in x and z and rotations of
+30 deg about z): over it the smallest singular value of each arm's 6 x 7 tip Jacobian stays
+above 0.2 (this project's search over spacings 1.3-1.85 m and pad heights 0.3-0.6 m; wider or
+higher placements came within a few cm of the elbow's reach or of the wrist singularity at
+joint 6 = 0, FACTS s2)."""
+OPEN_SEPARATION_M = 0.2998
 """Distance between the two pad centres in the open posture, m (FK, to 0.1 mm)."""
-OPEN_HEIGHT_M = 0.5993
+OPEN_HEIGHT_M = 0.3502
 """Height of the pad centres above the arm bases (z = 0 of B) in the open posture, m."""
 
 _ARM_QUATS: tuple[tuple[float, float, float, float], ...] = (
@@ -108,8 +117,13 @@ def _pose(pos: tuple[float, ...], quat: tuple[float, ...]) -> np.ndarray:
     return X
 
 
-def build_kuka_pair() -> mujoco.MjSpec:
-    """The robot alone: both arms on ``robot_base``, servos, tactile pads, tip sites."""
+def build_kuka_pair(foam: PadFoam | None = None) -> mujoco.MjSpec:
+    """The robot alone: both arms on ``robot_base``, servos, tactile pads, tip sites.
+
+    Args:
+        foam: the pads' passive compliance (:class:`PadFoam`), or None for pads rigid on the
+            flange (the robot's kinematic model, e.g. for the IK).
+    """
     spec = mujoco.MjSpec()
     spec.compiler.degree = False
     spec.modelname = "kuka_pair"
@@ -136,8 +150,9 @@ def build_kuka_pair() -> mujoco.MjSpec:
             )
             parent = body
         _add_capsule(parent, f"{arm}_link7_geom", (0.0, 0.0, iiwa14.FLANGE_Z_M))
+        carrier = _foam(parent, arm, foam) if foam is not None else parent
         add_tactile_pad(
-            parent, name=PAD_NAMES[i], pos=(0.0, 0.0, PAD_FACE_Z_M), thickness_m=PAD_THICKNESS_M
+            carrier, name=PAD_NAMES[i], pos=(0.0, 0.0, PAD_FACE_Z_M), thickness_m=PAD_THICKNESS_M
         )
     for j, joint in enumerate(JOINT_NAMES):
         add_position_servo(
@@ -147,8 +162,67 @@ def build_kuka_pair() -> mujoco.MjSpec:
             kv_nms_per_rad=iiwa14.KV_NMS_PER_RAD,
             torque_limit_nm=iiwa14.LINKS[j % 7].torque_limit_nm,
         )
-    spec.add_key(name="open", qpos=list(OPEN_POSE), ctrl=list(OPEN_POSE))
+    extra = [0.0, 0.0, 0.0] if foam is not None else []
+    key = [*OPEN_POSE[:7], *extra, *OPEN_POSE[7:], *extra]
+    spec.add_key(name="open", qpos=key, ctrl=list(OPEN_POSE))
     return spec
+
+
+@dataclass(frozen=True, kw_only=True)
+class PadFoam:
+    """The sensor's foam as a passive compliance between the flange and the pad face.
+
+    s2's pad measures through a conductive foam (Sec. II); foam shears and tilts under load, so
+    two position-servoed arms squeezing a rigid object through it do not store the internal
+    twist that rigid pads would (a 0.1 deg mismatch between two rigid pads about the squeeze
+    axis saturated the friction at the face corners here). Modelled as three unactuated hinges
+    through the face centre (about the pad normal, and the two face axes) with linear
+    stiffness and damping; they are not in the robot's joint vector and no encoder reads them.
+    The stiffnesses are our estimate (not from s2): a 3 mm foam of shear modulus ~0.1 MPa over
+    a 6 x 6 cm contact gives ~70 N m/rad in torsion; we take softer values, since a foam's
+    contact patch also slides locally.
+
+    Attributes:
+        torsion_nm_per_rad: stiffness about the pad normal, N m/rad.
+        tilt_nm_per_rad: stiffness about each face axis, N m/rad.
+        damping_nms_per_rad: damping of each hinge, N m s/rad.
+        range_rad: travel of each hinge, rad.
+    """
+
+    torsion_nm_per_rad: float = 5.0
+    tilt_nm_per_rad: float = 20.0
+    damping_nms_per_rad: float = 0.05
+    range_rad: float = 0.1
+
+    def __post_init__(self) -> None:
+        check_fields(
+            self,
+            positive=("torsion_nm_per_rad", "tilt_nm_per_rad", "damping_nms_per_rad", "range_rad"),
+        )
+
+
+_FOAM_ARMATURE_KGM2 = 5e-4  # keeps each hinge's period (2 pi sqrt(I / k)) well above the 2 ms step
+
+
+def _foam(link7: mujoco.MjsBody, arm: str, foam: PadFoam) -> mujoco.MjsBody:
+    body = link7.add_body(name=f"{arm}_foam", pos=[0.0, 0.0, PAD_FACE_Z_M])
+    body.mass, body.inertia, body.explicitinertial = 1e-3, [1e-7] * 3, True
+    for axis, k in (("x", foam.tilt_nm_per_rad), ("y", foam.tilt_nm_per_rad),
+                    ("z", foam.torsion_nm_per_rad)):  # fmt: skip
+        body.add_joint(
+            name=f"{arm}_foam_{axis}",
+            type=mujoco.mjtJoint.mjJNT_HINGE,
+            axis=[float(axis == "x"), float(axis == "y"), float(axis == "z")],
+            stiffness=k,
+            damping=foam.damping_nms_per_rad,
+            armature=_FOAM_ARMATURE_KGM2,
+            range=[-foam.range_rad, foam.range_rad],
+            limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+        )
+    # the pad mounts below at the face; the hinges turn about the face centre
+    child = body.add_body(name=f"{arm}_foam_pad", pos=[0.0, 0.0, -PAD_FACE_Z_M])
+    child.mass, child.inertia, child.explicitinertial = 1e-3, [1e-7] * 3, True
+    return child
 
 
 def _set_inertia(
