@@ -18,10 +18,19 @@ from the camera, and nothing of the object's shape, mass or friction. Each tick 
 6. **Composite control** (Sec. V): position at the higher priority through the PI of Eq. 2, force
    through a P term along the planned direction: the effective tip target moves by
    u_i = k_f dt (f_plan,i - f_i) d_i on top of step 4.
-7. **Differential IK** of all tips at once (an injected :class:`TipMotionSolver`, e.g. mink's QP
-   with joint limits) gives the joint velocities; their change is bounded (acceleration limit)
-   and the command integrates them (it is incremental: q_cmd += qdot dt). The sent target leads
-   by the servo's velocity lag (``servo_lag_s * qdot``: velocity feed-forward).
+7. **Differential IK** of all tips at once (an injected :class:`TipMotionSolver`) gives the joint
+   velocities, integrated into the command (q_cmd += qdot dt); the sent target leads by the
+   servo's velocity lag (``servo_lag_s * qdot``: velocity feed-forward, FACTS s2).
+
+The tip targets are anchored, not relative to the measured tips: at grasp closure the commanded
+tip poses X_GTi are frozen in a grasp frame G (identity then); every tick G <- X_d G and the
+targets are G X_GTi plus each pad's integrated force offset, solved by the IK from the *command*
+q_cmd. Relative targets (X_d X_BTi from the encoders) never correct what a tick's motion missed,
+so the pads' relative pose drifts and twists the object; the anchored ones keep it. The Eq. 2
+step is limited in acceleration (linear and angular) at the object level, where it keeps every
+tip on its path; limiting joint accelerations instead blends successive IK solutions, and a
+grasp turning about z then turned its pads in place before moving them (FACTS s2's servo-lag
+swing; measured here: the object turned the wrong way and the squeeze tripled).
 
 The vision-guided grasp (Sec. IV a) closes each pad along its own normal onto the grasp point z0
 below the marker until its blob force exceeds ``f_contact_n``; with every pad touching, the grasp
@@ -121,31 +130,43 @@ class VisuotactileController:
         self._task: Task = VisionGraspTask()
         self._q_cmd = np.zeros(0)
         self._dq = np.zeros(0)
+        self._step = np.zeros(6)
+        self._G = np.eye(4)
+        self._X_GT: list[FloatArray] = []
+        self._offsets_G = np.zeros((len(chains), 3))
         self._reset_task_state()
 
     # -- task ----------------------------------------------------------------------------------
 
     def reset(self, observation: Observation, task: Task) -> None:
-        """Start ``task``; the perception windows and the grasp carry over between tasks."""
+        """Start ``task``; perception, the grasp and the command carry over between tasks."""
         if not isinstance(task, VisionGraspTask | MoveObjectTask):
             raise ConfigError(f"the visuotactile controller takes a VisionGraspTask or a "
                               f"MoveObjectTask, got {type(task).__name__}")  # fmt: skip
         if isinstance(task, MoveObjectTask) and not self._held:
             raise ConfigError("a MoveObjectTask needs a held object: run a VisionGraspTask first")
         self._task = task
-        self._q_cmd = np.array(observation.q_command, dtype=float)
-        if self._dq.shape != self._q_cmd.shape:
-            self._dq = np.zeros_like(self._q_cmd)
+        q_sent = np.array(observation.q_command, dtype=float)
+        if self._q_cmd.shape != q_sent.shape:  # first task: start from what was sent
+            self._q_cmd, self._dq = q_sent, np.zeros_like(q_sent)
         self._reset_task_state()
         self._goal = task.X_BO_goal if isinstance(task, MoveObjectTask) else None
-        self._R_approach = [c.fk(self._q_cmd[list(c.joint_indices)])[:3, :3] for c in self._chains]
+        self._R_approach = [X[:3, :3] for X in self._tips(self._q_cmd)]
 
     def _reset_task_state(self) -> None:
         self._integral = np.zeros(6)
-        self._t0: float | None = None
         self._t_ramp: float | None = None
         self._no_contact_s = np.zeros(len(self._chains))
         self._goal: FloatArray | None = None
+
+    def _tips(self, q: FloatArray) -> list[FloatArray]:
+        return [c.fk(q[list(c.joint_indices)]) for c in self._chains]
+
+    def object_pose(self, observation: Observation) -> FloatArray:
+        """The controller's current estimate of the object (marker) frame in B, 4x4 (what its
+        targets are set against; identity before the first marker sample)."""
+        X_BT = self._tips(np.asarray(observation.joints.q, dtype=float))
+        return self._pose.estimate(observation.t, X_BT, held=self._held).X_BO
 
     # -- tick ----------------------------------------------------------------------------------
 
@@ -155,18 +176,17 @@ class VisuotactileController:
         if q.shape != self._q_cmd.shape or not np.all(np.isfinite(q)):
             return fault_hold(observation, f"joint reading of shape {q.shape} is not usable")
         t = observation.t
-        if self._t0 is None:
-            self._t0 = t
-        X_BT = [c.fk(q[list(c.joint_indices)]) for c in self._chains]
+        X_BT = self._tips(q)
         contacts = self._perceive(observation, X_BT)
         pose = self._pose.estimate(t, X_BT, held=self._held)
         if not pose.valid:
-            return self._command(q, X_BT, ControlStatus(code=Status.OK, reason="no marker yet"))
+            status = ControlStatus(code=Status.OK, reason="no marker yet")
+            return self._command(self._tips(self._q_cmd), status)
         if not self._held:
             targets, status = self._approach(t, X_BT, contacts, pose)
         else:
             targets, status = self._manipulate(t, X_BT, contacts, pose)
-        return self._command(q, targets, status)
+        return self._command(targets, status)
 
     def _perceive(self, observation: Observation, X_BT: list[FloatArray]) -> list[SmoothedContact]:
         self._pose.record_tips(observation.joints.t, X_BT)
@@ -191,22 +211,20 @@ class VisuotactileController:
         """Sec. IV a): each pad closes along its normal onto the grasp point below the marker."""
         cfg, dt = self.config, self.config.dt
         g = pose.X_BO[:3, 3] - np.array([0.0, 0.0, cfg.grasp_offset_m])
+        X_cmd = self._tips(self._q_cmd)
         targets = []
-        for X, c, R0 in zip(X_BT, contacts, self._R_approach, strict=True):
+        for X, Xc, c, R0 in zip(X_BT, X_cmd, contacts, self._R_approach, strict=True):
             n, p = X[:3, 2], X[:3, 3]
             lateral = (g - p) - n * float(n @ (g - p))
             step = _clip_norm(2.0 * lateral * dt, cfg.max_speed_m_s * dt)
             if not c.in_contact and float(np.linalg.norm(lateral)) < 0.005:
                 step = step + cfg.approach_speed_m_s * dt * n
             target = np.eye(4)
-            target[:3, :3], target[:3, 3] = R0, p + step
+            target[:3, :3], target[:3, 3] = R0, Xc[:3, 3] + step
             targets.append(target)
         if all(c.in_contact for c in contacts):
-            self._held = True
-            self._pose.reset_window()
-            self._goal = pose.X_BO.copy()
-            self._t_ramp = t
-            return X_BT, ControlStatus(code=Status.OK, reason="contact: ramping the grasp force")
+            self._close_grasp(t, pose)
+            return X_cmd, ControlStatus(code=Status.OK, reason="contact: ramping the grasp force")
         touching = sum(c.in_contact for c in contacts)
         return targets, ControlStatus(
             code=Status.OK,
@@ -214,12 +232,43 @@ class VisuotactileController:
             telemetry={"touching": float(touching)},
         )
 
+    def _close_grasp(self, t: float, pose: GraspedPoseEstimate) -> None:
+        """Every pad touches: anchor the grasp frame on the commanded tips, start the ramp."""
+        self._held = True
+        self._pose.reset_window()
+        self._goal = pose.X_BO.copy()
+        self._t_ramp = t
+        self._G = np.eye(4)
+        self._X_GT = self._tips(self._q_cmd)
+        self._offsets_G = np.zeros((len(self._chains), 3))
+        self._step = np.zeros(6)
+
     def _force_target(self, t: float) -> float:
         cfg = self.config
         if self._t_ramp is None:
             return cfg.f_desired_n
         a = min(1.0, max(0.0, (t - self._t_ramp) / cfg.ramp_s))
         return cfg.f_contact_n + a * (cfg.f_desired_n - cfg.f_contact_n)
+
+    def _object_step(self, e: FloatArray) -> FloatArray:
+        """Eq. 2's step [dp (m), dR (rad)] for this tick: PI on the pose error, bounded in speed
+        and in acceleration (conditional integration, see the config)."""
+        cfg, dt = self.config, self.config.dt
+        inside = np.array([float(np.linalg.norm(e[:3])) < cfg.integral_zone_m] * 3
+                          + [float(np.linalg.norm(e[3:])) < cfg.integral_zone_rad] * 3)  # fmt: skip
+        limits = np.array([cfg.integral_limit_m] * 3 + [cfg.integral_limit_rad] * 3)
+        self._integral = np.clip(self._integral + inside * e * dt, -limits, limits)
+        kp = np.array([cfg.kp_position] * 3 + [cfg.kp_rotation] * 3)
+        ki = np.array([cfg.ki_position] * 3 + [cfg.ki_rotation] * 3)
+        u = kp * e + ki * self._integral
+        want = np.concatenate([_clip_norm(u[:3], cfg.max_speed_m_s),
+                               _clip_norm(u[3:], cfg.max_rotation_rad_s)]) * dt  # fmt: skip
+        change = want - self._step
+        self._step = self._step + np.concatenate(
+            [_clip_norm(change[:3], cfg.max_accel_m_s2 * dt * dt),
+             _clip_norm(change[3:], cfg.max_angular_accel_rad_s2 * dt * dt)]
+        )  # fmt: skip
+        return self._step
 
     def _manipulate(
         self,
@@ -234,36 +283,30 @@ class VisuotactileController:
             self._no_contact_s[i] = 0.0 if c.in_contact else self._no_contact_s[i] + dt
         lost = [self._pads[i] for i in np.flatnonzero(self._no_contact_s > cfg.lost_contact_s)]
         if lost:
-            return X_BT, ControlStatus(code=Status.LOST_CONTACT, reason=f"no contact on {lost}")
+            return self._tips(self._q_cmd), ControlStatus(
+                code=Status.LOST_CONTACT, reason=f"no contact on {lost}"
+            )
         goal = self._goal if self._goal is not None else pose.X_BO
         e_p, e_R = pose_error(pose.X_BO, goal)
-        e = np.concatenate([e_p, e_R])
-        gains_p = np.array([cfg.kp_position] * 3 + [cfg.kp_rotation] * 3)
-        gains_i = np.array([cfg.ki_position] * 3 + [cfg.ki_rotation] * 3)
-        limits = np.array([cfg.integral_limit_m] * 3 + [cfg.integral_limit_rad] * 3)
-        inside = np.array(
-            [float(np.linalg.norm(e_p)) < cfg.integral_zone_m] * 3
-            + [float(np.linalg.norm(e_R)) < cfg.integral_zone_rad] * 3
-        )
-        self._integral = np.clip(self._integral + inside * e * dt, -limits, limits)
-        u = gains_p * e + gains_i * self._integral
-        d_p = _clip_norm(u[:3], cfg.max_speed_m_s) * dt
-        d_R = _clip_norm(u[3:], cfg.max_rotation_rad_s) * dt
+        d = self._object_step(np.concatenate([e_p, e_R]))
         X_d = np.eye(4)
-        X_d[:3, :3] = so3_exp(d_R)
-        X_d[:3, 3] = pose.X_BO[:3, 3] + d_p - X_d[:3, :3] @ pose.X_BO[:3, 3]  # X_d = O' O^-1
+        X_d[:3, :3] = so3_exp(d[3:])
+        X_d[:3, 3] = pose.X_BO[:3, 3] + d[:3] - X_d[:3, :3] @ pose.X_BO[:3, 3]  # X_d = O' O^-1
+        self._G = X_d @ self._G
         p_c = np.array(
             [X[:3, :3] @ np.array([*c.centroid_P, 0.0]) + X[:3, 3] for X, c in zip(X_BT, contacts)]
         )
         towards = p_c.mean(axis=0) - p_c
-        d = towards / np.maximum(np.linalg.norm(towards, axis=1, keepdims=True), 1e-9)
+        dirs = towards / np.maximum(np.linalg.norm(towards, axis=1, keepdims=True), 1e-9)
         f_d = self._force_target(t)
-        f_plan = balanced_forces(d, f_d, 0.2 * f_d, 3.0 * f_d, weight=_EXACT_BALANCE)
+        f_plan = balanced_forces(dirs, f_d, 0.2 * f_d, 3.0 * f_d, weight=_EXACT_BALANCE)
         f_meas = np.array([c.force_n for c in contacts])
+        R_GB = self._G[:3, :3].T
+        self._offsets_G += cfg.k_force_m_per_ns * dt * (f_plan - f_meas)[:, None] * (dirs @ R_GB.T)
         targets = []
-        for X, d_i, df in zip(X_BT, d, f_plan - f_meas, strict=True):
-            target = X_d @ X
-            target[:3, 3] += cfg.k_force_m_per_ns * dt * df * d_i
+        for X_GT, off in zip(self._X_GT, self._offsets_G, strict=True):
+            target = self._G @ X_GT
+            target[:3, 3] = self._G[:3, :3] @ (X_GT[:3, 3] + off) + self._G[:3, 3]
             targets.append(target)
         telemetry: dict[str, float | FloatArray] = {
             "position_error_m": float(np.linalg.norm(e_p)),
@@ -278,17 +321,17 @@ class VisuotactileController:
         return targets, ControlStatus(code=code, telemetry=telemetry)
 
     def _command(
-        self, q: FloatArray, targets: list[FloatArray], status: ControlStatus
+        self, targets: list[FloatArray], status: ControlStatus
     ) -> tuple[Command, ControlStatus]:
-        """Joint velocities from the IK, acceleration-limited, integrated into the command."""
+        """Joint velocities from the IK at the command, integrated; velocity feed-forward."""
         cfg, dt = self.config, self.config.dt
-        qdot = np.asarray(self._solver.velocities(q, targets, dt), dtype=float)
-        if qdot.shape != q.shape or not np.all(np.isfinite(qdot)):
+        qdot = np.asarray(self._solver.velocities(self._q_cmd, targets, dt), dtype=float)
+        if qdot.shape != self._q_cmd.shape or not np.all(np.isfinite(qdot)):
             return fault_hold_command(self._q_cmd, f"IK gave {qdot!r}")
         change = qdot * dt - self._dq
         worst = float(np.max(np.abs(change))) if change.size else 0.0
-        a = cfg.max_joint_accel_rad_s2 * dt * dt
-        self._dq = self._dq + change * (1.0 if worst <= a else a / worst)  # keeps the direction
+        a = cfg.max_joint_accel_rad_s2 * dt * dt  # a safety bound; the object step is smooth
+        self._dq = self._dq + change * (1.0 if worst <= a else a / worst)
         self._q_cmd = np.clip(self._q_cmd + self._dq, self._lower, self._upper)
         q_target = self._q_cmd + cfg.servo_lag_s * self._dq / dt
         return Command(q_target=np.clip(q_target, self._lower, self._upper)), status

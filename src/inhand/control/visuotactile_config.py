@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from inhand.checks import check_fields
 from inhand.control.interface import Task
@@ -42,12 +42,14 @@ class VisuotactileConfig:
             and overshoot).
         integral_limit_m, integral_limit_rad: anti-windup bounds of the integrals, m s, rad s.
         max_speed_m_s, max_rotation_deg_s: bounds of the Eq. 2 step per second.
+        max_accel_m_s2, max_angular_accel_deg_s2: bounds of its change (the object's commanded
+            acceleration), m/s^2 and deg/s^2.
         k_force_m_per_ns: P gain of the force loop: contact displacement per N of force error
             per second, m/(N s) (s2 Sec. V: force is the subordinate, P-controlled variable).
         approach_speed_m_s: how fast the pads close on the object, m/s.
         grasp_offset_m: z0 of Sec. IV a): the grasp point lies this far below the marker, m.
-        max_joint_accel_rad_s2: bound on the change of joint velocity, rad/s^2 (FACTS s2: a
-            sudden start of rotation swung the force 0-27 N without it).
+        max_joint_accel_rad_s2: a safety bound on the change of joint velocity, rad/s^2 (the
+            object-level bound above does the smoothing; see the controller's docstring).
         servo_lag_s: the position servo's velocity lag kv / kp, s; the command leads by
             ``servo_lag_s * qdot`` (velocity feed-forward). 0 disables it.
         lost_contact_s: a pad without contact this long while holding ends the task, s.
@@ -69,10 +71,12 @@ class VisuotactileConfig:
     integral_limit_rad: float = 0.01
     max_speed_m_s: float = 0.05
     max_rotation_deg_s: float = 15.0
+    max_accel_m_s2: float = 0.1
+    max_angular_accel_deg_s2: float = 30.0
     k_force_m_per_ns: float = 4e-4
     approach_speed_m_s: float = 0.02
     grasp_offset_m: float = 0.03
-    max_joint_accel_rad_s2: float = 2.0
+    max_joint_accel_rad_s2: float = 50.0
     servo_lag_s: float = 0.1
     lost_contact_s: float = 0.15
     pose: GraspedPoseConfig = field(default_factory=GraspedPoseConfig)
@@ -94,6 +98,8 @@ class VisuotactileConfig:
                 "integral_limit_rad",
                 "max_speed_m_s",
                 "max_rotation_deg_s",
+                "max_accel_m_s2",
+                "max_angular_accel_deg_s2",
                 "approach_speed_m_s",
                 "max_joint_accel_rad_s2",
                 "lost_contact_s",
@@ -115,6 +121,11 @@ class VisuotactileConfig:
     def max_rotation_rad_s(self) -> float:
         """The rotation bound in rad/s."""
         return math.radians(self.max_rotation_deg_s)
+
+    @property
+    def max_angular_accel_rad_s2(self) -> float:
+        """The angular acceleration bound in rad/s^2."""
+        return math.radians(self.max_angular_accel_deg_s2)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -143,8 +154,3 @@ class MoveObjectTask(Task):
         ):
             raise ConfigError(f"X_BO_goal must be a finite 4x4 rigid transform, got {X!r}")
         object.__setattr__(self, "X_BO_goal", X)
-
-
-def as_pose(X: ArrayLike) -> FloatArray:
-    """A copy of X as a float 4x4 array."""
-    return np.array(X, dtype=float).reshape(4, 4)

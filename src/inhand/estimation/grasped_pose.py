@@ -50,18 +50,24 @@ class GraspedPoseConfig:
             (the paper's plain average in B).
         max_age_s: a window whose newest sample is older than this is stale (vision lost), s.
         history_s: how far back tip poses are kept, s (beyond the camera's latency + window).
+        on_loss: with a stale window, ``"follow-tips"`` keeps the object rigid on the tips
+            (s2 Sec. V's proprioceptive compensation; with ``reference="tips"`` this is what the
+            window does anyway) or ``"hold"`` freezes the last estimate in B.
     """
 
     window: int = 20
     reference: Reference = "tips"
     max_age_s: float = 0.25
     history_s: float = 1.5
+    on_loss: Literal["follow-tips", "hold"] = "follow-tips"
 
     def __post_init__(self) -> None:
         check_int(self, "window", minimum=1)
         check_fields(self, positive=("max_age_s", "history_s"))
         if self.reference not in ("tips", "base"):
             raise ConfigError(f"reference must be 'tips' or 'base', got {self.reference!r}")
+        if self.on_loss not in ("follow-tips", "hold"):
+            raise ConfigError(f"on_loss must be 'follow-tips' or 'hold', got {self.on_loss!r}")
 
 
 @dataclass(frozen=True)
@@ -108,6 +114,7 @@ class GraspedPoseFilter:
         )
         self._mean_TO: tuple[FloatArray, ...] = ()
         self._mean_BO: FloatArray | None = None
+        self._last: FloatArray | None = None
 
     def record_tips(self, t: float, X_BT: Sequence[FloatArray]) -> None:
         """Keep the tips' poses at time ``t`` (s), from the encoders, for later samples."""
@@ -150,13 +157,17 @@ class GraspedPoseFilter:
             return GraspedPoseEstimate(False, np.eye(4), False, float("inf"))
         age = float(t - self._samples[-1][0])
         fresh = age <= self.config.max_age_s
+        if not fresh and self.config.on_loss == "hold" and self._last is not None:
+            return GraspedPoseEstimate(True, self._last.copy(), fresh, age)
         if self.config.reference == "base" or not held:
             X = self._mean_BO
         else:
             X = _mean_pose([np.asarray(x) @ m for x, m in zip(X_BT, self._mean_TO, strict=True)])
+        if fresh:
+            self._last = X.copy()
         return GraspedPoseEstimate(True, X.copy(), fresh, age)
 
     def reset_window(self) -> None:
         """Forget the samples (e.g. when the object was not yet held during them)."""
         self._samples.clear()
-        self._mean_BO, self._mean_TO = None, ()
+        self._mean_BO, self._mean_TO, self._last = None, (), None

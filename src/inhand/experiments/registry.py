@@ -37,6 +37,7 @@ BUILTIN_MODULES: tuple[str, ...] = (
     "inhand.experiments.sensing.tactile_probe",
     "inhand.experiments.haptic.experiment",
     "inhand.experiments.haptic.ft_calibration",
+    "inhand.experiments.visuotactile.experiment",
     "inhand.experiments.bench",
 )
 """Modules that register the built-in experiments and benchmarks when imported."""

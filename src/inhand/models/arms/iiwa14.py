@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 __all__ = [
+    "ARMATURE_KGM2",
     "BASE_COM_M",
     "BASE_INERTIA_KGM2",
     "BASE_MASS_KG",
@@ -146,3 +147,11 @@ KP_NM_PER_RAD = 2000.0
 """Joint position servo stiffness, N m/rad."""
 KV_NMS_PER_RAD = 200.0
 """Joint position servo damping, N m s/rad."""
+ARMATURE_KGM2 = 0.2
+"""Reflected rotor inertia per joint, kg m^2: our estimate (the Menagerie and Drake models give
+none); a harmonic-drive joint's motor inertia times the square of its ~100:1 ratio is of this
+order. It also keeps MuJoCo's implicit servo damping consistent with the contact solver: the
+solver does not see the damping, and with link 7's 0.001 kg m^2 and kv = 200 N m s/rad the
+error h kv / I is 400 at a 2 ms step; a held box then spun 5.9 / 2.9 / 1.5 deg about the
+squeeze axis at the start of a 2 cm/s move at 2 / 1 / 0.5 ms (measured here), and 0.0 deg with
+0.2 kg m^2 of armature."""

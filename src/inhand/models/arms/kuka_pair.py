@@ -147,6 +147,7 @@ def build_kuka_pair(foam: PadFoam | None = None) -> mujoco.MjSpec:
                 axis=[0.0, 0.0, 1.0],
                 range=[link.lower_rad, link.upper_rad],
                 limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+                armature=iiwa14.ARMATURE_KGM2,
             )
             parent = body
         _add_capsule(parent, f"{arm}_link7_geom", (0.0, 0.0, iiwa14.FLANGE_Z_M))

@@ -1,0 +1,143 @@
+"""Settings of a visuotactile trial (paper s2 Sec. IV): object, phases, targets, disturbances."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from inhand.checks import check_fields
+from inhand.control.visuotactile_config import VisuotactileConfig
+from inhand.errors import ConfigError
+from inhand.models.objects import ObjectSpec
+
+__all__ = [
+    "PHASES",
+    "S2_OBJECTS",
+    "Phase",
+    "S2ObjectRanges",
+    "VisuotactileRunConfig",
+    "random_s2_object",
+    "s2_object",
+]
+
+Phase = Literal["grasp", "translate", "rotate-z", "rotate-x", "all"]
+PHASES: tuple[str, ...] = ("grasp", "translate", "rotate-z", "rotate-x", "all")
+
+S2_OBJECTS: dict[str, ObjectSpec] = {
+    "box": ObjectSpec(name="box", shape="box", size=(0.08, 0.03, 0.03), mass=0.2, friction=1.0),
+    "wide-box": ObjectSpec(
+        name="wide-box", shape="box", size=(0.06, 0.035, 0.035), mass=0.25, friction=0.9
+    ),
+    "cylinder": ObjectSpec(
+        name="cylinder", shape="cylinder", size=(0.06, 0.035), mass=0.2, friction=1.0
+    ),
+}
+"""Objects sized for the 8 x 8 cm pads (our choice; s2 names none): a 16 x 6 x 6 cm box of
+0.2 kg and friction 1 (the prototype's, FACTS s2) is the default; the squeeze axis is x."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class S2ObjectRanges:
+    """Ranges of :func:`random_s2_object` (our choice, within the pads' and arms' reach).
+
+    Attributes:
+        width_m: full width across the squeeze (object x), m.
+        depth_m: full size along y and z (box) or the height (cylinder), m.
+        mass_kg: mass, kg.
+        friction: sliding friction coefficient.
+    """
+
+    width_m: tuple[float, float] = (0.10, 0.18)
+    depth_m: tuple[float, float] = (0.055, 0.075)
+    mass_kg: tuple[float, float] = (0.1, 0.3)
+    friction: tuple[float, float] = (0.7, 1.2)
+
+
+def random_s2_object(rng: np.random.Generator, ranges: S2ObjectRanges | None = None) -> ObjectSpec:
+    """A seeded box or upright cylinder within ``ranges`` (each quantity its own draw)."""
+    r = ranges or S2ObjectRanges()
+    shape = "box" if rng.random() < 0.5 else "cylinder"
+    w = float(rng.uniform(*r.width_m))
+    h = float(rng.uniform(*r.depth_m))
+    mass, mu = float(rng.uniform(*r.mass_kg)), float(rng.uniform(*r.friction))
+    size = (0.5 * w, 0.5 * h, 0.5 * h) if shape == "box" else (0.5 * w, 0.5 * h)
+    return ObjectSpec(name=f"random_{shape}", shape=shape, size=size, mass=mass, friction=mu)
+
+
+def s2_object(name: str, seed: int) -> ObjectSpec:
+    """A catalog object, or ``"random"``: the seed's random object."""
+    if name == "random":
+        return random_s2_object(np.random.default_rng([seed, 9]))
+    if name not in S2_OBJECTS:
+        raise ConfigError(
+            f"unknown object {name!r}; use random or one of {', '.join(sorted(S2_OBJECTS))}"
+        )
+    return S2_OBJECTS[name]
+
+
+@dataclass(frozen=True, kw_only=True)
+class VisuotactileRunConfig:
+    """One trial.
+
+    Attributes:
+        phase: which part of s2 Sec. IV runs after the grasp: ``translate`` (10 cm along z,
+            x, y in sequence), ``rotate-z`` / ``rotate-x`` (lift 10 cm, then turn), ``grasp``
+            (grasp and hold) or ``all`` (translate, then return and both rotations).
+        object_name: catalog name or ``random``.
+        seed: seeds sensor noise and the random object.
+        target_s: time per target, s (s2 Fig. 8 sets a new one every 13-17 s; ours is shorter).
+        hold_s: hold after the grasp before the first target, s.
+        grasp_timeout_s: the grasp must hold within this, s.
+        move_m: each translation, m (s2: 10 cm).
+        rotate_z_deg, rotate_x_deg: the rotations, deg (the issue: 30 and 25).
+        push_n: a push on the object mid-hold of the first target, N (None: none), along the
+            object's y for ``push_s``.
+        push_s: push duration, s.
+        vision_loss_s: camera blind for this long during the first rotation, s (None: never).
+        controller: the controller's settings.
+    """
+
+    phase: Phase = "translate"
+    object_name: str = "box"
+    seed: int = 0
+    target_s: float = 6.0
+    hold_s: float = 1.0
+    grasp_timeout_s: float = 10.0
+    move_m: float = 0.10
+    rotate_z_deg: float = 30.0
+    rotate_x_deg: float = 25.0
+    push_n: float | None = None
+    push_s: float = 0.1
+    vision_loss_s: float | None = None
+    controller: VisuotactileConfig = field(default_factory=VisuotactileConfig)
+
+    def __post_init__(self) -> None:
+        if self.phase not in PHASES:
+            raise ConfigError(f"phase {self.phase!r} unknown; use one of {', '.join(PHASES)}")
+        check_fields(
+            self,
+            positive=("target_s", "hold_s", "grasp_timeout_s", "move_m", "push_s"),
+            non_negative=("push_n", "vision_loss_s"),
+            finite=("rotate_z_deg", "rotate_x_deg"),
+        )
+        if abs(self.rotate_z_deg) > 60 or abs(self.rotate_x_deg) > 60:
+            raise ConfigError("rotations are limited to 60 deg (the arms' wrist range)")
+        s2_object(self.object_name, self.seed)  # checks the name
+        if self.vision_loss_s is not None and self.vision_loss_s >= self.target_s:
+            raise ConfigError(
+                f"vision_loss_s {self.vision_loss_s} s must be shorter than a target "
+                f"({self.target_s} s)"
+            )
+
+    @property
+    def rotate_z_rad(self) -> float:
+        """The z rotation, rad."""
+        return math.radians(self.rotate_z_deg)
+
+    @property
+    def rotate_x_rad(self) -> float:
+        """The x rotation, rad."""
+        return math.radians(self.rotate_x_deg)

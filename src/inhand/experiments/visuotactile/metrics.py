@@ -1,0 +1,134 @@
+"""The issue's metrics of a visuotactile trial, per target and for the run (all from truth).
+
+- **settling time**: from the moment a target is set until the true position error stays
+  within its steady-state value plus 2x the filtered pose's noise level (the std of the
+  controller's estimate over the grasp hold), and the orientation error likewise (floors of
+  0.1 mm and 0.05 deg: the noise level of a still, well-lit marker is below the physics' own
+  jitter).
+- **steady-state error**: mean true position (mm) and orientation (deg) error over the last
+  second of the target.
+- **force error**: true normal force of each pad against the planned force, RMS and peak over
+  the targets, N.
+- **slip**: the pads' true sliding speed integrated from the grasp on, mm (the worse pad).
+- **push recovery**: from the push's start until the position error is back within 1 mm of
+  its value before the push (and stays), s.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .run import Trial, targets_for
+
+__all__ = ["trial_metrics"]
+
+FloatArray = NDArray[np.float64]
+_STEADY_S = 1.0
+
+
+def _col(rows: list[dict[str, float]], key: str) -> FloatArray:
+    return np.array([r[key] for r in rows], dtype=float)
+
+
+def _settle_time(t: FloatArray, e: FloatArray, band: float) -> float:
+    """First time after which e stays <= band (t relative to the target start); nan if never."""
+    outside = np.flatnonzero(e > band)
+    if outside.size == 0:
+        return 0.0
+    last = int(outside[-1])
+    return float(t[last + 1]) if last + 1 < t.size else math.nan
+
+
+def _target_metrics(trial: Trial, t: FloatArray, k: int) -> dict[str, Any]:
+    t0, name = trial.target_starts[k]
+    t1 = trial.target_starts[k + 1][0] if k + 1 < len(trial.target_starts) else math.inf
+    sel = (t >= t0) & (t < t1)
+    rows = [r for r, s in zip(trial.rows, sel, strict=True) if s]
+    tt = _col(rows, "t") - t0
+    e, r = _col(rows, "e_mm"), _col(rows, "erot_deg")
+    last = tt >= tt[-1] - _STEADY_S
+    e_ss, r_ss = float(e[last].mean()), float(r[last].mean())
+    band_p = e_ss + max(2e3 * trial.noise_position_m, 0.1)
+    band_r = r_ss + max(2.0 * math.degrees(trial.noise_rotation_rad), 0.05)
+    settle = max(_settle_time(tt, e, band_p), _settle_time(tt, r, band_r))
+    return {
+        "target": name,
+        "settling_time_s": settle,
+        "position_error_mm": e_ss,
+        "orientation_error_deg": r_ss,
+        "duration_s": float(tt[-1]),
+    }
+
+
+def _forces(rows: list[dict[str, float]]) -> tuple[float, float]:
+    err = np.concatenate(
+        [_col(rows, "f1_true_n") - _col(rows, "f1_plan_n"),
+         _col(rows, "f2_true_n") - _col(rows, "f2_plan_n")]
+    )  # fmt: skip
+    if err.size == 0:
+        return math.nan, math.nan
+    return float(np.sqrt(np.mean(err**2))), float(np.max(np.abs(err)))
+
+
+def _slip_mm(trial: Trial) -> float:
+    rows = [r for r in trial.rows if trial.grasped_at_s is not None and r["t"] >= trial.grasped_at_s]
+    if len(rows) < 2:
+        return 0.0
+    dt = np.diff(_col(rows, "t"))
+    return float(max(np.sum(_col(rows, k)[1:] * dt) for k in ("slip1_mm_s", "slip2_mm_s")) * 1e-3)
+
+
+def _push(trial: Trial, t: FloatArray, e: FloatArray) -> dict[str, Any]:
+    if trial.push_window_s is None:
+        return {}
+    start, _ = trial.push_window_s
+    before = e[(t >= start - 0.5) & (t < start)]
+    base = float(before.mean()) if before.size else 0.0
+    after = t >= start
+    settle = _settle_time(t[after] - start, e[after], base + 1.0)
+    recovered = not trial.dropped and math.isfinite(settle)
+    return {"recovered": recovered, "recovery_time_s": settle if recovered else None,
+            "push_peak_error_mm": float(e[after].max()) if after.any() else math.nan}  # fmt: skip
+
+
+def _loss(trial: Trial, t: FloatArray, e: FloatArray) -> dict[str, Any]:
+    if trial.loss_window_s is None:
+        return {}
+    a, b = trial.loss_window_s
+    sel = (t >= a) & (t < b)
+    return {"peak_position_error_during_loss_mm": float(e[sel].max()) if sel.any() else math.nan}
+
+
+def trial_metrics(trial: Trial) -> dict[str, Any]:
+    """The results' metrics (the issue's names) and the per-target table."""
+    t, e = _col(trial.rows, "t"), _col(trial.rows, "e_mm")
+    targets = [_target_metrics(trial, t, k) for k in range(len(trial.target_starts))]
+    complete = [m for m in targets if m["duration_s"] >= trial.config.target_s - 0.05]
+    rows = [r for r in trial.rows if trial.target_starts and r["t"] >= trial.target_starts[0][0]]
+    rms, peak = _forces(rows)
+    worst = lambda k: max((m[k] for m in complete), default=math.nan)  # noqa: E731
+    walls = np.array(trial.tick_wall_s) * 1e3
+    return {
+        "dropped": trial.dropped,
+        "grasped": trial.grasped_at_s is not None,
+        "grasp_time_s": trial.grasped_at_s,
+        "targets_completed": len(complete),
+        "targets_planned": len(targets_for(trial.config)),
+        "max_settling_time_s": worst("settling_time_s"),
+        "max_position_error_mm": worst("position_error_mm"),
+        "max_orientation_error_deg": worst("orientation_error_deg"),
+        "force_rms_error_n": rms,
+        "force_peak_error_n": peak,
+        "max_slip_mm": _slip_mm(trial),
+        "filtered_noise_mm": 1e3 * trial.noise_position_m,
+        "filtered_noise_deg": math.degrees(trial.noise_rotation_rad),
+        "tick_p50_ms": float(np.percentile(walls, 50)) if walls.size else math.nan,
+        "tick_p99_ms": float(np.percentile(walls, 99)) if walls.size else math.nan,
+        **_push(trial, t, e),
+        **_loss(trial, t, e),
+        "per_target": targets,
+    }
