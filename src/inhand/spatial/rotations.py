@@ -73,15 +73,15 @@ def so3_log(R: ArrayLike) -> FloatArray:
     theta / (2 sin theta) vee(R - R^T), with its series near 0; scipy's quaternion route near pi.
     """
     M = np.asarray(R, dtype=float)
-    v = 0.5 * np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
-    s = float(np.linalg.norm(v))
-    c = 0.5 * (float(M[0, 0] + M[1, 1] + M[2, 2]) - 1.0)
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = M.tolist()  # floats: a per-tick call
+    vx, vy, vz = 0.5 * (m21 - m12), 0.5 * (m02 - m20), 0.5 * (m10 - m01)
+    s = math.sqrt(vx * vx + vy * vy + vz * vz)
+    c = 0.5 * (m00 + m11 + m22 - 1.0)
     theta = math.atan2(s, c)
-    if theta < 1e-6:
-        return np.asarray(v * (1.0 + theta * theta / 6.0))
     if theta > math.pi - 1e-3:
         return np.asarray(Rotation.from_matrix(M).as_rotvec(), dtype=float)
-    return np.asarray(v * (theta / s))
+    k = 1.0 + theta * theta / 6.0 if theta < 1e-6 else theta / s
+    return np.array([k * vx, k * vy, k * vz])
 
 
 def axis_angle_to_matrix(axis: ArrayLike, angle: float) -> FloatArray:
