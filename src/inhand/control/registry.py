@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from inhand.control.circular_reorientation import CircularReorientation
 from inhand.control.dual_arm_rolling import DualArmRolling
 from inhand.control.grasp_acquisition import GraspAcquisition
+from inhand.control.visuotactile import VisuotactileController
 
 __all__ = ["CONTROLLERS", "ControllerEntry"]
 
@@ -53,6 +54,12 @@ CONTROLLERS: dict[str, ControllerEntry] = {
             DualArmRolling,
             "s5: squeeze and roll an object between two disc hands from encoders",
             "haptic-dual",
+        ),
+        ControllerEntry(
+            "visuotactile",
+            VisuotactileController,
+            "s2: composite position/force control of an object between tactile pads, vision",
+            "visuotactile",
         ),
     )
 }

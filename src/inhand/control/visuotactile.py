@@ -134,6 +134,7 @@ class VisuotactileController:
         self._G = np.eye(4)
         self._X_GT: list[FloatArray] = []
         self._offsets_G = np.zeros((len(chains), 3))
+        self._goal: FloatArray | None = None
         self._reset_task_state()
 
     # -- task ----------------------------------------------------------------------------------
@@ -157,7 +158,7 @@ class VisuotactileController:
         self._integral = np.zeros(6)
         self._t_ramp: float | None = None
         self._no_contact_s = np.zeros(len(self._chains))
-        self._goal: FloatArray | None = None
+        self._goal = None
 
     def _tips(self, q: FloatArray) -> list[FloatArray]:
         return [c.fk(q[list(c.joint_indices)]) for c in self._chains]
@@ -294,7 +295,10 @@ class VisuotactileController:
         X_d[:3, 3] = pose.X_BO[:3, 3] + d[:3] - X_d[:3, :3] @ pose.X_BO[:3, 3]  # X_d = O' O^-1
         self._G = X_d @ self._G
         p_c = np.array(
-            [X[:3, :3] @ np.array([*c.centroid_P, 0.0]) + X[:3, 3] for X, c in zip(X_BT, contacts)]
+            [
+                X[:3, :3] @ np.array([*c.centroid_P, 0.0]) + X[:3, 3]
+                for X, c in zip(X_BT, contacts, strict=True)
+            ]
         )
         towards = p_c.mean(axis=0) - p_c
         dirs = towards / np.maximum(np.linalg.norm(towards, axis=1, keepdims=True), 1e-9)

@@ -38,6 +38,7 @@ BUILTIN_MODULES: tuple[str, ...] = (
     "inhand.experiments.haptic.experiment",
     "inhand.experiments.haptic.ft_calibration",
     "inhand.experiments.visuotactile.experiment",
+    "inhand.experiments.visuotactile.bench",
     "inhand.experiments.bench",
 )
 """Modules that register the built-in experiments and benchmarks when imported."""

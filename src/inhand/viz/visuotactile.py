@@ -40,5 +40,7 @@ def plot_trial(trial: Any, path: Path) -> Path:
             if window is not None:
                 ax.axvspan(*window, color=colour, alpha=0.4)
         legend_and_grid(ax)
-    title = f"visuotactile {trial.config.phase}: {trial.config.object_name}, seed {trial.config.seed}"
+    title = (
+        f"visuotactile {trial.config.phase}: {trial.config.object_name}, seed {trial.config.seed}"
+    )
     return save_figure(fig, path, title=title + (" - DROPPED" if trial.dropped else ""))

@@ -59,7 +59,7 @@ class S2ObjectRanges:
 def random_s2_object(rng: np.random.Generator, ranges: S2ObjectRanges | None = None) -> ObjectSpec:
     """A seeded box or upright cylinder within ``ranges`` (each quantity its own draw)."""
     r = ranges or S2ObjectRanges()
-    shape = "box" if rng.random() < 0.5 else "cylinder"
+    shape: Literal["box", "cylinder"] = "box" if rng.random() < 0.5 else "cylinder"
     w = float(rng.uniform(*r.width_m))
     h = float(rng.uniform(*r.depth_m))
     mass, mu = float(rng.uniform(*r.mass_kg)), float(rng.uniform(*r.friction))

@@ -16,7 +16,6 @@ import math
 from pathlib import Path
 
 from inhand.errors import ConfigError
-from inhand.estimation.grasped_pose import GraspedPoseConfig
 from inhand.experiments.criteria import Criterion, at_most, is_true
 from inhand.experiments.registry import register
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext
@@ -33,9 +32,7 @@ _SETTLE_S, _POSITION_MM, _ROTATION_DEG = 5.0, 2.0, 1.0
 
 def _held_variant(config: VisuotactileRunConfig) -> VisuotactileRunConfig:
     pose = dataclasses.replace(config.controller.pose, on_loss="hold")
-    return dataclasses.replace(
-        config, controller=dataclasses.replace(config.controller, pose=pose)
-    )
+    return dataclasses.replace(config, controller=dataclasses.replace(config.controller, pose=pose))
 
 
 class VisuotactileExperiment(Experiment[VisuotactileRunConfig]):
@@ -45,16 +42,33 @@ class VisuotactileExperiment(Experiment[VisuotactileRunConfig]):
     summary = "s2 Sec. IV: two KUKA arms with tactile pads move an unknown object under vision"
 
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
-        p.add_argument("--phase", choices=PHASES, default="translate",
-                       help="what runs after the grasp (default translate: 10 cm z, x, y)")
-        p.add_argument("--object", default="box",
-                       help=f"random or one of {', '.join(sorted(S2_OBJECTS))} (default box)")
-        p.add_argument("--push", type=float, default=None, metavar="N",
-                       help="push the object N newtons for 0.1 s mid-way through the first target")
-        p.add_argument("--vision-loss", type=float, default=None, metavar="S",
-                       help="blind the camera S seconds during the first rotation")
+        p.add_argument(
+            "--phase",
+            choices=PHASES,
+            default="translate",
+            help="what runs after the grasp (default translate: 10 cm z, x, y)",
+        )
+        p.add_argument(
+            "--object",
+            default="box",
+            help=f"random or one of {', '.join(sorted(S2_OBJECTS))} (default box)",
+        )
+        p.add_argument(
+            "--push",
+            type=float,
+            default=None,
+            metavar="N",
+            help="push the object N newtons for 0.1 s mid-way through the first target",
+        )
+        p.add_argument(
+            "--vision-loss",
+            type=float,
+            default=None,
+            metavar="S",
+            help="blind the camera S seconds during the first rotation",
+        )
         p.add_argument("--robot", choices=("kuka-pair",), default="kuka-pair",
-                       help="the robot (kuka-pair; the Allegro variant is not built yet)")  # fmt: skip
+                       help="the robot (kuka-pair; the Allegro run is not built yet)")  # fmt: skip
 
     def config_from_args(self, args: argparse.Namespace) -> VisuotactileRunConfig:
         s2_object(args.object, args.seed)
@@ -80,16 +94,15 @@ class VisuotactileExperiment(Experiment[VisuotactileRunConfig]):
         metrics = trial_metrics(trial)
         if config.vision_loss_s is not None:
             held = trial_metrics(run_trial(_held_variant(config)))
-            metrics["peak_position_error_during_loss_held_estimate_mm"] = held.get(
-                "peak_position_error_during_loss_mm"
-            )
+            for key in ("position_error_during_loss_mm", "orientation_error_during_loss_deg"):
+                metrics[f"peak_{key}_holding_last_estimate"] = held.get(f"peak_{key}")
         per_target = metrics.pop("per_target")
         rows = [[m["target"], round(m["settling_time_s"], 2), round(m["position_error_mm"], 3),
                  round(m["orientation_error_deg"], 3)] for m in per_target]  # fmt: skip
         return Outcome(
             metrics={**metrics, "targets": per_target},
             failure_reason=trial.failure,
-            object=trial.config and s2_object(config.object_name, config.seed).describe(),
+            object=s2_object(config.object_name, config.seed).describe(),
             data=trial,
             tables=[("per target (truth)", ["target", "settle s", "error mm", "error deg"], rows)],
         )
@@ -107,10 +120,14 @@ class VisuotactileExperiment(Experiment[VisuotactileRunConfig]):
         turned = [t for t in m["targets"] if t["target"].startswith("rotate")]
         if moved:
             worst = max(t["position_error_mm"] for t in moved)
-            out.append(at_most("translation steady-state error (mm)", worst, _POSITION_MM, "issue 9"))
+            out.append(
+                at_most("translation steady-state error (mm)", worst, _POSITION_MM, "issue 9")
+            )
         if turned:
             worst = max(t["orientation_error_deg"] for t in turned)
-            out.append(at_most("rotation steady-state error (deg)", worst, _ROTATION_DEG, "issue 9"))
+            out.append(
+                at_most("rotation steady-state error (deg)", worst, _ROTATION_DEG, "issue 9")
+            )
         out.append(is_true("every target ran", len(names) == len(targets_for(config)), "issue 9"))
         return out
 
@@ -122,7 +139,9 @@ class VisuotactileExperiment(Experiment[VisuotactileRunConfig]):
     def headline(self, config: VisuotactileRunConfig) -> str:
         extra = f", push {config.push_n} N" if config.push_n is not None else ""
         extra += f", vision lost {config.vision_loss_s} s" if config.vision_loss_s else ""
-        return f"visuotactile: {config.phase}, object {config.object_name}, seed {config.seed}{extra}"
+        return (
+            f"visuotactile: {config.phase}, object {config.object_name}, seed {config.seed}{extra}"
+        )
 
 
 register(VisuotactileExperiment())

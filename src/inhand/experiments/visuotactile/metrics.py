@@ -10,8 +10,10 @@
 - **force error**: true normal force of each pad against the planned force, RMS and peak over
   the targets, N.
 - **slip**: the pads' true sliding speed integrated from the grasp on, mm (the worse pad).
-- **push recovery**: from the push's start until the position error is back within 1 mm of
-  its value before the push (and stays), s.
+- **vision loss**: the peak error of the controller's object estimate against truth while the
+  camera is blind (position mm, orientation deg), and the true tracking error then.
+- **push recovery**: from the push's start until the position error is back within 2x the
+  filtered noise (at least 0.2 mm) of its value before the push, and stays, s.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .run import Trial, targets_for
+from .run import PUSH_HOLD, Trial, targets_for
 
 __all__ = ["trial_metrics"]
 
@@ -75,7 +77,9 @@ def _forces(rows: list[dict[str, float]]) -> tuple[float, float]:
 
 
 def _slip_mm(trial: Trial) -> float:
-    rows = [r for r in trial.rows if trial.grasped_at_s is not None and r["t"] >= trial.grasped_at_s]
+    rows = [
+        r for r in trial.rows if trial.grasped_at_s is not None and r["t"] >= trial.grasped_at_s
+    ]
     if len(rows) < 2:
         return 0.0
     dt = np.diff(_col(rows, "t"))
@@ -88,8 +92,10 @@ def _push(trial: Trial, t: FloatArray, e: FloatArray) -> dict[str, Any]:
     start, _ = trial.push_window_s
     before = e[(t >= start - 0.5) & (t < start)]
     base = float(before.mean()) if before.size else 0.0
-    after = t >= start
-    settle = _settle_time(t[after] - start, e[after], base + 1.0)
+    k = [name for _, name in trial.target_starts].index(PUSH_HOLD)
+    end = trial.target_starts[k + 1][0] if k + 1 < len(trial.target_starts) else math.inf
+    after = (t >= start) & (t < end)
+    settle = _settle_time(t[after] - start, e[after], base + max(0.2, 2e3 * trial.noise_position_m))
     recovered = not trial.dropped and math.isfinite(settle)
     return {"recovered": recovered, "recovery_time_s": settle if recovered else None,
             "push_peak_error_mm": float(e[after].max()) if after.any() else math.nan}  # fmt: skip
@@ -100,7 +106,14 @@ def _loss(trial: Trial, t: FloatArray, e: FloatArray) -> dict[str, Any]:
         return {}
     a, b = trial.loss_window_s
     sel = (t >= a) & (t < b)
-    return {"peak_position_error_during_loss_mm": float(e[sel].max()) if sel.any() else math.nan}
+    if not sel.any():
+        return {}
+    rows = [r for r, s in zip(trial.rows, sel, strict=True) if s]
+    return {
+        "peak_position_error_during_loss_mm": float(_col(rows, "est_err_mm").max()),
+        "peak_orientation_error_during_loss_deg": float(_col(rows, "est_err_deg").max()),
+        "peak_tracking_error_during_loss_mm": float(e[sel].max()),
+    }
 
 
 def trial_metrics(trial: Trial) -> dict[str, Any]:

@@ -111,7 +111,9 @@ def truth_tag_pose(world: VisuotactileWorld) -> FloatArray:
 
 
 def _sensors(model: mujoco.MjModel, config: VisuotactileRunConfig) -> tuple[list, _Blindable]:
-    pads = [TactileArraySensor(TactileArrayConfig(name=p, rate_hz=30.0), model) for p in kp.PAD_NAMES]
+    pads = [
+        TactileArraySensor(TactileArrayConfig(name=p, rate_hz=30.0), model) for p in kp.PAD_NAMES
+    ]
     cam = NoisyPoseSensor(
         NoisyPoseConfig(
             name=CAMERA_KEY,
