@@ -85,7 +85,8 @@ class TipChainStack:
         """Tip poses X_BT (n, 4, 4) and their Jacobians (n, 6, d) as :func:`tip_jacobian`'s.
 
         Args:
-            q: the chains' joint angles, rad, shape (n, d) (a padded slot's value is unused).
+            q: the chains' joint angles, rad, shape (n, d), finite (a padded slot's value is
+                unused).
             rotation_weight: factor on the Jacobians' rows 3-5 (a weighted pose task's), m/rad.
         """
         d = self.d
