@@ -76,6 +76,12 @@ class TipMotionSolver(Protocol):
     ) -> FloatArray: ...
 
 
+def _on_face(c_P: FloatArray) -> FloatArray:
+    """A blob centroid as a point in P: (x, y) on a flat pad's face, or already (x, y, z)."""
+    c = np.asarray(c_P, dtype=float)
+    return c if c.shape == (3,) else np.array([c[0], c[1], 0.0])
+
+
 def _clip_norm(v: FloatArray, limit: float) -> FloatArray:
     n = float(np.linalg.norm(v))
     return v if n <= limit else v * (limit / n)
@@ -294,12 +300,8 @@ class VisuotactileController:
         X_d[:3, :3] = so3_exp(d[3:])
         X_d[:3, 3] = pose.X_BO[:3, 3] + d[:3] - X_d[:3, :3] @ pose.X_BO[:3, 3]  # X_d = O' O^-1
         self._G = X_d @ self._G
-        p_c = np.array(
-            [
-                X[:3, :3] @ np.array([*c.centroid_P, 0.0]) + X[:3, 3]
-                for X, c in zip(X_BT, contacts, strict=True)
-            ]
-        )
+        p_c = np.array([X[:3, :3] @ _on_face(c.centroid_P) + X[:3, 3]
+                        for X, c in zip(X_BT, contacts, strict=True)])  # fmt: skip
         towards = p_c.mean(axis=0) - p_c
         dirs = towards / np.maximum(np.linalg.norm(towards, axis=1, keepdims=True), 1e-9)
         f_d = self._force_target(t)

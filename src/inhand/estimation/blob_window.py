@@ -49,7 +49,8 @@ class SmoothedContact:
     Attributes:
         in_contact: the newest frame's blob force exceeds ``contact_force_n``.
         force_n: mean blob force over the window, N.
-        centroid_P: mean centroid (x, y) on the pad face over the frames with contact, m.
+        centroid_P: mean centroid over the frames with contact, m: (x, y) on a flat pad's face,
+            (x, y, z) on a curved array (a dome) whose image carries taxel positions.
         frames: frames in the window.
     """
 
@@ -76,16 +77,16 @@ class BlobWindow:
         blob = estimate_contact_blob(image, threshold_n=self.config.threshold_n)
         force = blob.force_n if blob.valid else 0.0
         self._touching = force > self.config.contact_force_n
-        self._frames.append((force, np.asarray(blob.centroid_P[:2]) if blob.valid else None))
+        self._frames.append((force, np.asarray(blob.centroid_P) if blob.valid else None))
         return True
 
     def contact(self) -> SmoothedContact:
         """The window's mean force and centroid."""
         if not self._frames:
-            return SmoothedContact(False, 0.0, np.zeros(2), 0)
+            return SmoothedContact(False, 0.0, np.zeros(3), 0)
         forces = [f for f, _ in self._frames]
         cogs = [c for _, c in self._frames if c is not None]
-        cog = np.mean(cogs, axis=0) if cogs else np.zeros(2)
+        cog = np.mean(cogs, axis=0) if cogs else np.zeros(3)
         return SmoothedContact(self._touching, float(np.mean(forces)), cog, len(self._frames))
 
     def clear(self) -> None:

@@ -11,7 +11,7 @@ controller's {W}); the base's pose in the simulator's world is read from the com
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import mujoco
@@ -273,7 +273,7 @@ def _plant(
     config: HandWorldConfig,
     model: mujoco.MjModel,
     geoms: Mapping[str, str],
-    sensors: list[_NamedSensor],
+    sensors: Sequence[SimSensor],
     sensor_rng: np.random.Generator,
 ) -> SimPlant:
     """The plant: the robot's actuators, the encoders, the fingertip sensors, the object."""
@@ -305,6 +305,8 @@ def build_hand_world(
     spec: mujoco.MjSpec | None = None,
     tip_geoms: Mapping[str, str] | None = None,
     tip_sensor: TipSensorFactory | None = None,
+    decorate: Callable[[mujoco.MjSpec], None] | None = None,
+    extra_sensors: Callable[[mujoco.MjModel], Sequence[SimSensor]] | None = None,
 ) -> HandWorld:
     """Compile the scene of ``robot`` holding out ``obj`` and its plant, the hand open.
 
@@ -318,16 +320,23 @@ def build_hand_world(
         tip_geoms: per finger, the colliding fingertip geom when ``spec`` changed it; default
             each fingertip force mount's ``geom``.
         tip_sensor: builds each finger's fingertip sensor instead of the 3-axis force sensor.
+        decorate: adds to the composed scene before it compiles (e.g. a tag on the object and
+            a camera); the object's body is :data:`~inhand.models.scene.OBJECT_BODY`.
+        extra_sensors: builds further sensors on the compiled scene (e.g. that camera).
     """
     layout = grasp_layout(robot)
     center_B, opening = _centre_and_opening(robot, config)
     spec = robot.build_spec() if spec is None else spec
     X_world_base = base_pose(spec, robot.base_body)
     compose_scene(spec, obj, object_pos_W=apply(X_world_base, center_B), options=config.physics)
+    if decorate is not None:
+        decorate(spec)
     model = spec.compile()
     hand = robot.kinematics()
     geoms = _tip_geoms(robot, hand, tip_geoms)
-    sensors = _tip_sensors(robot, hand, config, geoms, model, tip_sensor)
+    sensors: list[SimSensor] = [*_tip_sensors(robot, hand, config, geoms, model, tip_sensor)]
+    if extra_sensors is not None:
+        sensors.extend(extra_sensors(model))
     plant = _plant(robot, obj, config, model, geoms, sensors, sensor_rng)
     plant.set_joint_positions(open_posture(hand, layout, center_B, float(opening)))
     return HandWorld(

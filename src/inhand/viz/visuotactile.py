@@ -22,9 +22,10 @@ def plot_trial(trial: Any, path: Path) -> Path:
     t = np.array([r["t"] for r in rows])
     col = lambda k: np.array([r[k] for r in rows])  # noqa: E731
     fig, axes = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
-    axes[0].plot(t, col("f1_true_n") - col("f1_plan_n"), label="pad 1 (true - planned)")
-    axes[0].plot(t, col("f2_true_n") - col("f2_plan_n"), label="pad 2 (true - planned)")
-    axes[0].set_ylabel("force error, N")
+    n = sum(1 for k in rows[0] if k.endswith("_true_n"))
+    for i in range(1, n + 1):
+        axes[0].plot(t, col(f"f{i}_true_n") - col(f"f{i}_plan_n"), label=f"contact {i}")
+    axes[0].set_ylabel("force error\n(true - planned), N")
     for k, c in zip(("ex_mm", "ey_mm", "ez_mm"), ("tab:red", "tab:green", "tab:blue"), strict=True):
         axes[1].plot(t, col(k), color=c, label=k[1])
     axes[1].set_ylabel("position error, mm")

@@ -67,23 +67,23 @@ def _target_metrics(trial: Trial, t: FloatArray, k: int) -> dict[str, Any]:
 
 
 def _forces(rows: list[dict[str, float]]) -> tuple[float, float]:
-    err = np.concatenate(
-        [_col(rows, "f1_true_n") - _col(rows, "f1_plan_n"),
-         _col(rows, "f2_true_n") - _col(rows, "f2_plan_n")]
-    )  # fmt: skip
-    if err.size == 0:
+    if not rows:
         return math.nan, math.nan
+    n = sum(1 for k in rows[0] if k.endswith("_true_n"))
+    err = np.concatenate(
+        [_col(rows, f"f{i}_true_n") - _col(rows, f"f{i}_plan_n") for i in range(1, n + 1)]
+    )
     return float(np.sqrt(np.mean(err**2))), float(np.max(np.abs(err)))
 
 
 def _slip_mm(trial: Trial) -> float:
-    rows = [
-        r for r in trial.rows if trial.grasped_at_s is not None and r["t"] >= trial.grasped_at_s
-    ]
+    start = trial.grasped_at_s
+    rows = [r for r in trial.rows if start is not None and r["t"] >= start]
     if len(rows) < 2:
         return 0.0
     dt = np.diff(_col(rows, "t"))
-    return float(max(np.sum(_col(rows, k)[1:] * dt) for k in ("slip1_mm_s", "slip2_mm_s")) * 1e-3)
+    keys = [k for k in rows[0] if k.startswith("slip")]
+    return float(max(np.sum(_col(rows, k)[1:] * dt) for k in keys) * 1e-3)
 
 
 def _push(trial: Trial, t: FloatArray, e: FloatArray) -> dict[str, Any]:

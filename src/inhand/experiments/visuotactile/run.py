@@ -16,17 +16,27 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inhand.control.interface import ControlStatus, Status
+from inhand.control.visuotactile import VisuotactileController
 from inhand.control.visuotactile_config import MoveObjectTask, VisionGraspTask
 from inhand.kinematics.chain_pose_ik import ChainPoseIk, ChainPoseIkConfig
 from inhand.loop.phase import TickRecord, run_phase
 from inhand.loop.safety import SafetyConfig, SafetyFilter
 from inhand.models.arms import kuka_pair as kp
+from inhand.sim.plant import SimPlant
 from inhand.spatial.rotations import axis_angle_to_matrix, so3_log
 
 from .config import VisuotactileRunConfig
 from .world import VisuotactileWorld, build_controller, build_world, truth_tag_pose
 
-__all__ = ["PUSH_HOLD", "Target", "Trial", "run_trial", "targets_for"]
+__all__ = [
+    "PUSH_HOLD",
+    "Target",
+    "Trial",
+    "TrialParts",
+    "kuka_parts",
+    "run_trial",
+    "targets_for",
+]
 
 FloatArray = NDArray[np.float64]
 PUSH_HOLD = "hold (push)"
@@ -97,58 +107,75 @@ class Trial:
     """The simulated world at the trial's end (for benchmarks; not part of the results)."""
 
 
+@dataclass
+class TrialParts:
+    """What the runner drives and scores: any robot's plant, the s2 controller and the truth.
+
+    Attributes:
+        plant: the simulated plant (contacts named in its Truth by ``contacts``).
+        ctl: the controller.
+        safety: the safety filter in front of the plant.
+        tag_pose: the true marker frame in the controller's base frame, now (truth).
+        contacts: the contacts' names in the plant's Truth, in the controller's order.
+        world: what a benchmark may time afterwards (the KUKA world), or None.
+    """
+
+    plant: SimPlant
+    ctl: VisuotactileController
+    safety: SafetyFilter
+    tag_pose: Callable[[], FloatArray]
+    contacts: tuple[str, ...]
+    world: VisuotactileWorld | None = None
+
+
 class _Runner:
     """The loop around one trial: the plant, the controller, the safety filter, the recorder."""
 
     def __init__(
-        self, config: VisuotactileRunConfig, progress: Callable[[float], None] | None
+        self,
+        config: VisuotactileRunConfig,
+        parts: TrialParts,
+        progress: Callable[[float], None] | None,
     ) -> None:
-        self.config, self.progress = config, progress
-        self.world = build_world(config, np.random.default_rng(config.seed))
-        self.ctl = build_controller(self.world, config, _solver())
-        lower, upper = np.array(kp.DESCRIPTION.lower), np.array(kp.DESCRIPTION.upper)
-        self.safety = SafetyFilter(
-            SafetyConfig(q_lower=lower, q_upper=upper, max_step_rad=0.05, stale_after_s=0.1),
-            np.array(kp.OPEN_POSE),
-        )
-        self.trial = Trial(config, world=self.world)
+        self.config, self.parts, self.progress = config, parts, progress
+        self.plant, self.ctl = parts.plant, parts.ctl
+        self.trial = Trial(config, world=parts.world)
         self.goal: FloatArray | None = None
 
     def record(self, r: TickRecord) -> None:
         """One tick's row: truth beside what the controller saw and planned."""
-        truth = self.world.plant.truth()
-        X = truth_tag_pose(self.world)
+        truth = self.plant.truth()
+        X = self.parts.tag_pose()
         g = self.goal if self.goal is not None else X
         e_p, e_R = g[:3, 3] - X[:3, 3], so3_log(g[:3, :3] @ X[:3, :3].T)
         X_est = self.ctl.object_pose(r.observation)
         est_p, est_R = X_est[:3, 3] - X[:3, 3], so3_log(X_est[:3, :3] @ X[:3, :3].T)
         tel = r.status.telemetry
-        f = np.zeros(2) + np.asarray(tel.get("force_n", 0.0), dtype=float)
-        f_plan = np.zeros(2) + np.asarray(tel.get("force_target_n", 0.0), dtype=float)
-        f_true = [float(np.linalg.norm(truth.finger_force_P.get(a, np.zeros(3))))
-                  for a in kp.ARM_NAMES]  # fmt: skip
-        slip = [1e3 * truth.finger_slip_speed.get(a, 0.0) for a in kp.ARM_NAMES]
-        self.trial.rows.append({
+        n = len(self.parts.contacts)
+        f_plan = np.zeros(n) + np.asarray(tel.get("force_target_n", 0.0), dtype=float)
+        row = {
             "t": r.observation.t,
             "ex_mm": 1e3 * e_p[0], "ey_mm": 1e3 * e_p[1], "ez_mm": 1e3 * e_p[2],
             "e_mm": 1e3 * float(np.linalg.norm(e_p)),
             "erot_deg": math.degrees(float(np.linalg.norm(e_R))),
             "est_err_mm": 1e3 * float(np.linalg.norm(est_p)),
             "est_err_deg": math.degrees(float(np.linalg.norm(est_R))),
-            "f1_n": float(f[0]), "f2_n": float(f[1]),
-            "f1_plan_n": float(f_plan[0]), "f2_plan_n": float(f_plan[1]),
-            "f1_true_n": f_true[0], "f2_true_n": f_true[1],
-            "slip1_mm_s": slip[0], "slip2_mm_s": slip[1],
             "vision_fresh": float(tel.get("vision_fresh", 1.0)),
-        })  # fmt: skip
+        }  # fmt: skip
+        for i, name in enumerate(self.parts.contacts, start=1):
+            f_i = truth.finger_force_P.get(name, np.zeros(3))
+            row[f"f{i}_true_n"] = float(np.linalg.norm(f_i))
+            row[f"f{i}_plan_n"] = float(f_plan[i - 1])
+            row[f"slip{i}_mm_s"] = 1e3 * truth.finger_slip_speed.get(name, 0.0)
+        self.trial.rows.append(row)
         self.trial.tick_wall_s.append(r.tick_wall_s)
 
     def phase(self, duration: float, until: Callable[[ControlStatus], bool] | None = None) -> bool:
         """Run the controller ``duration`` s (or until ``until``); False once the trial ended."""
         res = run_phase(
-            self.world.plant,
+            self.plant,
             self.ctl,
-            self.safety,
+            self.parts.safety,
             control_dt=self.config.controller.dt,
             duration_s=duration,
             on_tick=self.record,
@@ -157,17 +184,25 @@ class _Runner:
         )
         trial = self.trial
         trial.failure = trial.failure or res.failure
-        if res.status.code == Status.LOST_CONTACT or _fell(self.world, self.goal):
+        if res.status.code == Status.LOST_CONTACT or self._fell():
             reason = res.status.reason or "the object left the grasp"
             trial.dropped, trial.failure = True, trial.failure or f"dropped ({reason})"
         if until is not None and res.timed_out:
             trial.failure = trial.failure or f"no stable grasp within {duration} s"
         return not (trial.dropped or trial.failure)
 
+    def _fell(self) -> bool:
+        """Truth: the object left the grasp (off every contact, or 3 cm below its goal)."""
+        if self.goal is None:
+            return False
+        if not any(self.plant.truth().finger_in_contact.values()):
+            return True
+        return bool(self.parts.tag_pose()[2, 3] < self.goal[2, 3] - 0.03)
+
     def move_to(self, goal: FloatArray) -> None:
         """Give the controller a new object goal."""
         self.goal = goal
-        self.ctl.reset(self.world.plant.read(), MoveObjectTask(X_BO_goal=goal))
+        self.ctl.reset(self.plant.read(), MoveObjectTask(X_BO_goal=goal))
 
     def noise_window(self, hold_s: float) -> bool:
         """Hold ``hold_s`` and measure the filtered pose's noise level (std over the hold's last
@@ -179,12 +214,32 @@ class _Runner:
             if not self.phase(dt):
                 return False
             if k >= n // 2:
-                samples.append(self.ctl.object_pose(self.world.plant.read()))
+                samples.append(self.ctl.object_pose(self.plant.read()))
         p = np.array([X[:3, 3] for X in samples])
         r = np.array([so3_log(X[:3, :3] @ samples[0][:3, :3].T) for X in samples])
         self.trial.noise_position_m = float(np.linalg.norm(p.std(axis=0)))
         self.trial.noise_rotation_rad = float(np.linalg.norm(r.std(axis=0)))
         return True
+
+    def run(self, targets: list[Target], on_target: Callable[[Target, float], None]) -> Trial:
+        """The grasp (Sec. IV a), a hold that measures the noise, then each target in turn."""
+        trial, plant = self.trial, self.plant
+        self.ctl.reset(plant.read(), VisionGraspTask())
+        if not self.phase(self.config.grasp_timeout_s, until=lambda s: s.code == Status.HOLDING):
+            return trial
+        trial.grasped_at_s = plant.time
+        X0 = self.ctl.object_pose(plant.read())
+        self.move_to(X0)
+        if not self.noise_window(self.config.hold_s):
+            return trial
+        for target in targets:
+            t0 = plant.time
+            trial.target_starts.append((t0, target.name))
+            on_target(target, t0)
+            self.move_to(target.goal(X0))
+            if not self.phase(self.config.target_s):
+                return trial
+        return trial
 
 
 def _solver() -> ChainPoseIk:
@@ -196,28 +251,46 @@ def _solver() -> ChainPoseIk:
     )
 
 
+def kuka_parts(config: VisuotactileRunConfig) -> TrialParts:
+    """The KUKA pair's world (:mod:`.world`), the controller on the numpy pose IK, safety."""
+    world = build_world(config, np.random.default_rng(config.seed))
+    lower, upper = np.array(kp.DESCRIPTION.lower), np.array(kp.DESCRIPTION.upper)
+    safety = SafetyFilter(
+        SafetyConfig(q_lower=lower, q_upper=upper, max_step_rad=0.05, stale_after_s=0.1),
+        np.array(kp.OPEN_POSE),
+    )
+    return TrialParts(
+        plant=world.plant,
+        ctl=build_controller(world, config, _solver()),
+        safety=safety,
+        tag_pose=lambda: truth_tag_pose(world),
+        contacts=kp.ARM_NAMES,
+        world=world,
+    )
+
+
 def run_trial(
-    config: VisuotactileRunConfig, *, progress: Callable[[float], None] | None = None
+    config: VisuotactileRunConfig,
+    *,
+    progress: Callable[[float], None] | None = None,
+    parts: TrialParts | None = None,
 ) -> Trial:
-    """Run the grasp and the targets; a drop or a plant failure ends the trial (no exception)."""
-    run = _Runner(config, progress)
-    plant, trial = run.world.plant, run.trial
-    run.ctl.reset(plant.read(), VisionGraspTask())
-    if not run.phase(config.grasp_timeout_s, until=lambda s: s.code == Status.HOLDING):
-        return trial
-    trial.grasped_at_s = plant.time
-    X0 = run.ctl.object_pose(plant.read())
-    run.move_to(X0)
-    if not run.noise_window(config.hold_s):
-        return trial
-    for target in targets_for(config):
-        t0 = plant.time
-        trial.target_starts.append((t0, target.name))
-        _schedule_disturbances(run.world, trial, config, target, t0)
-        run.move_to(target.goal(X0))
-        if not run.phase(config.target_s):
-            return trial
-    return trial
+    """Run the grasp and the targets; a drop or a plant failure ends the trial (no exception).
+
+    Args:
+        config: the trial.
+        progress: called with the simulated seconds each tick advanced.
+        parts: the robot's world and controller (default: the KUKA pair's).
+    """
+    parts = parts or kuka_parts(config)
+    runner = _Runner(config, parts, progress)
+    world = parts.world
+
+    def on_target(target: Target, t0: float) -> None:
+        if world is not None:
+            _schedule_disturbances(world, runner.trial, config, target, t0)
+
+    return runner.run(targets_for(config), on_target)
 
 
 def _schedule_disturbances(
@@ -236,11 +309,3 @@ def _schedule_disturbances(
         start = t0 + 0.5
         world.blind(start, config.vision_loss_s)
         trial.loss_window_s = (start, start + config.vision_loss_s)
-
-
-def _fell(world: VisuotactileWorld, goal: FloatArray | None) -> bool:
-    """Truth: the object left the grasp (more than 3 cm below its goal, or off both pads)."""
-    truth = world.plant.truth()
-    if not any(truth.finger_in_contact.values()):
-        return goal is not None
-    return goal is not None and truth_tag_pose(world)[2, 3] < goal[2, 3] - 0.03
