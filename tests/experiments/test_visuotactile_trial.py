@@ -12,7 +12,7 @@ from inhand.experiments.visuotactile.metrics import trial_metrics
 from inhand.experiments.visuotactile.run import PUSH_HOLD, run_trial, targets_for
 
 
-def test_a_30_deg_turn_about_z_settles_to_a_tenth_of_a_degree() -> None:
+def test_a_30_deg_turn_about_z_settles_within_a_third_of_a_degree() -> None:
     trial = run_trial(VisuotactileRunConfig(phase="rotate-z", target_s=5.0))
     m = trial_metrics(trial)
     assert not m["dropped"] and m["targets_completed"] == 2
@@ -21,13 +21,13 @@ def test_a_30_deg_turn_about_z_settles_to_a_tenth_of_a_degree() -> None:
     assert turn["orientation_error_deg"] < 0.3
     assert turn["position_error_mm"] < 1.5
     assert turn["settling_time_s"] < 5.0
-    assert m["force_rms_error_n"] < 1.5 and m["max_slip_mm"] < 0.2
+    assert m["force_rms_error_n"] < 1.5 and m["max_slip_mm"] < 2.0
 
 
 def test_a_push_beyond_the_grip_ends_as_dropped_not_as_an_exception() -> None:
     trial = run_trial(VisuotactileRunConfig(phase="grasp", push_n=80.0, target_s=4.0))
     m = trial_metrics(trial)
-    assert m["dropped"] and not m["recovered"]
+    assert m["dropped"] and m["recovery_time_s"] is None
     assert trial.failure.startswith("dropped")
 
 
@@ -52,3 +52,28 @@ def test_bad_settings_name_the_value() -> None:
         VisuotactileRunConfig(object_name="ball")
     with pytest.raises(ConfigError, match="vision_loss_s"):
         dataclasses.replace(VisuotactileRunConfig(), vision_loss_s=10.0)
+
+
+def test_settling_is_infinite_when_the_error_never_stays_in_its_band() -> None:
+    import math
+
+    import numpy as np
+
+    from inhand.experiments.visuotactile.metrics import _settle_time
+
+    t = np.linspace(0.0, 1.0, 11)
+    assert _settle_time(t, np.array([5.0] * 5 + [0.1] * 6), 1.0) == pytest.approx(0.5)
+    assert _settle_time(t, np.array([0.1] * 10 + [5.0]), 1.0) == math.inf
+    assert max(0.2, math.inf) == math.inf  # a never-settling target cannot hide in a max
+
+
+def test_slip_is_the_objects_drift_on_the_pad_and_the_integrated_speed() -> None:
+    from inhand.experiments.visuotactile.metrics import _slip_mm
+    from inhand.experiments.visuotactile.run import Trial
+
+    trial = Trial(VisuotactileRunConfig(), grasped_at_s=0.0)
+    for k in range(11):  # 1 s: the object drifts 3 mm along the pad's x; slides at 2 mm/s
+        trial.rows.append({"t": 0.1 * k, "pad1_x_mm": 0.3 * k, "pad1_y_mm": 0.0,
+                           "slip1_mm_s": 2.0})  # fmt: skip
+    net, path = _slip_mm(trial)
+    assert net == pytest.approx(3.0) and path == pytest.approx(2.0)

@@ -33,8 +33,9 @@ grasp turning about z then turned its pads in place before moving them (FACTS s2
 swing; measured here: the object turned the wrong way and the squeeze tripled).
 
 The vision-guided grasp (Sec. IV a) closes each pad along its own normal onto the grasp point z0
-below the marker until its blob force exceeds ``f_contact_n``; with every pad touching, the grasp
-force ramps to f_d under the composite controller holding the pose the grasp found.
+below the marker until its blob shows contact (``tactile.contact_force_n``); with every pad
+touching, the grasp force ramps to f_d under the composite controller holding the pose the
+grasp found.
 """
 
 from __future__ import annotations
@@ -73,7 +74,10 @@ class TipMotionSolver(Protocol):
 
     def velocities(
         self, q: FloatArray, targets_X_BT: Sequence[FloatArray], dt: float
-    ) -> FloatArray: ...
+    ) -> FloatArray:
+        """Joint velocities (rad/s, the robot's joint vector) that bring each tip from its pose
+        at ``q`` toward its target (4x4 in B, one per chain) in ``dt`` s, bounded."""
+        ...
 
 
 def _on_face(c_P: FloatArray) -> FloatArray:
@@ -141,6 +145,7 @@ class VisuotactileController:
         self._X_GT: list[FloatArray] = []
         self._offsets_G = np.zeros((len(chains), 3))
         self._goal: FloatArray | None = None
+        self._f_ramp_start = config.f_contact_n
         self._reset_task_state()
 
     # -- task ----------------------------------------------------------------------------------
@@ -157,7 +162,8 @@ class VisuotactileController:
         if self._q_cmd.shape != q_sent.shape:  # first task: start from what was sent
             self._q_cmd, self._dq = q_sent, np.zeros_like(q_sent)
         self._reset_task_state()
-        self._goal = task.X_BO_goal if isinstance(task, MoveObjectTask) else None
+        if isinstance(task, MoveObjectTask):
+            self._goal = task.X_BO_goal
         self._R_approach = [X[:3, :3] for X in self._tips(self._q_cmd)]
 
     def _reset_task_state(self) -> None:
@@ -188,12 +194,12 @@ class VisuotactileController:
         pose = self._pose.estimate(t, X_BT, held=self._held)
         if not pose.valid:
             status = ControlStatus(code=Status.OK, reason="no marker yet")
-            return self._command(self._tips(self._q_cmd), status)
+            return self._command(q, None, status)
         if not self._held:
             targets, status = self._approach(t, X_BT, contacts, pose)
         else:
             targets, status = self._manipulate(t, X_BT, contacts, pose)
-        return self._command(targets, status)
+        return self._command(q, targets, status)
 
     def _perceive(self, observation: Observation, X_BT: list[FloatArray]) -> list[SmoothedContact]:
         self._pose.record_tips(observation.joints.t, X_BT)
@@ -214,24 +220,24 @@ class VisuotactileController:
         X_BT: list[FloatArray],
         contacts: list[SmoothedContact],
         pose: GraspedPoseEstimate,
-    ) -> tuple[list[FloatArray], ControlStatus]:
+    ) -> tuple[list[FloatArray] | None, ControlStatus]:
         """Sec. IV a): each pad closes along its normal onto the grasp point below the marker."""
         cfg, dt = self.config, self.config.dt
         g = pose.X_BO[:3, 3] - np.array([0.0, 0.0, cfg.grasp_offset_m])
-        X_cmd = self._tips(self._q_cmd)
+        X_from = X_BT if cfg.tip_targets == "incremental" else self._tips(self._q_cmd)
         targets = []
-        for X, Xc, c, R0 in zip(X_BT, X_cmd, contacts, self._R_approach, strict=True):
+        for X, Xc, c, R0 in zip(X_BT, X_from, contacts, self._R_approach, strict=True):
             n, p = X[:3, 2], X[:3, 3]
             lateral = (g - p) - n * float(n @ (g - p))
-            step = _clip_norm(2.0 * lateral * dt, cfg.max_speed_m_s * dt)
-            if not c.in_contact and float(np.linalg.norm(lateral)) < 0.005:
+            step = _clip_norm(cfg.approach_gain * lateral * dt, cfg.max_speed_m_s * dt)
+            if not c.in_contact and float(np.linalg.norm(lateral)) < cfg.approach_gate_m:
                 step = step + cfg.approach_speed_m_s * dt * n
             target = np.eye(4)
             target[:3, :3], target[:3, 3] = R0, Xc[:3, 3] + step
             targets.append(target)
         if all(c.in_contact for c in contacts):
-            self._close_grasp(t, pose)
-            return X_cmd, ControlStatus(code=Status.OK, reason="contact: ramping the grasp force")
+            self._close_grasp(t, pose, float(np.mean([c.force_n for c in contacts])))
+            return None, ControlStatus(code=Status.OK, reason="contact: ramping the grasp force")
         touching = sum(c.in_contact for c in contacts)
         return targets, ControlStatus(
             code=Status.OK,
@@ -239,9 +245,12 @@ class VisuotactileController:
             telemetry={"touching": float(touching)},
         )
 
-    def _close_grasp(self, t: float, pose: GraspedPoseEstimate) -> None:
-        """Every pad touches: anchor the grasp frame on the commanded tips, start the ramp."""
+    def _close_grasp(self, t: float, pose: GraspedPoseEstimate, f_now_n: float) -> None:
+        """Every pad touches: anchor the grasp frame on the commanded tips, start the ramp from
+        the force the contacts have now (a grasp taken over from another controller keeps its
+        squeeze instead of letting go to ``f_contact_n``)."""
         self._held = True
+        self._f_ramp_start = max(self.config.f_contact_n, f_now_n)
         self._pose.reset_window()
         self._goal = pose.X_BO.copy()
         self._t_ramp = t
@@ -255,7 +264,7 @@ class VisuotactileController:
         if self._t_ramp is None:
             return cfg.f_desired_n
         a = min(1.0, max(0.0, (t - self._t_ramp) / cfg.ramp_s))
-        return cfg.f_contact_n + a * (cfg.f_desired_n - cfg.f_contact_n)
+        return self._f_ramp_start + a * (cfg.f_desired_n - self._f_ramp_start)
 
     def _object_step(self, e: FloatArray) -> FloatArray:
         """Eq. 2's step [dp (m), dR (rad)] for this tick: PI on the pose error, bounded in speed
@@ -283,16 +292,14 @@ class VisuotactileController:
         X_BT: list[FloatArray],
         contacts: list[SmoothedContact],
         pose: GraspedPoseEstimate,
-    ) -> tuple[list[FloatArray], ControlStatus]:
+    ) -> tuple[list[FloatArray] | None, ControlStatus]:
         """Eqs. 2-3, the Fig. 5 force plan and the composite P force term (module docstring)."""
         cfg, dt = self.config, self.config.dt
         for i, c in enumerate(contacts):
             self._no_contact_s[i] = 0.0 if c.in_contact else self._no_contact_s[i] + dt
         lost = [self._pads[i] for i in np.flatnonzero(self._no_contact_s > cfg.lost_contact_s)]
         if lost:
-            return self._tips(self._q_cmd), ControlStatus(
-                code=Status.LOST_CONTACT, reason=f"no contact on {lost}"
-            )
+            return None, ControlStatus(code=Status.LOST_CONTACT, reason=f"no contact on {lost}")
         goal = self._goal if self._goal is not None else pose.X_BO
         e_p, e_R = pose_error(pose.X_BO, goal)
         d = self._object_step(np.concatenate([e_p, e_R]))
@@ -305,15 +312,21 @@ class VisuotactileController:
         towards = p_c.mean(axis=0) - p_c
         dirs = towards / np.maximum(np.linalg.norm(towards, axis=1, keepdims=True), 1e-9)
         f_d = self._force_target(t)
-        f_plan = balanced_forces(dirs, f_d, 0.2 * f_d, 3.0 * f_d, weight=_EXACT_BALANCE)
+        lo, hi = cfg.force_bounds
+        f_plan = balanced_forces(dirs, f_d, lo * f_d, hi * f_d, weight=_EXACT_BALANCE)
         f_meas = np.array([c.force_n for c in contacts])
-        R_GB = self._G[:3, :3].T
-        self._offsets_G += cfg.k_force_m_per_ns * dt * (f_plan - f_meas)[:, None] * (dirs @ R_GB.T)
-        targets = []
-        for X_GT, off in zip(self._X_GT, self._offsets_G, strict=True):
-            target = self._G @ X_GT
-            target[:3, 3] = self._G[:3, :3] @ (X_GT[:3, 3] + off) + self._G[:3, 3]
-            targets.append(target)
+        push = cfg.k_force_m_per_ns * dt * (f_plan - f_meas)[:, None] * dirs  # in B
+        if cfg.tip_targets == "incremental":
+            targets = [X_d @ X for X in X_BT]
+            for target, u in zip(targets, push, strict=True):
+                target[:3, 3] += u
+        else:
+            self._offsets_G += push @ self._G[:3, :3]  # the offsets live in G
+            targets = []
+            for X_GT, off in zip(self._X_GT, self._offsets_G, strict=True):
+                target = self._G @ X_GT
+                target[:3, 3] = self._G[:3, :3] @ (X_GT[:3, 3] + off) + self._G[:3, 3]
+                targets.append(target)
         telemetry: dict[str, float | FloatArray] = {
             "position_error_m": float(np.linalg.norm(e_p)),
             "rotation_error_rad": float(np.linalg.norm(e_R)),
@@ -322,27 +335,36 @@ class VisuotactileController:
             "vision_fresh": float(pose.fresh),
         }
         ramping = self._t_ramp is not None and t - self._t_ramp < cfg.ramp_s
-        settled = not ramping and bool(np.all(np.abs(f_plan - f_meas) < 0.2 * f_d))
+        band = cfg.settled_force_fraction * f_d
+        settled = not ramping and bool(np.all(np.abs(f_plan - f_meas) < band))
         code = Status.HOLDING if settled and isinstance(self._task, VisionGraspTask) else Status.OK
         return targets, ControlStatus(code=code, telemetry=telemetry)
 
     def _command(
-        self, targets: list[FloatArray], status: ControlStatus
+        self, q: FloatArray, targets: list[FloatArray] | None, status: ControlStatus
     ) -> tuple[Command, ControlStatus]:
-        """Joint velocities from the IK at the command, integrated; velocity feed-forward."""
+        """Joint velocities from the IK (at the command for anchored targets, at the encoders
+        for incremental ones), integrated into the command; velocity feed-forward. No targets:
+        hold still."""
         cfg, dt = self.config, self.config.dt
-        qdot = np.asarray(self._solver.velocities(self._q_cmd, targets, dt), dtype=float)
+        if targets is None:
+            qdot = np.zeros_like(self._q_cmd)
+        else:
+            at = q if cfg.tip_targets == "incremental" else self._q_cmd
+            qdot = np.asarray(self._solver.velocities(at, targets, dt), dtype=float)
         if qdot.shape != self._q_cmd.shape or not np.all(np.isfinite(qdot)):
-            return fault_hold_command(self._q_cmd, f"IK gave {qdot!r}")
+            return _hold_command(self._q_cmd, f"IK gave {qdot!r}")
         change = qdot * dt - self._dq
         worst = float(np.max(np.abs(change))) if change.size else 0.0
         a = cfg.max_joint_accel_rad_s2 * dt * dt  # a safety bound; the object step is smooth
         self._dq = self._dq + change * (1.0 if worst <= a else a / worst)
-        self._q_cmd = np.clip(self._q_cmd + self._dq, self._lower, self._upper)
+        q_next = np.clip(self._q_cmd + self._dq, self._lower, self._upper)
+        self._dq = q_next - self._q_cmd  # a joint stopped at its limit leads no further
+        self._q_cmd = q_next
         q_target = self._q_cmd + cfg.servo_lag_s * self._dq / dt
         return Command(q_target=np.clip(q_target, self._lower, self._upper)), status
 
 
-def fault_hold_command(q_cmd: FloatArray, reason: str) -> tuple[Command, ControlStatus]:
+def _hold_command(q_cmd: FloatArray, reason: str) -> tuple[Command, ControlStatus]:
     """Hold the controller's own last command with a FAULT status."""
     return Command(q_target=q_cmd.copy()), ControlStatus(code=Status.FAULT, reason=reason)

@@ -2,13 +2,14 @@
 
 Gains are continuous-time (per second), so they do not change with the control rate; the step of
 Eq. 2 at one tick of length dt is ``dt (k_p e + k_i integral(e))``. Defaults were tuned on the
-default box with seeds 0-2 (the issue's tuning set); the random objects judge them.
+default box, seed 0 (docs/visuotactile.md gives the runs that judge them).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -31,7 +32,8 @@ class VisuotactileConfig:
     Attributes:
         rate_hz: control rate, Hz (s2 Sec. IV: 125, KUKA FRI).
         f_desired_n: planned grasp force per contact, N (Fig. 5 magnitudes for two pads).
-        f_contact_n: force at which an approaching pad stops and the ramp starts, N.
+        f_contact_n: the lowest force the grasp ramp starts from, N (a pad stops approaching
+            when its blob shows contact, ``tactile.contact_force_n``).
         ramp_s: time to ramp the grasp force from f_contact to f_desired, s.
         kp_position, ki_position: PI gains of Eq. 2 on position, 1/s and 1/s^2.
         kp_rotation, ki_rotation: PI gains of Eq. 2 on orientation, 1/s and 1/s^2 (s2 Sec. IV:
@@ -47,12 +49,23 @@ class VisuotactileConfig:
         k_force_m_per_ns: P gain of the force loop: contact displacement per N of force error
             per second, m/(N s) (s2 Sec. V: force is the subordinate, P-controlled variable).
         approach_speed_m_s: how fast the pads close on the object, m/s.
-        grasp_offset_m: z0 of Sec. IV a): the grasp point lies this far below the marker, m.
+        approach_gain: P gain that brings each pad's line of approach onto the grasp point, 1/s.
+        approach_gate_m: a pad closes only once its line passes this near the grasp point, m.
+        grasp_offset_m: z0 of Sec. IV a): the grasp point lies this far below the marker, m
+            (s2: a constant set by the sensor module's size; ours: half the pad's 8 cm height
+            less 1 cm, so the pad's face covers the side of a 4-8 cm tall object).
+        force_bounds: the planned force per contact is kept within these multiples of f_d.
+        settled_force_fraction: the grasp holds (HOLDING) once every contact's force is within
+            this fraction of its plan after the ramp.
         max_joint_accel_rad_s2: a safety bound on the change of joint velocity, rad/s^2 (the
             object-level bound above does the smoothing; see the controller's docstring).
         servo_lag_s: the position servo's velocity lag kv / kp, s; the command leads by
             ``servo_lag_s * qdot`` (velocity feed-forward). 0 disables it.
         lost_contact_s: a pad without contact this long while holding ends the task, s.
+        tip_targets: ``"anchored"`` (default, flat pads): the tips' targets are frozen in a grasp
+            frame that the object steps move, solved from the command; ``"incremental"`` (round
+            fingertips that roll): each tick's targets are the measured tips moved by the step,
+            solved from the encoders (s2's per-cycle Eq. 3 on re-measured contacts).
         pose: the fiducial pose filter (window of 20 frames, relative to the tips).
         tactile: the tactile blob window (20 frames).
     """
@@ -75,10 +88,15 @@ class VisuotactileConfig:
     max_angular_accel_deg_s2: float = 30.0
     k_force_m_per_ns: float = 4e-4
     approach_speed_m_s: float = 0.02
+    approach_gain: float = 2.0
+    approach_gate_m: float = 0.005
     grasp_offset_m: float = 0.03
+    force_bounds: tuple[float, float] = (0.2, 3.0)
+    settled_force_fraction: float = 0.2
     max_joint_accel_rad_s2: float = 50.0
     servo_lag_s: float = 0.1
     lost_contact_s: float = 0.15
+    tip_targets: Literal["anchored", "incremental"] = "anchored"
     pose: GraspedPoseConfig = field(default_factory=GraspedPoseConfig)
     tactile: BlobWindowConfig = field(default_factory=BlobWindowConfig)
 
@@ -101,12 +119,22 @@ class VisuotactileConfig:
                 "max_accel_m_s2",
                 "max_angular_accel_deg_s2",
                 "approach_speed_m_s",
+                "approach_gain",
+                "approach_gate_m",
+                "settled_force_fraction",
                 "max_joint_accel_rad_s2",
                 "lost_contact_s",
             ),
             non_negative=("ki_position", "ki_rotation", "k_force_m_per_ns", "servo_lag_s"),
             finite=("grasp_offset_m",),
         )
+        lo, hi = self.force_bounds
+        if not 0 < lo <= 1 <= hi:
+            raise ConfigError(f"force_bounds must be 0 < low <= 1 <= high, got {self.force_bounds}")
+        if self.tip_targets not in ("anchored", "incremental"):
+            raise ConfigError(
+                f"tip_targets must be 'anchored' or 'incremental', got {self.tip_targets!r}"
+            )
         if self.f_contact_n >= self.f_desired_n:
             raise ConfigError(
                 f"f_contact_n {self.f_contact_n} N must be below f_desired_n {self.f_desired_n} N"

@@ -88,8 +88,3 @@ class BlobWindow:
         cogs = [c for _, c in self._frames if c is not None]
         cog = np.mean(cogs, axis=0) if cogs else np.zeros(3)
         return SmoothedContact(self._touching, float(np.mean(forces)), cog, len(self._frames))
-
-    def clear(self) -> None:
-        """Forget the window (e.g. before the force ramp of a new grasp)."""
-        self._frames.clear()
-        self._touching = False

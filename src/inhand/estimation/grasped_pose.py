@@ -50,6 +50,7 @@ class GraspedPoseConfig:
             (the paper's plain average in B).
         max_age_s: a window whose newest sample is older than this is stale (vision lost), s.
         history_s: how far back tip poses are kept, s (beyond the camera's latency + window).
+        match_s: a sample is used only if a tip record lies within this of its time, s.
         on_loss: with a stale window, ``"follow-tips"`` keeps the object rigid on the tips
             (s2 Sec. V's proprioceptive compensation; with ``reference="tips"`` this is what the
             window does anyway) or ``"hold"`` freezes the last estimate in B.
@@ -59,11 +60,12 @@ class GraspedPoseConfig:
     reference: Reference = "tips"
     max_age_s: float = 0.25
     history_s: float = 1.5
+    match_s: float = 0.05
     on_loss: Literal["follow-tips", "hold"] = "follow-tips"
 
     def __post_init__(self) -> None:
         check_int(self, "window", minimum=1)
-        check_fields(self, positive=("max_age_s", "history_s"))
+        check_fields(self, positive=("max_age_s", "history_s", "match_s"))
         if self.reference not in ("tips", "base"):
             raise ConfigError(f"reference must be 'tips' or 'base', got {self.reference!r}")
         if self.on_loss not in ("follow-tips", "hold"):
@@ -134,7 +136,7 @@ class GraspedPoseFilter:
             return False
         times = np.array([t for t, _ in self._tips])
         k = int(np.argmin(np.abs(times - reading.t)))
-        if abs(times[k] - reading.t) > 0.05:
+        if abs(times[k] - reading.t) > self.config.match_s:
             return False
         X_BO = self._X_BC @ from_pos_quat(reading.p_AB, reading.quat_AB)
         tips = self._tips[k][1]
@@ -143,12 +145,18 @@ class GraspedPoseFilter:
         self._mean_TO = tuple(
             _mean_pose([invert(s[2][i]) @ s[1] for s in self._samples]) for i in range(len(tips))
         )
+        self._last = (  # the estimate as of this sample: what "hold" keeps once vision is lost
+            self._mean_BO
+            if self.config.reference == "base"
+            else _mean_pose([x @ m for x, m in zip(tips, self._mean_TO, strict=True)])
+        )
         return True
 
     def estimate(
         self, t: float, X_BT: Sequence[FloatArray], *, held: bool = True
     ) -> GraspedPoseEstimate:
-        """The object pose now, from the current tip poses (the encoders at ``t``).
+        """The object pose now, from the current tip poses (the encoders at ``t``); changes no
+        state.
 
         ``held=False`` (the object is not yet in the grasp) gives the plain average in B; call
         :meth:`reset_window` when the grasp closes, so the tips' window holds held samples only.
@@ -163,8 +171,6 @@ class GraspedPoseFilter:
             X = self._mean_BO
         else:
             X = _mean_pose([np.asarray(x) @ m for x, m in zip(X_BT, self._mean_TO, strict=True)])
-        if fresh:
-            self._last = X.copy()
         return GraspedPoseEstimate(True, X.copy(), fresh, age)
 
     def reset_window(self) -> None:

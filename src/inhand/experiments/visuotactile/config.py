@@ -126,6 +126,11 @@ class VisuotactileRunConfig:
         if abs(self.rotate_z_deg) > 60 or abs(self.rotate_x_deg) > 60:
             raise ConfigError("rotations are limited to 60 deg (the arms' wrist range)")
         s2_object(self.object_name, self.seed)  # checks the name
+        if self.vision_loss_s is not None and self.phase in ("grasp", "translate"):
+            raise ConfigError(
+                f"vision_loss_s acts during a rotation: phase {self.phase!r} has none "
+                "(use rotate-z, rotate-x or all)"
+            )
         if self.vision_loss_s is not None and self.vision_loss_s >= self.target_s:
             raise ConfigError(
                 f"vision_loss_s {self.vision_loss_s} s must be shorter than a target "

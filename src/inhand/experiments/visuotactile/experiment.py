@@ -16,7 +16,7 @@ import math
 from pathlib import Path
 
 from inhand.errors import ConfigError
-from inhand.experiments.criteria import Criterion, at_most, is_true
+from inhand.experiments.criteria import Criterion, at_least, at_most, is_true
 from inhand.experiments.registry import register
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext
 from inhand.viz.visuotactile import plot_trial
@@ -74,11 +74,7 @@ class VisuotactileExperiment(Experiment[VisuotactileRunConfig]):
         s2_object(args.object, args.seed)
         if args.push is not None and not (math.isfinite(args.push) and 0 <= args.push <= 200):
             raise ConfigError(f"--push {args.push} N not allowed; use 0 to 200 N")
-        phase = args.phase
-        if args.vision_loss is not None and phase in ("grasp", "translate"):
-            raise ConfigError("--vision-loss acts during a rotation: use --phase rotate-z, "
-                              f"rotate-x or all (got {phase!r})")  # fmt: skip
-        return VisuotactileRunConfig(phase=phase, object_name=args.object, seed=args.seed,
+        return VisuotactileRunConfig(phase=args.phase, object_name=args.object, seed=args.seed,
                                      push_n=args.push, vision_loss_s=args.vision_loss)  # fmt: skip
 
     def default_config(self) -> VisuotactileRunConfig:
@@ -115,9 +111,9 @@ class VisuotactileExperiment(Experiment[VisuotactileRunConfig]):
         if not targets_for(config):
             return [*out, is_true("grasped", m["grasped"], "s2 Sec. IV a")]
         out.append(at_most("max_settling_time_s", m["max_settling_time_s"], _SETTLE_S, "issue 9"))
-        names = [t["target"] for t in m["targets"]]
-        moved = [t for t in m["targets"] if not t["target"].startswith("rotate")]
-        turned = [t for t in m["targets"] if t["target"].startswith("rotate")]
+        done = [t for t in m["targets"] if t["duration_s"] >= config.target_s - 0.05]
+        moved = [t for t in done if not t["target"].startswith(("rotate", "hold"))]
+        turned = [t for t in done if t["target"].startswith("rotate")]
         if moved:
             worst = max(t["position_error_mm"] for t in moved)
             out.append(
@@ -128,7 +124,9 @@ class VisuotactileExperiment(Experiment[VisuotactileRunConfig]):
             out.append(
                 at_most("rotation steady-state error (deg)", worst, _ROTATION_DEG, "issue 9")
             )
-        out.append(is_true("every target ran", len(names) == len(targets_for(config)), "issue 9"))
+        out.append(
+            at_least("targets completed", m["targets_completed"], m["targets_planned"], "issue 9")
+        )
         return out
 
     def plots(self, config: VisuotactileRunConfig, outcome: Outcome, out_dir: Path) -> list[str]:

@@ -9,7 +9,9 @@
   second of the target.
 - **force error**: true normal force of each pad against the planned force, RMS and peak over
   the targets, N.
-- **slip**: the pads' true sliding speed integrated from the grasp on, mm (the worse pad).
+- **slip**: how far the object's origin drifted in the worse pad's face plane from the grasp
+  on (truth), mm; ``slip_path_mm`` is the pads' true sliding speed integrated (it also counts
+  the soft contacts' back-and-forth micro-motion).
 - **vision loss**: the peak error of the controller's object estimate against truth while the
   camera is blind (position mm, orientation deg), and the true tracking error then.
 - **push recovery**: from the push's start until the position error is back within 2x the
@@ -24,7 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .run import PUSH_HOLD, Trial, targets_for
+from .run import PUSH_HOLD, Trial
 
 __all__ = ["trial_metrics"]
 
@@ -37,12 +39,12 @@ def _col(rows: list[dict[str, float]], key: str) -> FloatArray:
 
 
 def _settle_time(t: FloatArray, e: FloatArray, band: float) -> float:
-    """First time after which e stays <= band (t relative to the target start); nan if never."""
+    """First time after which e stays <= band (t relative to the target start); inf if never."""
     outside = np.flatnonzero(e > band)
     if outside.size == 0:
         return 0.0
     last = int(outside[-1])
-    return float(t[last + 1]) if last + 1 < t.size else math.nan
+    return float(t[last + 1]) if last + 1 < t.size else math.inf
 
 
 def _target_metrics(trial: Trial, t: FloatArray, k: int) -> dict[str, Any]:
@@ -76,14 +78,23 @@ def _forces(rows: list[dict[str, float]]) -> tuple[float, float]:
     return float(np.sqrt(np.mean(err**2))), float(np.max(np.abs(err)))
 
 
-def _slip_mm(trial: Trial) -> float:
+def _slip_mm(trial: Trial) -> tuple[float, float]:
+    """(net, path) slip of the worse contact from the grasp on, mm: the net is how far the
+    object's origin drifted in the pad's face plane (flat pads only; nan for round tips), the
+    path the true sliding speed integrated."""
     start = trial.grasped_at_s
     rows = [r for r in trial.rows if start is not None and r["t"] >= start]
     if len(rows) < 2:
-        return 0.0
+        return 0.0, 0.0
     dt = np.diff(_col(rows, "t"))
-    keys = [k for k in rows[0] if k.startswith("slip")]
-    return float(max(np.sum(_col(rows, k)[1:] * dt) for k in keys) * 1e-3)
+    path = max(np.sum(_col(rows, k)[1:] * dt) for k in rows[0] if k.startswith("slip"))
+    pads = sorted({k[: k.index("_")] for k in rows[0] if k.startswith("pad")})
+    net = [
+        math.hypot(rows[-1][f"{p}_x_mm"] - rows[0][f"{p}_x_mm"],
+                   rows[-1][f"{p}_y_mm"] - rows[0][f"{p}_y_mm"])
+        for p in pads
+    ]  # fmt: skip
+    return (max(net) if net else math.nan), float(path)
 
 
 def _push(trial: Trial, t: FloatArray, e: FloatArray) -> dict[str, Any]:
@@ -96,7 +107,8 @@ def _push(trial: Trial, t: FloatArray, e: FloatArray) -> dict[str, Any]:
     end = trial.target_starts[k + 1][0] if k + 1 < len(trial.target_starts) else math.inf
     after = (t >= start) & (t < end)
     settle = _settle_time(t[after] - start, e[after], base + max(0.2, 2e3 * trial.noise_position_m))
-    recovered = not trial.dropped and math.isfinite(settle)
+    held = not trial.dropped or (trial.dropped_at_s is not None and trial.dropped_at_s >= end)
+    recovered = held and math.isfinite(settle)
     return {"recovered": recovered, "recovery_time_s": settle if recovered else None,
             "push_peak_error_mm": float(e[after].max()) if after.any() else math.nan}  # fmt: skip
 
@@ -121,22 +133,25 @@ def trial_metrics(trial: Trial) -> dict[str, Any]:
     t, e = _col(trial.rows, "t"), _col(trial.rows, "e_mm")
     targets = [_target_metrics(trial, t, k) for k in range(len(trial.target_starts))]
     complete = [m for m in targets if m["duration_s"] >= trial.config.target_s - 0.05]
+    scored = [m for m in complete if m["target"] != PUSH_HOLD]  # the push has its own metric
     rows = [r for r in trial.rows if trial.target_starts and r["t"] >= trial.target_starts[0][0]]
     rms, peak = _forces(rows)
-    worst = lambda k: max((m[k] for m in complete), default=math.nan)  # noqa: E731
+    slip_net, slip_path = _slip_mm(trial)
+    worst = lambda k: max((m[k] for m in scored), default=math.nan)  # noqa: E731
     walls = np.array(trial.tick_wall_s) * 1e3
     return {
         "dropped": trial.dropped,
         "grasped": trial.grasped_at_s is not None,
         "grasp_time_s": trial.grasped_at_s,
         "targets_completed": len(complete),
-        "targets_planned": len(targets_for(trial.config)),
+        "targets_planned": trial.planned,
         "max_settling_time_s": worst("settling_time_s"),
         "max_position_error_mm": worst("position_error_mm"),
         "max_orientation_error_deg": worst("orientation_error_deg"),
         "force_rms_error_n": rms,
         "force_peak_error_n": peak,
-        "max_slip_mm": _slip_mm(trial),
+        "max_slip_mm": slip_net,
+        "slip_path_mm": slip_path,
         "filtered_noise_mm": 1e3 * trial.noise_position_m,
         "filtered_noise_deg": math.degrees(trial.noise_rotation_rad),
         "tick_p50_ms": float(np.percentile(walls, 50)) if walls.size else math.nan,

@@ -26,7 +26,13 @@ from inhand.sim.plant import SimPlant
 from inhand.spatial.rotations import axis_angle_to_matrix, so3_log
 
 from .config import VisuotactileRunConfig
-from .world import VisuotactileWorld, build_controller, build_world, truth_tag_pose
+from .world import (
+    VisuotactileWorld,
+    build_controller,
+    build_world,
+    pad_frames,
+    truth_tag_pose,
+)
 
 __all__ = [
     "PUSH_HOLD",
@@ -105,6 +111,10 @@ class Trial:
     tick_wall_s: list[float] = field(default_factory=list)
     world: VisuotactileWorld | None = None
     """The simulated world at the trial's end (for benchmarks; not part of the results)."""
+    planned: int = 0
+    """Targets the trial was to run."""
+    dropped_at_s: float | None = None
+    """When the drop was seen, s."""
 
 
 @dataclass
@@ -117,6 +127,10 @@ class TrialParts:
         safety: the safety filter in front of the plant.
         tag_pose: the true marker frame in the controller's base frame, now (truth).
         contacts: the contacts' names in the plant's Truth, in the controller's order.
+        pad_frames: the flat contacts' true frames (z out of the face) in the plant's palm
+            frame, now (truth): their z gives the normal force the plan is compared with, and
+            the object's drift in them the pads' slip; None: round tips (the whole contact
+            force; no net slip, the tips roll).
         world: what a benchmark may time afterwards (the KUKA world), or None.
     """
 
@@ -125,6 +139,7 @@ class TrialParts:
     safety: SafetyFilter
     tag_pose: Callable[[], FloatArray]
     contacts: tuple[str, ...]
+    pad_frames: Callable[[], list[FloatArray]] | None = None
     world: VisuotactileWorld | None = None
 
 
@@ -162,9 +177,17 @@ class _Runner:
             "est_err_deg": math.degrees(float(np.linalg.norm(est_R))),
             "vision_fresh": float(tel.get("vision_fresh", 1.0)),
         }  # fmt: skip
+        frames = self.parts.pad_frames() if self.parts.pad_frames is not None else None
+        X_BO = truth.X_PO
         for i, name in enumerate(self.parts.contacts, start=1):
             f_i = truth.finger_force_P.get(name, np.zeros(3))
-            row[f"f{i}_true_n"] = float(np.linalg.norm(f_i))
+            if frames is None:
+                row[f"f{i}_true_n"] = float(np.linalg.norm(f_i))
+                continue
+            F = frames[i - 1]
+            row[f"f{i}_true_n"] = abs(float(f_i @ F[:3, 2]))
+            p_F = F[:3, :3].T @ (X_BO[:3, 3] - F[:3, 3])  # the object's origin in the pad frame
+            row[f"pad{i}_x_mm"], row[f"pad{i}_y_mm"] = 1e3 * p_F[0], 1e3 * p_F[1]
             row[f"f{i}_plan_n"] = float(f_plan[i - 1])
             row[f"slip{i}_mm_s"] = 1e3 * truth.finger_slip_speed.get(name, 0.0)
         self.trial.rows.append(row)
@@ -184,9 +207,13 @@ class _Runner:
         )
         trial = self.trial
         trial.failure = trial.failure or res.failure
-        if res.status.code == Status.LOST_CONTACT or self._fell():
+        code = res.status.code
+        if code == Status.LOST_CONTACT or self._fell():
             reason = res.status.reason or "the object left the grasp"
             trial.dropped, trial.failure = True, trial.failure or f"dropped ({reason})"
+            trial.dropped_at_s = self.plant.time
+        elif code.is_terminal and code != Status.DONE:
+            trial.failure = trial.failure or f"controller {code.value}: {res.status.reason}"
         if until is not None and res.timed_out:
             trial.failure = trial.failure or f"no stable grasp within {duration} s"
         return not (trial.dropped or trial.failure)
@@ -224,6 +251,7 @@ class _Runner:
     def run(self, targets: list[Target], on_target: Callable[[Target, float], None]) -> Trial:
         """The grasp (Sec. IV a), a hold that measures the noise, then each target in turn."""
         trial, plant = self.trial, self.plant
+        trial.planned = len(targets)
         self.ctl.reset(plant.read(), VisionGraspTask())
         if not self.phase(self.config.grasp_timeout_s, until=lambda s: s.code == Status.HOLDING):
             return trial
@@ -265,6 +293,7 @@ def kuka_parts(config: VisuotactileRunConfig) -> TrialParts:
         safety=safety,
         tag_pose=lambda: truth_tag_pose(world),
         contacts=kp.ARM_NAMES,
+        pad_frames=lambda: pad_frames(world),
         world=world,
     )
 

@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from inhand.control.visuotactile import VisuotactileController
+from inhand.control.visuotactile import TipMotionSolver, VisuotactileController
 from inhand.kinematics.tip_chain import TipChain
 from inhand.models.arms import kuka_pair as kp
 from inhand.models.arms.kuka_pair_scene import (
@@ -39,7 +39,7 @@ from inhand.sensors.joint_encoder import JointEncoder, JointEncoderConfig
 from inhand.sensors.readings import PoseMeasurement, Reading
 from inhand.sensors.tactile_array import TactileArrayConfig, TactileArraySensor
 from inhand.sim.disturbance import ObjectShove, ShovedPlant
-from inhand.sim.plant import SimPlantConfig
+from inhand.sim.plant import SimPlantConfig, SimSensor
 from inhand.spatial.transforms import make
 
 from ..sensing.pose_config import PAPER_RAW_STD
@@ -51,6 +51,7 @@ __all__ = [
     "build_controller",
     "build_world",
     "camera_noise",
+    "pad_frames",
     "truth_tag_pose",
 ]
 
@@ -110,7 +111,15 @@ def truth_tag_pose(world: VisuotactileWorld) -> FloatArray:
     return np.asarray(X_BO @ make(np.eye(3), [0.0, 0.0, world.tag_offset_m]), dtype=float)
 
 
-def _sensors(model: mujoco.MjModel, config: VisuotactileRunConfig) -> tuple[list, _Blindable]:
+def pad_frames(world: VisuotactileWorld) -> list[FloatArray]:
+    """The pads' true frames (their face-centre sites, z out of the face) in B = the world, now
+    (truth: with the foam's deflection, which the controller's FK does not see)."""
+    d, m = world.plant.data, world.plant.model
+    ids = [m.site(s).id for s in kp.TIP_SITES]
+    return [make(d.site_xmat[i].reshape(3, 3), d.site_xpos[i]) for i in ids]
+
+
+def _sensors(model: mujoco.MjModel) -> tuple[list[SimSensor], _Blindable]:
     pads = [
         TactileArraySensor(TactileArrayConfig(name=p, rate_hz=30.0), model) for p in kp.PAD_NAMES
     ]
@@ -134,7 +143,7 @@ def build_world(config: VisuotactileRunConfig, rng: np.random.Generator) -> Visu
     obj = _object(config)
     spec, _ = build_kuka_pair_scene(obj)
     model = spec.compile()
-    sensors, blind = _sensors(model, config)
+    sensors, blind = _sensors(model)
     encoder = JointEncoder(
         JointEncoderConfig(joint_names=kp.JOINT_NAMES, rate_hz=kp.CONTROL_RATE_HZ), model
     )
@@ -161,14 +170,14 @@ def _object(config: VisuotactileRunConfig) -> ObjectSpec:
 
 
 def build_controller(
-    world: VisuotactileWorld, config: VisuotactileRunConfig, solver: object
+    world: VisuotactileWorld, config: VisuotactileRunConfig, solver: TipMotionSolver
 ) -> VisuotactileController:
     """The controller with the arms' chains, the IK, the camera calibration and sensor names."""
     chains: tuple[TipChain, TipChain] = kp.arm_chains()
     return VisuotactileController(
         config.controller,
         chains,
-        solver,  # type: ignore[arg-type]
+        solver,
         X_BC=world.X_BC,
         pad_sensors=kp.PAD_NAMES,
         camera_sensor=CAMERA_KEY,
