@@ -34,8 +34,14 @@ def test_decorate_runs_before_compiling_and_extra_sensors_are_read() -> None:
         made.append(_Height(model))
         return made
 
-    world = build_hand_world(get_hand("allegro"), get_object("cube_50"), HandWorldConfig(),
-                             np.random.default_rng(0), decorate=decorate, extra_sensors=extra)  # fmt: skip
+    world = build_hand_world(
+        get_hand("allegro"),
+        get_object("cube_50"),
+        HandWorldConfig(),
+        np.random.default_rng(0),
+        decorate=decorate,
+        extra_sensors=extra,
+    )
     assert "object_height" in world.plant.read().readings
     obj_z = float(world.plant.data.xpos[world.model.body(OBJECT_BODY).id][2])
     assert abs(made[0].z - obj_z - 0.025) < 1e-9  # the site sits on the object
