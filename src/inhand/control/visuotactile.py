@@ -22,15 +22,12 @@ from the camera, and nothing of the object's shape, mass or friction. Each tick 
    velocities, integrated into the command (q_cmd += qdot dt); the sent target leads by the
    servo's velocity lag (``servo_lag_s * qdot``: velocity feed-forward, FACTS s2).
 
-The tip targets are anchored, not relative to the measured tips: at grasp closure the commanded
-tip poses X_GTi are frozen in a grasp frame G (identity then); every tick G <- X_d G and the
-targets are G X_GTi plus each pad's integrated force offset, solved by the IK from the *command*
-q_cmd. Relative targets (X_d X_BTi from the encoders) never correct what a tick's motion missed,
-so the pads' relative pose drifts and twists the object; the anchored ones keep it. The Eq. 2
-step is limited in acceleration (linear and angular) at the object level, where it keeps every
-tip on its path; limiting joint accelerations instead blends successive IK solutions, and a
-grasp turning about z then turned its pads in place before moving them (FACTS s2's servo-lag
-swing; measured here: the object turned the wrong way and the squeeze tripled).
+The tip targets are anchored (``tip_targets="anchored"``, flat pads): at grasp closure the
+commanded tip poses X_GTi are frozen in a grasp frame G; every tick G <- X_d G and the targets
+are G X_GTi plus each pad's integrated force offset, solved by the IK from the *command* q_cmd.
+Round fingertips that roll take ``"incremental"``: the measured tips moved by X_d each tick,
+solved from the encoders. The Eq. 2 step is bounded in acceleration at the object level, not in
+joint space. Why each of these (measurements): docs/visuotactile.md, "Beyond the paper".
 
 The vision-guided grasp (Sec. IV a) closes each pad along its own normal onto the grasp point z0
 below the marker until its blob shows contact (``tactile.contact_force_n``); with every pad

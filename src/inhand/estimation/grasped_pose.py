@@ -1,10 +1,10 @@
 """The pose of a held object from a window of fiducial poses averaged relative to the grasp.
 
 s2 smooths its 30 Hz marker poses over a window of 20 frames (Sec. IV). Averaging poses of a
-moving object in the robot base frame B lags the motion by half the window (0.33 s at 20 frames:
-FACTS s2 measured 3.2 s settling with a 15-frame window against 1.1 s with 120 ms). While the
-object is held, its motion is mostly the tips' motion, so this filter averages the pose *relative
-to each tip* instead, and maps the average through the tips' current forward kinematics:
+moving object in the robot base frame B lags the motion by half the window (0.33 s at 20
+frames). While the object is held, its motion is mostly the tips' motion, so this filter
+averages the pose *relative to each tip* instead, and maps the average through the tips'
+current forward kinematics:
 
     X_TiO^k = X_BTi(t_k)^-1 X_BC X_CO^k          (sample k, tip frames at its capture time t_k)
     X_BO(t) = mean_i  X_BTi(t) mean_k X_TiO^k     (rotations: chordal mean; positions: mean)

@@ -149,9 +149,6 @@ KV_NMS_PER_RAD = 200.0
 """Joint position servo damping, N m s/rad."""
 ARMATURE_KGM2 = 0.2
 """Reflected rotor inertia per joint, kg m^2: our estimate (the Menagerie and Drake models give
-none); a harmonic-drive joint's motor inertia times the square of its ~100:1 ratio is of this
-order. It also keeps MuJoCo's implicit servo damping consistent with the contact solver: the
-solver does not see the damping, and with link 7's 0.001 kg m^2 and kv = 200 N m s/rad the
-error h kv / I is 400 at a 2 ms step; a held box then spun 5.9 / 2.9 / 1.5 deg about the
-squeeze axis at the start of a 2 cm/s move at 2 / 1 / 0.5 ms (measured here), and 0.0 deg with
-0.2 kg m^2 of armature."""
+none; a harmonic-drive joint's motor inertia times its ~100:1 ratio squared is of this order).
+It also keeps MuJoCo's implicit servo damping, which the contact solver does not see, from
+spinning a held object (docs/visuotactile.md, "Beyond the paper")."""
