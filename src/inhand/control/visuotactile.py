@@ -142,7 +142,7 @@ class VisuotactileController:
         self._X_GT: list[FloatArray] = []
         self._offsets_G = np.zeros((len(chains), 3))
         self._goal: FloatArray | None = None
-        self._f_ramp_start = config.f_contact_n
+        self._f_closure = np.zeros(0)
         self._reset_task_state()
 
     # -- task ----------------------------------------------------------------------------------
@@ -233,7 +233,7 @@ class VisuotactileController:
             target[:3, :3], target[:3, 3] = R0, Xc[:3, 3] + step
             targets.append(target)
         if all(c.in_contact for c in contacts):
-            self._close_grasp(t, pose, float(np.mean([c.force_n for c in contacts])))
+            self._close_grasp(t, pose, np.array([c.force_n for c in contacts]))
             return None, ControlStatus(code=Status.OK, reason="contact: ramping the grasp force")
         touching = sum(c.in_contact for c in contacts)
         return targets, ControlStatus(
@@ -242,12 +242,12 @@ class VisuotactileController:
             telemetry={"touching": float(touching)},
         )
 
-    def _close_grasp(self, t: float, pose: GraspedPoseEstimate, f_now_n: float) -> None:
+    def _close_grasp(self, t: float, pose: GraspedPoseEstimate, f_now_n: FloatArray) -> None:
         """Every pad touches: anchor the grasp frame on the commanded tips, start the ramp from
-        the force the contacts have now (a grasp taken over from another controller keeps its
-        squeeze instead of letting go to ``f_contact_n``)."""
+        the forces the contacts have now (a grasp taken over from another controller keeps its
+        squeeze, contact by contact, instead of jumping to the plan)."""
         self._held = True
-        self._f_ramp_start = max(self.config.f_contact_n, f_now_n)
+        self._f_closure = np.maximum(f_now_n, self.config.f_contact_n)
         self._pose.reset_window()
         self._goal = pose.X_BO.copy()
         self._t_ramp = t
@@ -256,12 +256,17 @@ class VisuotactileController:
         self._offsets_G = np.zeros((len(self._chains), 3))
         self._step = np.zeros(6)
 
-    def _force_target(self, t: float) -> float:
+    def _force_plan(self, t: float, dirs: FloatArray) -> FloatArray:
+        """Fig. 5's magnitudes for f_d along ``dirs``, blended in from the closure's forces over
+        the ramp (s2 Sec. IV a: exert the planned grasp force)."""
         cfg = self.config
-        if self._t_ramp is None:
-            return cfg.f_desired_n
+        lo, hi = cfg.force_bounds
+        f_d = cfg.f_desired_n
+        plan = balanced_forces(dirs, f_d, lo * f_d, hi * f_d, weight=_EXACT_BALANCE)
+        if self._t_ramp is None or self._f_closure.shape != plan.shape:
+            return plan
         a = min(1.0, max(0.0, (t - self._t_ramp) / cfg.ramp_s))
-        return self._f_ramp_start + a * (cfg.f_desired_n - self._f_ramp_start)
+        return np.asarray((1.0 - a) * self._f_closure + a * plan, dtype=float)
 
     def _object_step(self, e: FloatArray) -> FloatArray:
         """Eq. 2's step [dp (m), dR (rad)] for this tick: PI on the pose error, bounded in speed
@@ -308,9 +313,8 @@ class VisuotactileController:
                         for X, c in zip(X_BT, contacts, strict=True)])  # fmt: skip
         towards = p_c.mean(axis=0) - p_c
         dirs = towards / np.maximum(np.linalg.norm(towards, axis=1, keepdims=True), 1e-9)
-        f_d = self._force_target(t)
-        lo, hi = cfg.force_bounds
-        f_plan = balanced_forces(dirs, f_d, lo * f_d, hi * f_d, weight=_EXACT_BALANCE)
+        f_plan = self._force_plan(t, dirs)
+        f_d = cfg.f_desired_n
         f_meas = np.array([c.force_n for c in contacts])
         push = cfg.k_force_m_per_ns * dt * (f_plan - f_meas)[:, None] * dirs  # in B
         if cfg.tip_targets == "incremental":

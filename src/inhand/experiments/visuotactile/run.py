@@ -181,6 +181,8 @@ class _Runner:
         X_BO = truth.X_PO
         for i, name in enumerate(self.parts.contacts, start=1):
             f_i = truth.finger_force_P.get(name, np.zeros(3))
+            row[f"f{i}_plan_n"] = float(f_plan[i - 1])
+            row[f"slip{i}_mm_s"] = 1e3 * truth.finger_slip_speed.get(name, 0.0)
             if frames is None:
                 row[f"f{i}_true_n"] = float(np.linalg.norm(f_i))
                 continue
@@ -188,8 +190,6 @@ class _Runner:
             row[f"f{i}_true_n"] = abs(float(f_i @ F[:3, 2]))
             p_F = F[:3, :3].T @ (X_BO[:3, 3] - F[:3, 3])  # the object's origin in the pad frame
             row[f"pad{i}_x_mm"], row[f"pad{i}_y_mm"] = 1e3 * p_F[0], 1e3 * p_F[1]
-            row[f"f{i}_plan_n"] = float(f_plan[i - 1])
-            row[f"slip{i}_mm_s"] = 1e3 * truth.finger_slip_speed.get(name, 0.0)
         self.trial.rows.append(row)
         self.trial.tick_wall_s.append(r.tick_wall_s)
 
