@@ -67,8 +67,6 @@ class VisuotactileExperiment(Experiment[VisuotactileRunConfig]):
             metavar="S",
             help="blind the camera S seconds during the first rotation",
         )
-        p.add_argument("--robot", choices=("kuka-pair",), default="kuka-pair",
-                       help="the robot (kuka-pair; the Allegro run is not built yet)")  # fmt: skip
 
     def config_from_args(self, args: argparse.Namespace) -> VisuotactileRunConfig:
         s2_object(args.object, args.seed)
