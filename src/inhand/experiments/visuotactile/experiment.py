@@ -79,7 +79,8 @@ class VisuotactileExperiment(Experiment[VisuotactileRunConfig]):
         return VisuotactileRunConfig()
 
     def fast_config(self) -> VisuotactileRunConfig:
-        return VisuotactileRunConfig(phase="grasp", hold_s=0.5)
+        # short targets: too short to settle, long enough that the replay covers the moves
+        return VisuotactileRunConfig(phase="rotate-z", hold_s=0.5, target_s=1.5)
 
     def run(self, config: VisuotactileRunConfig, ctx: RunContext) -> Outcome:
         n = len(targets_for(config))
