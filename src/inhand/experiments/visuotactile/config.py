@@ -97,7 +97,11 @@ class VisuotactileRunConfig:
             object's y for ``push_s``.
         push_s: push duration, s.
         vision_loss_s: camera blind for this long during the first rotation, s (None: never).
-        controller: the controller's settings.
+        camera_rate_hz: the marker camera's frame rate, Hz (s2 Sec. IV: 30).
+        tactile_rate_hz: the pads' image rate, Hz (s2 Sec. IV: limited to the camera's 30).
+        video: also render an MP4 of the trial (offscreen).
+        controller: the controller's settings (its filter windows: ``pose.window``,
+            ``tactile.window``, 20 frames each as s2 Sec. IV).
     """
 
     phase: Phase = "translate"
@@ -112,6 +116,9 @@ class VisuotactileRunConfig:
     push_n: float | None = None
     push_s: float = 0.1
     vision_loss_s: float | None = None
+    camera_rate_hz: float = 30.0
+    tactile_rate_hz: float = 30.0
+    video: bool = False
     controller: VisuotactileConfig = field(default_factory=VisuotactileConfig)
 
     def __post_init__(self) -> None:
@@ -119,13 +126,27 @@ class VisuotactileRunConfig:
             raise ConfigError(f"phase {self.phase!r} unknown; use one of {', '.join(PHASES)}")
         check_fields(
             self,
-            positive=("target_s", "hold_s", "grasp_timeout_s", "move_m", "push_s"),
+            positive=(
+                "target_s",
+                "hold_s",
+                "grasp_timeout_s",
+                "move_m",
+                "push_s",
+                "camera_rate_hz",
+                "tactile_rate_hz",
+            ),
             non_negative=("push_n", "vision_loss_s"),
             finite=("rotate_z_deg", "rotate_x_deg"),
         )
         if abs(self.rotate_z_deg) > 60 or abs(self.rotate_x_deg) > 60:
             raise ConfigError("rotations are limited to 60 deg (the arms' wrist range)")
         s2_object(self.object_name, self.seed)  # checks the name
+        physics_hz = 500.0  # the scene's 2 ms step
+        for name in ("camera_rate_hz", "tactile_rate_hz"):
+            if getattr(self, name) > physics_hz:
+                raise ConfigError(
+                    f"{name} {getattr(self, name)} Hz exceeds the physics rate 500 Hz"
+                )
         if self.vision_loss_s is not None and self.phase in ("grasp", "translate"):
             raise ConfigError(
                 f"vision_loss_s acts during a rotation: phase {self.phase!r} has none "

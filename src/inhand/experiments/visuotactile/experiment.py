@@ -13,17 +13,19 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 from inhand.errors import ConfigError
 from inhand.experiments.criteria import Criterion, at_least, at_most, is_true
 from inhand.experiments.registry import register
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext
+from inhand.models.arms import kuka_pair as kp
 from inhand.viz.visuotactile import plot_trial
 
 from .config import PHASES, S2_OBJECTS, VisuotactileRunConfig, s2_object
 from .metrics import trial_metrics
-from .run import Trial, run_trial, targets_for
+from .run import Trial, kuka_parts, run_trial, targets_for
 
 __all__ = ["VisuotactileExperiment"]
 
@@ -33,6 +35,27 @@ _SETTLE_S, _POSITION_MM, _ROTATION_DEG = 5.0, 2.0, 1.0
 def _held_variant(config: VisuotactileRunConfig) -> VisuotactileRunConfig:
     pose = dataclasses.replace(config.controller.pose, on_loss="hold")
     return dataclasses.replace(config, controller=dataclasses.replace(config.controller, pose=pose))
+
+
+def _run_with_video(
+    config: VisuotactileRunConfig, progress: Callable[[float], None], out_dir: Path
+) -> tuple[Trial, list[str]]:
+    """The trial, with an offscreen MP4 (``visuotactile.mp4``) when ``config.video``."""
+    if not config.video:
+        return run_trial(config, progress=progress), []
+    from inhand.viz.video import VideoWriter
+
+    parts = kuka_parts(config)
+    z = kp.OPEN_HEIGHT_M + 0.05
+    writer = VideoWriter(parts.plant.model, out_dir / "visuotactile.mp4",
+                         lookat=(0.0, 0.0, z), distance=1.4, azimuth=120.0)  # fmt: skip
+    data = parts.plant.data
+    try:
+        trial = run_trial(config, progress=progress, parts=parts,
+                          each_tick=lambda: writer.maybe_capture(data))  # fmt: skip
+    finally:
+        path = writer.close()
+    return trial, [path.name] if path is not None else []
 
 
 class VisuotactileExperiment(Experiment[VisuotactileRunConfig]):
@@ -60,6 +83,7 @@ class VisuotactileExperiment(Experiment[VisuotactileRunConfig]):
             metavar="N",
             help="push the object N newtons for 0.1 s mid-way through the first target",
         )
+        p.add_argument("--video", action="store_true", help="also write an MP4 rendered offscreen")
         p.add_argument(
             "--vision-loss",
             type=float,
@@ -73,7 +97,8 @@ class VisuotactileExperiment(Experiment[VisuotactileRunConfig]):
         if args.push is not None and not (math.isfinite(args.push) and 0 <= args.push <= 200):
             raise ConfigError(f"--push {args.push} N not allowed; use 0 to 200 N")
         return VisuotactileRunConfig(phase=args.phase, object_name=args.object, seed=args.seed,
-                                     push_n=args.push, vision_loss_s=args.vision_loss)  # fmt: skip
+                                     push_n=args.push, vision_loss_s=args.vision_loss,
+                                     video=args.video)  # fmt: skip
 
     def default_config(self) -> VisuotactileRunConfig:
         return VisuotactileRunConfig()
@@ -85,7 +110,8 @@ class VisuotactileExperiment(Experiment[VisuotactileRunConfig]):
     def run(self, config: VisuotactileRunConfig, ctx: RunContext) -> Outcome:
         n = len(targets_for(config))
         total = config.grasp_timeout_s + config.hold_s + n * config.target_s
-        trial = run_trial(config, progress=ctx.progress(round(total, 1), "sim s"))
+        progress = ctx.progress(round(total, 1), "sim s")
+        trial, videos = _run_with_video(config, progress, ctx.out_dir)
         metrics = trial_metrics(trial)
         if config.vision_loss_s is not None:
             held = trial_metrics(run_trial(_held_variant(config)))
@@ -100,6 +126,7 @@ class VisuotactileExperiment(Experiment[VisuotactileRunConfig]):
             object=s2_object(config.object_name, config.seed).describe(),
             data=trial,
             tables=[("per target (truth)", ["target", "settle s", "error mm", "error deg"], rows)],
+            artifacts=videos,
         )
 
     def criteria(self, config: VisuotactileRunConfig, outcome: Outcome) -> list[Criterion]:

@@ -156,6 +156,7 @@ class _Runner:
         self.plant, self.ctl = parts.plant, parts.ctl
         self.trial = Trial(config, world=parts.world)
         self.goal: FloatArray | None = None
+        self.each_tick: Callable[[], None] | None = None
 
     def record(self, r: TickRecord) -> None:
         """One tick's row: truth beside what the controller saw and planned."""
@@ -192,6 +193,8 @@ class _Runner:
             row[f"pad{i}_x_mm"], row[f"pad{i}_y_mm"] = 1e3 * p_F[0], 1e3 * p_F[1]
         self.trial.rows.append(row)
         self.trial.tick_wall_s.append(r.tick_wall_s)
+        if self.each_tick is not None:
+            self.each_tick()
 
     def phase(self, duration: float, until: Callable[[ControlStatus], bool] | None = None) -> bool:
         """Run the controller ``duration`` s (or until ``until``); False once the trial ended."""
@@ -303,6 +306,7 @@ def run_trial(
     *,
     progress: Callable[[float], None] | None = None,
     parts: TrialParts | None = None,
+    each_tick: Callable[[], None] | None = None,
 ) -> Trial:
     """Run the grasp and the targets; a drop or a plant failure ends the trial (no exception).
 
@@ -310,9 +314,11 @@ def run_trial(
         config: the trial.
         progress: called with the simulated seconds each tick advanced.
         parts: the robot's world and controller (default: the KUKA pair's).
+        each_tick: called after every control tick (e.g. a video frame).
     """
     parts = parts or kuka_parts(config)
     runner = _Runner(config, parts, progress)
+    runner.each_tick = each_tick
     world = parts.world
 
     def on_target(target: Target, t0: float) -> None:

@@ -119,9 +119,13 @@ def pad_frames(world: VisuotactileWorld) -> list[FloatArray]:
     return [make(d.site_xmat[i].reshape(3, 3), d.site_xpos[i]) for i in ids]
 
 
-def _sensors(model: mujoco.MjModel) -> tuple[list[SimSensor], _Blindable]:
+def _sensors(
+    model: mujoco.MjModel, config: VisuotactileRunConfig
+) -> tuple[list[SimSensor], _Blindable]:
+    """The two pads and the (blindable) marker camera at the trial's rates."""
     pads = [
-        TactileArraySensor(TactileArrayConfig(name=p, rate_hz=30.0), model) for p in kp.PAD_NAMES
+        TactileArraySensor(TactileArrayConfig(name=p, rate_hz=config.tactile_rate_hz), model)
+        for p in kp.PAD_NAMES
     ]
     cam = NoisyPoseSensor(
         NoisyPoseConfig(
@@ -131,6 +135,7 @@ def _sensors(model: mujoco.MjModel) -> tuple[list[SimSensor], _Blindable]:
             tag_size_m=KukaPairScene().tag_size_m,
             tag_site=TAG_SITE,
             noise=camera_noise(),
+            rate_hz=config.camera_rate_hz,
         ),
         model,
     )
@@ -143,7 +148,7 @@ def build_world(config: VisuotactileRunConfig, rng: np.random.Generator) -> Visu
     obj = _object(config)
     spec, _ = build_kuka_pair_scene(obj)
     model = spec.compile()
-    sensors, blind = _sensors(model)
+    sensors, blind = _sensors(model, config)
     encoder = JointEncoder(
         JointEncoderConfig(joint_names=kp.JOINT_NAMES, rate_hz=kp.CONTROL_RATE_HZ), model
     )
