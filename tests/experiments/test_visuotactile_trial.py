@@ -50,6 +50,8 @@ def test_bad_settings_name_the_value() -> None:
         VisuotactileRunConfig(phase="spin")  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match="unknown object 'ball'"):
         VisuotactileRunConfig(object_name="ball")
+    with pytest.raises(ConfigError, match=r"egg.*ellipsoid"):
+        VisuotactileRunConfig(object_name="egg")
     with pytest.raises(ConfigError, match="camera_rate_hz 1000"):
         VisuotactileRunConfig(camera_rate_hz=1000.0)
     with pytest.raises(ConfigError, match="vision_loss_s"):

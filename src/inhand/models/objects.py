@@ -257,6 +257,9 @@ _CATALOG_ROWS: tuple[tuple[str, Shape, tuple[float, ...], float, float, float | 
     ("cup_water", "cylinder", (0.035, 0.045), 0.058, 0.65, 1.5),
     ("wood_block", "box", (0.025, 0.025, 0.025), 0.1, 0.5, None),
     ("paper_box", "box", (0.02, 0.02, 0.02), 0.0005, 0.6, 1.5),
+    ("pad_box_160", "box", (0.08, 0.03, 0.03), 0.2, 1.0, None),
+    ("pad_box_120", "box", (0.06, 0.035, 0.035), 0.25, 0.9, None),
+    ("pad_cylinder_120", "cylinder", (0.06, 0.035), 0.2, 1.0, None),
 )
 
 CATALOG: Mapping[str, ObjectSpec] = MappingProxyType(
@@ -275,6 +278,8 @@ CATALOG: Mapping[str, ObjectSpec] = MappingProxyType(
   wood_block: s4 Sec. VI, "a cubic shape wood block"; 50 mm, 0.1 kg (800 kg/m^3), mu 0.5 ours.
   paper_box: s4 Sec. VI, cube-shaped thin paper box of "about 0.5 grams"; 40 mm, mu 0.6 and
     the 1.5 N crush force are ours (FACTS, s4 prototype).
+  pad_box_160 .. pad_cylinder_120: ours, sized for s2's 8 x 8 cm pads (x across the squeeze;
+    pad_box_160 is the visuotactile default: the 0.2 kg, mu 1 box of FACTS's s2 prototype).
 """
 
 

@@ -11,7 +11,7 @@ import numpy as np
 from inhand.checks import check_fields
 from inhand.control.visuotactile_config import VisuotactileConfig
 from inhand.errors import ConfigError
-from inhand.models.objects import ObjectSpec
+from inhand.models.objects import ObjectSpec, get_object
 
 __all__ = [
     "PHASES",
@@ -26,17 +26,10 @@ __all__ = [
 Phase = Literal["grasp", "translate", "rotate-z", "rotate-x", "all"]
 PHASES: tuple[str, ...] = ("grasp", "translate", "rotate-z", "rotate-x", "all")
 
-S2_OBJECTS: dict[str, ObjectSpec] = {
-    "box": ObjectSpec(name="box", shape="box", size=(0.08, 0.03, 0.03), mass=0.2, friction=1.0),
-    "wide-box": ObjectSpec(
-        name="wide-box", shape="box", size=(0.06, 0.035, 0.035), mass=0.25, friction=0.9
-    ),
-    "cylinder": ObjectSpec(
-        name="cylinder", shape="cylinder", size=(0.06, 0.035), mass=0.2, friction=1.0
-    ),
-}
-"""Objects sized for the 8 x 8 cm pads (our choice; s2 names none): a 16 x 6 x 6 cm box of
-0.2 kg and friction 1 (the prototype's, FACTS s2) is the default; the squeeze axis is x."""
+S2_OBJECTS: tuple[str, ...] = ("pad_box_160", "pad_box_120", "pad_cylinder_120")
+"""The catalog objects sized for the 8 x 8 cm pads (:data:`inhand.models.objects.CATALOG`);
+``pad_box_160`` (16 x 6 x 6 cm, 0.2 kg, friction 1, FACTS's s2 prototype) is the default. Any
+catalog box or upright cylinder is accepted; the scene checks it has a top face for the tag."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -68,14 +61,16 @@ def random_s2_object(rng: np.random.Generator, ranges: S2ObjectRanges | None = N
 
 
 def s2_object(name: str, seed: int) -> ObjectSpec:
-    """A catalog object, or ``"random"``: the seed's random object."""
+    """A catalog box or cylinder, or ``"random"``: the seed's random object."""
     if name == "random":
         return random_s2_object(np.random.default_rng([seed, 9]))
-    if name not in S2_OBJECTS:
+    obj = get_object(name)  # names the catalog when unknown
+    if obj.shape not in ("box", "cylinder"):
         raise ConfigError(
-            f"unknown object {name!r}; use random or one of {', '.join(sorted(S2_OBJECTS))}"
+            f"object {name!r} is a {obj.shape}: the s2 scene tags a flat top face, use a box or "
+            f"cylinder (e.g. {', '.join(S2_OBJECTS)})"
         )
-    return S2_OBJECTS[name]
+    return obj
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -105,7 +100,7 @@ class VisuotactileRunConfig:
     """
 
     phase: Phase = "translate"
-    object_name: str = "box"
+    object_name: str = "pad_box_160"
     seed: int = 0
     target_s: float = 6.0
     hold_s: float = 1.0

@@ -73,8 +73,9 @@ class VisuotactileExperiment(Experiment[VisuotactileRunConfig]):
         )
         p.add_argument(
             "--object",
-            default="box",
-            help=f"random or one of {', '.join(sorted(S2_OBJECTS))} (default box)",
+            default="pad_box_160",
+            help=f"random, or a catalog box or cylinder; {', '.join(S2_OBJECTS)} are sized for "
+            "the pads (default pad_box_160)",
         )
         p.add_argument(
             "--push",
