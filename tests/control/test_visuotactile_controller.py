@@ -107,11 +107,9 @@ def _touching(t: float, force_n: float, *, marker_at: np.ndarray) -> Observation
     return Observation(t=t, joints=JointState(t=t, q=q), q_command=q, readings=readings)
 
 
-def _held(
-    force_n: float, ik: _RecordingIk, **overrides: str
-) -> tuple[VisuotactileController, np.ndarray]:
+def _held(force_n: float, ik: _RecordingIk) -> tuple[VisuotactileController, np.ndarray]:
     ctl = VisuotactileController(
-        VisuotactileConfig(**overrides),  # type: ignore[arg-type]
+        VisuotactileConfig(),
         kp.arm_chains(),
         ik,
         X_BC=np.eye(4),
@@ -141,12 +139,9 @@ def test_a_weak_grip_pushes_each_pad_towards_the_contact_centroid() -> None:
     assert abs(dx[0] + dx[1]) < 1e-9  # equal and opposite (two pads, zero resultant)
 
 
-@pytest.mark.parametrize("tip_targets", ["anchored", "incremental"])
-def test_a_goal_above_moves_both_pad_targets_up_and_a_lost_pad_ends_the_task(
-    tip_targets: str,
-) -> None:
+def test_a_goal_above_moves_both_pad_targets_up_and_a_lost_pad_ends_the_task() -> None:
     ik = _RecordingIk()
-    ctl, X_O = _held(10.0, ik, tip_targets=tip_targets)
+    ctl, X_O = _held(10.0, ik)
     goal = X_O.copy()
     goal[2, 3] += 0.05
     ctl.reset(_touching(0.1, 10.0, marker_at=X_O), MoveObjectTask(X_BO_goal=goal))

@@ -22,12 +22,11 @@ from the camera, and nothing of the object's shape, mass or friction. Each tick 
    velocities, integrated into the command (q_cmd += qdot dt); the sent target leads by the
    servo's velocity lag (``servo_lag_s * qdot``: velocity feed-forward, FACTS s2).
 
-The tip targets are anchored (``tip_targets="anchored"``, flat pads): at grasp closure the
-commanded tip poses X_GTi are frozen in a grasp frame G; every tick G <- X_d G and the targets
-are G X_GTi plus each pad's integrated force offset, solved by the IK from the *command* q_cmd.
-Round fingertips that roll take ``"incremental"``: the measured tips moved by X_d each tick,
-solved from the encoders. The Eq. 2 step is bounded in acceleration at the object level, not in
-joint space. Why each of these (measurements): docs/visuotactile.md, "Beyond the paper".
+The tip targets are anchored: at grasp closure the commanded tip poses X_GTi are frozen in a
+grasp frame G; every tick G <- X_d G and the targets are G X_GTi plus each pad's integrated
+force offset, solved by the IK from the *command* q_cmd. The Eq. 2 step is bounded in
+acceleration at the object level, not in joint space. Why each of these (measurements):
+docs/visuotactile.md, "Beyond the paper".
 
 The vision-guided grasp (Sec. IV a) closes each pad along its own normal onto the grasp point z0
 below the marker until its blob shows contact (``tactile.contact_force_n``); with every pad
@@ -191,12 +190,12 @@ class VisuotactileController:
         pose = self._pose.estimate(t, X_BT, held=self._held)
         if not pose.valid:
             status = ControlStatus(code=Status.OK, reason="no marker yet")
-            return self._command(q, None, status)
+            return self._command(None, status)
         if not self._held:
             targets, status = self._approach(t, X_BT, contacts, pose)
         else:
             targets, status = self._manipulate(t, X_BT, contacts, pose)
-        return self._command(q, targets, status)
+        return self._command(targets, status)
 
     def _perceive(self, observation: Observation, X_BT: list[FloatArray]) -> list[SmoothedContact]:
         self._pose.record_tips(observation.joints.t, X_BT)
@@ -221,9 +220,9 @@ class VisuotactileController:
         """Sec. IV a): each pad closes along its normal onto the grasp point below the marker."""
         cfg, dt = self.config, self.config.dt
         g = pose.X_BO[:3, 3] - np.array([0.0, 0.0, cfg.grasp_offset_m])
-        X_from = X_BT if cfg.tip_targets == "incremental" else self._tips(self._q_cmd)
         targets = []
-        for X, Xc, c, R0 in zip(X_BT, X_from, contacts, self._R_approach, strict=True):
+        X_cmd = self._tips(self._q_cmd)
+        for X, Xc, c, R0 in zip(X_BT, X_cmd, contacts, self._R_approach, strict=True):
             n, p = X[:3, 2], X[:3, 3]
             lateral = (g - p) - n * float(n @ (g - p))
             step = _clip_norm(cfg.approach_gain * lateral * dt, cfg.max_speed_m_s * dt)
@@ -317,17 +316,12 @@ class VisuotactileController:
         f_d = cfg.f_desired_n
         f_meas = np.array([c.force_n for c in contacts])
         push = cfg.k_force_m_per_ns * dt * (f_plan - f_meas)[:, None] * dirs  # in B
-        if cfg.tip_targets == "incremental":
-            targets = [X_d @ X for X in X_BT]
-            for target, u in zip(targets, push, strict=True):
-                target[:3, 3] += u
-        else:
-            self._offsets_G += push @ self._G[:3, :3]  # the offsets live in G
-            targets = []
-            for X_GT, off in zip(self._X_GT, self._offsets_G, strict=True):
-                target = self._G @ X_GT
-                target[:3, 3] = self._G[:3, :3] @ (X_GT[:3, 3] + off) + self._G[:3, 3]
-                targets.append(target)
+        self._offsets_G += push @ self._G[:3, :3]  # the offsets live in G
+        targets = []
+        for X_GT, off in zip(self._X_GT, self._offsets_G, strict=True):
+            target = self._G @ X_GT
+            target[:3, 3] = self._G[:3, :3] @ (X_GT[:3, 3] + off) + self._G[:3, 3]
+            targets.append(target)
         telemetry: dict[str, float | FloatArray] = {
             "position_error_m": float(np.linalg.norm(e_p)),
             "rotation_error_rad": float(np.linalg.norm(e_R)),
@@ -342,17 +336,15 @@ class VisuotactileController:
         return targets, ControlStatus(code=code, telemetry=telemetry)
 
     def _command(
-        self, q: FloatArray, targets: list[FloatArray] | None, status: ControlStatus
+        self, targets: list[FloatArray] | None, status: ControlStatus
     ) -> tuple[Command, ControlStatus]:
-        """Joint velocities from the IK (at the command for anchored targets, at the encoders
-        for incremental ones), integrated into the command; velocity feed-forward. No targets:
-        hold still."""
+        """Joint velocities from the IK at the command, integrated into it; velocity
+        feed-forward. No targets: hold still."""
         cfg, dt = self.config, self.config.dt
         if targets is None:
             qdot = np.zeros_like(self._q_cmd)
         else:
-            at = q if cfg.tip_targets == "incremental" else self._q_cmd
-            qdot = np.asarray(self._solver.velocities(at, targets, dt), dtype=float)
+            qdot = np.asarray(self._solver.velocities(self._q_cmd, targets, dt), dtype=float)
         if qdot.shape != self._q_cmd.shape or not np.all(np.isfinite(qdot)):
             return _hold_command(self._q_cmd, f"IK gave {qdot!r}")
         change = qdot * dt - self._dq

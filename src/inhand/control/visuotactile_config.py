@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -62,10 +61,6 @@ class VisuotactileConfig:
         servo_lag_s: the position servo's velocity lag kv / kp, s; the command leads by
             ``servo_lag_s * qdot`` (velocity feed-forward). 0 disables it.
         lost_contact_s: a pad without contact this long while holding ends the task, s.
-        tip_targets: ``"anchored"`` (default, flat pads): the tips' targets are frozen in a grasp
-            frame that the object steps move, solved from the command; ``"incremental"`` (round
-            fingertips that roll): each tick's targets are the measured tips moved by the step,
-            solved from the encoders (s2's per-cycle Eq. 3 on re-measured contacts).
         pose: the fiducial pose filter (window of 20 frames, relative to the tips).
         tactile: the tactile blob window (20 frames).
     """
@@ -96,7 +91,6 @@ class VisuotactileConfig:
     max_joint_accel_rad_s2: float = 50.0
     servo_lag_s: float = 0.1
     lost_contact_s: float = 0.15
-    tip_targets: Literal["anchored", "incremental"] = "anchored"
     pose: GraspedPoseConfig = field(default_factory=GraspedPoseConfig)
     tactile: BlobWindowConfig = field(default_factory=BlobWindowConfig)
 
@@ -131,10 +125,6 @@ class VisuotactileConfig:
         lo, hi = self.force_bounds
         if not 0 < lo <= 1 <= hi:
             raise ConfigError(f"force_bounds must be 0 < low <= 1 <= high, got {self.force_bounds}")
-        if self.tip_targets not in ("anchored", "incremental"):
-            raise ConfigError(
-                f"tip_targets must be 'anchored' or 'incremental', got {self.tip_targets!r}"
-            )
         if self.f_contact_n >= self.f_desired_n:
             raise ConfigError(
                 f"f_contact_n {self.f_contact_n} N must be below f_desired_n {self.f_desired_n} N"

@@ -4,8 +4,6 @@ mount pose and tactile-tip options)."""
 
 from __future__ import annotations
 
-from typing import Any
-
 import mujoco
 import numpy as np
 
@@ -37,12 +35,8 @@ def build_world(
     obj: ObjectSpec,
     sensor_rng: np.random.Generator,
     mount: allegro.HandMount = allegro.HandMount.PALM_UP,
-    **extras: Any,
 ) -> ReorientWorld:
-    """Compile the scene (hand at ``mount``, object held out at the grasp centre) and its plant.
-
-    ``extras`` go to :func:`~inhand.experiments.hand_world.build_hand_world` (``decorate``,
-    ``extra_sensors``: e.g. a tagged object under a camera)."""
+    """Compile the scene (hand at ``mount``, object held out at the grasp centre) and its plant."""
     tips = allegro.TactileTips() if config.fingertip_sensor == "tactile" else None
     robot = get_hand(_ROBOT)
     return build_hand_world(
@@ -55,7 +49,6 @@ def build_world(
             f: allegro.tip_geom_name(f, tactile=tips is not None) for f in allegro.FINGER_NAMES
         },
         tip_sensor=None if tips is None else _tactile_factory(config, tips),
-        **extras,
     )
 
 
