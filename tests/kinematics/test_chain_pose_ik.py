@@ -8,6 +8,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pose_ik_checks
 import pytest
 
 from inhand.errors import ConfigError, ModelError
@@ -174,15 +175,7 @@ def test_near_a_singularity_the_damping_bounds_the_step() -> None:
 
 
 def test_targets_at_the_current_poses_give_zero_velocity() -> None:
-    ik = _ik()
-    assert np.max(np.abs(ik.velocities(Q_OPEN, ik.tip_poses(Q_OPEN), DT))) < 1e-9
-    q = Q_OPEN + np.linspace(-0.1, 0.1, 14)  # away from nominal: only the null-space pull
-    X_before = ik.tip_poses(q)
-    qdot = ik.velocities(q, X_before, DT)
-    assert 1e-3 < np.max(np.abs(qdot)) < 0.02 / DT * 0.1
-    for X, X_after in zip(X_before, ik.tip_poses(q + qdot * DT), strict=True):
-        assert np.linalg.norm(X_after[:3, 3] - X[:3, 3]) < 1e-7  # the tips stay put
-        assert rotation_angle(X_after[:3, :3].T @ X[:3, :3]) < 1e-7
+    pose_ik_checks.check_still_at_the_current_poses(_ik(), check_rotation=True)
 
 
 def test_joints_in_no_chain_stay_still() -> None:

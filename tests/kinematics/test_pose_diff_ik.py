@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pose_ik_checks
 import pytest
 
 from inhand.errors import ConfigError, ModelError
@@ -68,14 +69,7 @@ def test_a_joint_inside_the_margin_band_is_sent_back_at_the_speed_cap() -> None:
 
 
 def test_targets_at_the_current_poses_give_zero_velocity() -> None:
-    ik = _ik()
-    assert np.max(np.abs(ik.velocities(Q_OPEN, ik.tip_poses(Q_OPEN), DT))) < 1e-9
-    q = Q_OPEN + np.linspace(-0.1, 0.1, 14)  # away from nominal: only the null-space pull
-    X_before = ik.tip_poses(q)
-    qdot = ik.velocities(q, X_before, DT)
-    assert 1e-3 < np.max(np.abs(qdot)) < 0.02 / DT * 0.1
-    for X, X_after in zip(X_before, ik.tip_poses(q + qdot * DT), strict=True):
-        assert np.linalg.norm(X_after[:3, 3] - X[:3, 3]) < 1e-7  # the tips stay put
+    pose_ik_checks.check_still_at_the_current_poses(_ik(), check_rotation=False)
 
 
 def test_tip_poses_match_the_open_layout() -> None:
