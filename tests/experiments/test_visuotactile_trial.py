@@ -72,12 +72,12 @@ def test_settling_is_infinite_when_the_error_never_stays_in_its_band() -> None:
 
 
 def test_slip_is_the_objects_drift_on_the_pad_and_the_integrated_speed() -> None:
-    from inhand.experiments.visuotactile.metrics import _slip_mm
+    from inhand.experiments.visuotactile.metrics import _columns, _slip_mm
     from inhand.experiments.visuotactile.run import Trial
 
     trial = Trial(VisuotactileRunConfig(), grasped_at_s=0.0)
     for k in range(11):  # 1 s: the object drifts 3 mm along the pad's x; slides at 2 mm/s
-        trial.rows.append({"t": 0.1 * k, "pad1_x_mm": 0.3 * k, "pad1_y_mm": 0.0,
+        trial.rows.record({"t": 0.1 * k, "pad1_x_mm": 0.3 * k, "pad1_y_mm": 0.0,
                            "slip1_mm_s": 2.0})  # fmt: skip
-    net, path = _slip_mm(trial)
+    net, path = _slip_mm(trial, _columns(trial))
     assert net == pytest.approx(3.0) and path == pytest.approx(2.0)

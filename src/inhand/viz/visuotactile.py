@@ -7,7 +7,6 @@ from pathlib import Path
 from typing import Any
 
 import matplotlib.pyplot as plt
-import numpy as np
 
 from inhand.viz.figure import legend_and_grid, save_figure
 
@@ -18,11 +17,11 @@ def plot_trial(trial: Any, path: Path) -> Path:
     """Three stacked panels over time: force error (f1, f2), position error (x, y, z, red,
     green, blue as s2 Fig. 8) and orientation error; dashed lines where a target was set,
     shading where the camera was blind or the object pushed."""
-    rows = trial.rows
-    t = np.array([r["t"] for r in rows])
-    col = lambda k: np.array([r[k] for r in rows])  # noqa: E731
+    col = trial.rows.column
+    t = col("t")
     fig, axes = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
-    n = sum(1 for k in rows[0] if k.endswith("_true_n"))
+    keys = trial.rows.keys()  # a Recorder, not a dict
+    n = sum(1 for k in keys if k.endswith("_true_n"))
     for i in range(1, n + 1):
         axes[0].plot(t, col(f"f{i}_true_n") - col(f"f{i}_plan_n"), label=f"contact {i}")
     axes[0].set_ylabel("force error\n(true - planned), N")

@@ -20,6 +20,7 @@ from inhand.errors import ConfigError
 from inhand.experiments.criteria import Criterion, at_least, at_most, is_true
 from inhand.experiments.registry import register
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext
+from inhand.experiments.values import save_rows
 from inhand.models.arms import kuka_pair as kp
 from inhand.viz.visuotactile import plot_trial
 
@@ -157,9 +158,10 @@ class VisuotactileExperiment(Experiment[VisuotactileRunConfig]):
         return out
 
     def plots(self, config: VisuotactileRunConfig, outcome: Outcome, out_dir: Path) -> list[str]:
-        if not isinstance(outcome.data, Trial) or not outcome.data.rows:
+        if not isinstance(outcome.data, Trial) or not len(outcome.data.rows):
             return []
-        return [plot_trial(outcome.data, out_dir / "visuotactile.png").name]
+        rows = save_rows(outcome.data.rows, out_dir)
+        return [*rows, plot_trial(outcome.data, out_dir / "visuotactile.png").name]
 
     def headline(self, config: VisuotactileRunConfig) -> str:
         extra = f", push {config.push_n} N" if config.push_n is not None else ""

@@ -34,8 +34,10 @@ FloatArray = NDArray[np.float64]
 _STEADY_S = 1.0
 
 
-def _col(rows: list[dict[str, float]], key: str) -> FloatArray:
-    return np.array([r[key] for r in rows], dtype=float)
+def _columns(trial: Trial) -> dict[str, FloatArray]:
+    """Every recorded key as one array over the ticks."""
+    keys = trial.rows.keys()  # a Recorder, not a dict: not iterable
+    return {k: trial.rows.column(k) for k in keys}
 
 
 def _settle_time(t: FloatArray, e: FloatArray, band: float) -> float:
@@ -47,13 +49,12 @@ def _settle_time(t: FloatArray, e: FloatArray, band: float) -> float:
     return float(t[last + 1]) if last + 1 < t.size else math.inf
 
 
-def _target_metrics(trial: Trial, t: FloatArray, k: int) -> dict[str, Any]:
+def _target_metrics(trial: Trial, c: dict[str, FloatArray], k: int) -> dict[str, Any]:
     t0, name = trial.target_starts[k]
     t1 = trial.target_starts[k + 1][0] if k + 1 < len(trial.target_starts) else math.inf
-    sel = (t >= t0) & (t < t1)
-    rows = [r for r, s in zip(trial.rows, sel, strict=True) if s]
-    tt = _col(rows, "t") - t0
-    e, r = _col(rows, "e_mm"), _col(rows, "erot_deg")
+    sel = (c["t"] >= t0) & (c["t"] < t1)
+    tt = c["t"][sel] - t0
+    e, r = c["e_mm"][sel], c["erot_deg"][sel]
     last = tt >= tt[-1] - _STEADY_S
     e_ss, r_ss = float(e[last].mean()), float(r[last].mean())
     band_p = e_ss + max(2e3 * trial.noise_position_m, 0.1)
@@ -68,32 +69,27 @@ def _target_metrics(trial: Trial, t: FloatArray, k: int) -> dict[str, Any]:
     }
 
 
-def _forces(rows: list[dict[str, float]]) -> tuple[float, float]:
-    if not rows:
+def _forces(c: dict[str, FloatArray], sel: NDArray[np.bool_]) -> tuple[float, float]:
+    n = sum(1 for k in c if k.endswith("_true_n"))
+    if not sel.any() or n == 0:
         return math.nan, math.nan
-    n = sum(1 for k in rows[0] if k.endswith("_true_n"))
-    err = np.concatenate(
-        [_col(rows, f"f{i}_true_n") - _col(rows, f"f{i}_plan_n") for i in range(1, n + 1)]
-    )
+    err = np.concatenate([c[f"f{i}_true_n"][sel] - c[f"f{i}_plan_n"][sel] for i in range(1, n + 1)])
     return float(np.sqrt(np.mean(err**2))), float(np.max(np.abs(err)))
 
 
-def _slip_mm(trial: Trial) -> tuple[float, float]:
+def _slip_mm(trial: Trial, c: dict[str, FloatArray]) -> tuple[float, float]:
     """(net, path) slip of the worse contact from the grasp on, mm: the net is how far the
     object's origin drifted in the pad's face plane (flat pads only; nan for round tips), the
     path the true sliding speed integrated."""
     start = trial.grasped_at_s
-    rows = [r for r in trial.rows if start is not None and r["t"] >= start]
-    if len(rows) < 2:
+    sel = c["t"] >= start if start is not None else np.zeros(c["t"].shape, dtype=bool)
+    if sel.sum() < 2:
         return 0.0, 0.0
-    dt = np.diff(_col(rows, "t"))
-    path = max(np.sum(_col(rows, k)[1:] * dt) for k in rows[0] if k.startswith("slip"))
-    pads = sorted({k[: k.index("_")] for k in rows[0] if k.startswith("pad")})
-    net = [
-        math.hypot(rows[-1][f"{p}_x_mm"] - rows[0][f"{p}_x_mm"],
-                   rows[-1][f"{p}_y_mm"] - rows[0][f"{p}_y_mm"])
-        for p in pads
-    ]  # fmt: skip
+    dt = np.diff(c["t"][sel])
+    path = max(np.sum(c[k][sel][1:] * dt) for k in c if k.startswith("slip"))
+    pads = sorted({k[: k.index("_")] for k in c if k.startswith("pad")})
+    drift = [(c[f"{p}_x_mm"][sel], c[f"{p}_y_mm"][sel]) for p in pads]
+    net = [math.hypot(x[-1] - x[0], y[-1] - y[0]) for x, y in drift]
     return (max(net) if net else math.nan), float(path)
 
 
@@ -113,30 +109,30 @@ def _push(trial: Trial, t: FloatArray, e: FloatArray) -> dict[str, Any]:
             "push_peak_error_mm": float(e[after].max()) if after.any() else math.nan}  # fmt: skip
 
 
-def _loss(trial: Trial, t: FloatArray, e: FloatArray) -> dict[str, Any]:
+def _loss(trial: Trial, c: dict[str, FloatArray]) -> dict[str, Any]:
     if trial.loss_window_s is None:
         return {}
     a, b = trial.loss_window_s
-    sel = (t >= a) & (t < b)
+    sel = (c["t"] >= a) & (c["t"] < b)
     if not sel.any():
         return {}
-    rows = [r for r, s in zip(trial.rows, sel, strict=True) if s]
     return {
-        "peak_position_error_during_loss_mm": float(_col(rows, "est_err_mm").max()),
-        "peak_orientation_error_during_loss_deg": float(_col(rows, "est_err_deg").max()),
-        "peak_tracking_error_during_loss_mm": float(e[sel].max()),
+        "peak_position_error_during_loss_mm": float(c["est_err_mm"][sel].max()),
+        "peak_orientation_error_during_loss_deg": float(c["est_err_deg"][sel].max()),
+        "peak_tracking_error_during_loss_mm": float(c["e_mm"][sel].max()),
     }
 
 
 def trial_metrics(trial: Trial) -> dict[str, Any]:
     """The results' metrics (the issue's names) and the per-target table."""
-    t, e = _col(trial.rows, "t"), _col(trial.rows, "e_mm")
-    targets = [_target_metrics(trial, t, k) for k in range(len(trial.target_starts))]
+    c = _columns(trial) if len(trial.rows) else {"t": np.zeros(0), "e_mm": np.zeros(0)}
+    t, e = c["t"], c["e_mm"]
+    targets = [_target_metrics(trial, c, k) for k in range(len(trial.target_starts))]
     complete = [m for m in targets if m["duration_s"] >= trial.config.target_s - 0.05]
     scored = [m for m in complete if m["target"] != PUSH_HOLD]  # the push has its own metric
-    rows = [r for r in trial.rows if trial.target_starts and r["t"] >= trial.target_starts[0][0]]
-    rms, peak = _forces(rows)
-    slip_net, slip_path = _slip_mm(trial)
+    moving = t >= trial.target_starts[0][0] if trial.target_starts else np.zeros(t.shape, bool)
+    rms, peak = _forces(c, moving)
+    slip_net, slip_path = _slip_mm(trial, c) if len(trial.rows) else (0.0, 0.0)
     worst = lambda k: max((m[k] for m in scored), default=math.nan)  # noqa: E731
     walls = np.array(trial.tick_wall_s) * 1e3
     return {
@@ -157,6 +153,6 @@ def trial_metrics(trial: Trial) -> dict[str, Any]:
         "tick_p50_ms": float(np.percentile(walls, 50)) if walls.size else math.nan,
         "tick_p99_ms": float(np.percentile(walls, 99)) if walls.size else math.nan,
         **_push(trial, t, e),
-        **_loss(trial, t, e),
+        **_loss(trial, c),
         "per_target": targets,
     }

@@ -23,6 +23,7 @@ from inhand.loop.phase import TickRecord, run_phase
 from inhand.loop.safety import SafetyConfig, SafetyFilter
 from inhand.models.arms import kuka_pair as kp
 from inhand.sim.plant import SimPlant
+from inhand.sim.recorder import Recorder
 from inhand.spatial.rotations import axis_angle_to_matrix, so3_log
 
 from .config import VisuotactileRunConfig
@@ -99,7 +100,7 @@ class Trial:
     """What a trial recorded."""
 
     config: VisuotactileRunConfig
-    rows: list[dict[str, float]] = field(default_factory=list)
+    rows: Recorder = field(default_factory=Recorder)
     target_starts: list[tuple[float, str]] = field(default_factory=list)
     grasped_at_s: float | None = None
     dropped: bool = False
@@ -191,7 +192,7 @@ class _Runner:
             row[f"f{i}_true_n"] = abs(float(f_i @ F[:3, 2]))
             p_F = F[:3, :3].T @ (X_BO[:3, 3] - F[:3, 3])  # the object's origin in the pad frame
             row[f"pad{i}_x_mm"], row[f"pad{i}_y_mm"] = 1e3 * p_F[0], 1e3 * p_F[1]
-        self.trial.rows.append(row)
+        self.trial.rows.record(row)
         self.trial.tick_wall_s.append(r.tick_wall_s)
         if self.each_tick is not None:
             self.each_tick()
