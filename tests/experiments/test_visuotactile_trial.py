@@ -68,7 +68,17 @@ def test_settling_is_infinite_when_the_error_never_stays_in_its_band() -> None:
     t = np.linspace(0.0, 1.0, 11)
     assert _settle_time(t, np.array([5.0] * 5 + [0.1] * 6), 1.0) == pytest.approx(0.5)
     assert _settle_time(t, np.array([0.1] * 10 + [5.0]), 1.0) == math.inf
-    assert max(0.2, math.inf) == math.inf  # a never-settling target cannot hide in a max
+    from inhand.experiments.visuotactile.metrics import trial_metrics
+    from inhand.experiments.visuotactile.run import Trial
+
+    trial = Trial(VisuotactileRunConfig(target_s=1.0), grasped_at_s=0.0)
+    trial.target_starts = [(0.0, "lift z"), (1.0, "move x")]
+    for k in range(200):  # the first target settles at once, the second never
+        t = 0.01 * k
+        trial.rows.record({"t": t, "e_mm": 0.1 if t < 1.0 else 5.0 + (k % 2),
+                           "erot_deg": 0.01})  # fmt: skip
+    m = trial_metrics(trial)
+    assert m["max_settling_time_s"] == math.inf  # not hidden behind the settled first target
 
 
 def test_slip_is_the_objects_drift_on_the_pad_and_the_integrated_speed() -> None:

@@ -86,7 +86,7 @@ def _slip_mm(trial: Trial, c: dict[str, FloatArray]) -> tuple[float, float]:
     if sel.sum() < 2:
         return 0.0, 0.0
     dt = np.diff(c["t"][sel])
-    path = max(np.sum(c[k][sel][1:] * dt) for k in c if k.startswith("slip"))
+    path = max((np.sum(c[k][sel][1:] * dt) for k in c if k.startswith("slip")), default=0.0)
     pads = sorted({k[: k.index("_")] for k in c if k.startswith("pad")})
     drift = [(c[f"{p}_x_mm"][sel], c[f"{p}_y_mm"][sel]) for p in pads]
     net = [math.hypot(x[-1] - x[0], y[-1] - y[0]) for x, y in drift]
