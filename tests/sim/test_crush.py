@@ -1,4 +1,4 @@
-"""The plant marks a fragile object broken when the hand's total normal force exceeds its limit."""
+"""The plant marks a fragile object broken when one contact's normal force exceeds its limit."""
 
 import numpy as np
 import pytest
@@ -27,3 +27,7 @@ def test_grasping_a_fragile_object_breaks_it_only_above_its_crush_force(crush_n,
     truth = world.plant.truth()
     assert truth.hand_object_normal_force > 5.0  # the hand really squeezes (about 15 N)
     assert truth.object_broken is broken
+    # the limit is per contact: the peak one-body force lies between a quarter and all of the
+    # total (four fingers share it) and is above the limit exactly when the object broke
+    assert truth.hand_object_normal_force / 4 < truth.peak_contact_force_n
+    assert (truth.peak_contact_force_n > crush_n) is broken

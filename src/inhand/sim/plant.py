@@ -70,8 +70,11 @@ class SimPlantConfig:
         object_geom: the object's collision geom.
         finger_geoms: per finger, its fingertip sensor geom (for Truth).
         handover_equality: the weld that holds the object out to the hand, or "" if none.
-        crush_force_n: total normal force of the hand on the object above which it breaks, N,
-            checked after every physics step (None: unbreakable).
+        crush_force_n: normal force of one contact of the hand on the object above which it
+            breaks, N: the sum over the contacts of one hand body (a fingertip, a link), checked
+            after every physics step (None: unbreakable). Per contact because that is where
+            a shell cracks or a cup wall buckles (FACTS, s4: a soft dome spreads one contact
+            over many taxels; the limit is per fingertip).
     """
 
     actuators: tuple[str, ...]
@@ -137,6 +140,7 @@ class SimPlant:
         root = int(model.body_rootid[self._palm])
         self._hand_bodies = {b for b in range(model.nbody) if int(model.body_rootid[b]) == root}
         self._broken = False
+        self._peak_contact_n = 0.0
         self._latest: dict[str, Reading] = {}
         self._joints: JointState | None = None
         self._q_command = np.zeros(len(self._act_ids))
@@ -258,6 +262,7 @@ class SimPlant:
             finger_in_contact=touching,
             hand_object_normal_force=normal_total,
             object_broken=self._broken,
+            peak_contact_force_n=self._peak_contact_n,
         )
 
     # -- internals --------------------------------------------------------------------------
@@ -282,18 +287,22 @@ class SimPlant:
                 yield i, con, (g2 if g1 == self._obj_geom else g1)
 
     def _check_crush(self) -> None:
-        """Mark the object broken once the hand's total normal force on it exceeds its limit."""
+        """Track the largest one-body normal force on the object; mark it broken above its
+        limit (the broken state then stays)."""
         limit = self.config.crush_force_n
-        if limit is None or self._broken:
+        if limit is None:
             return
         m, d = self.model, self.data
-        total = 0.0
+        per_body: dict[int, float] = {}
         c6 = np.zeros(6)
         for i, _, other in self._object_contacts():
-            if int(m.geom_bodyid[other]) in self._hand_bodies:
+            body = int(m.geom_bodyid[other])
+            if body in self._hand_bodies:
                 mujoco.mj_contactForce(m, d, i, c6)
-                total += float(c6[0])
-        self._broken = total > limit
+                per_body[body] = per_body.get(body, 0.0) + float(c6[0])
+        largest = max(per_body.values(), default=0.0)
+        self._peak_contact_n = max(self._peak_contact_n, largest)
+        self._broken = self._broken or largest > limit
 
     def _check_health(self) -> None:
         d = self.data

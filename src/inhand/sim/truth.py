@@ -28,6 +28,9 @@ class Truth:
         finger_in_contact: per finger, whether the fingertip touches the object.
         hand_object_normal_force: sum of normal forces between hand and object, N.
         object_broken: True once the object's crush force was exceeded.
+        peak_contact_force_n: the largest normal force one hand body (a fingertip, a link)
+            has exerted on the object so far, N, over every physics step; tracked for objects
+            with a crush force only (0 otherwise).
     """
 
     t: float
@@ -38,3 +41,4 @@ class Truth:
     finger_in_contact: Mapping[str, bool] = field(default_factory=dict)
     hand_object_normal_force: float = 0.0
     object_broken: bool = False
+    peak_contact_force_n: float = 0.0

@@ -50,8 +50,8 @@ class ReorientMetrics:
         off_axis_deg: the swing of that split: rotation about axes other than u.
         dropped: fewer than two fingertips touch the object at the end of the final hold, or it
             moved more than 30 mm during that hold.
-        broken: the hand's total normal force on the object exceeded its crush force at some
-            physics step (fragile objects only).
+        broken: one contact's normal force (one hand body's) on the object exceeded its crush
+            force at some physics step (fragile objects only).
         force_rms_error_n: per finger, the RMS of (|f| - target) while rotating, where the
             target is that finger's f_d (the balanced target when balancing is on); then RMS
             over fingers.
