@@ -1,0 +1,128 @@
+"""A serial chain's point FK and point Jacobian in plain Python floats, for optimiser inner loops.
+
+The same kinematics as :func:`~inhand.kinematics.chain.forward_kinematics` and
+:func:`~inhand.kinematics.chain.point_jacobian` (a test holds them equal), without small-array
+numpy calls: a 4-joint finger's tip and Jacobian cost ~40 us here against ~65 us through the
+4x4 numpy frames, which matters when SLSQP evaluates them a dozen times per control tick.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from inhand.kinematics.chain import SerialChain
+
+__all__ = ["FloatChain", "float_chain"]
+
+Vec = tuple[float, float, float]
+Mat = tuple[Vec, Vec, Vec]
+
+
+@dataclass(frozen=True)
+class FloatChain:
+    """A chain's constants as float tuples, with a point p_L fixed in its last link.
+
+    Attributes:
+        joints: per joint (R_PJ, t_PJ (m), axis_J): the joint frame in its parent at q = 0 and
+            the unit axis in that frame.
+        p_L: the point in the last link frame, m.
+    """
+
+    joints: tuple[tuple[Mat, Vec, Vec], ...]
+    p_L: Vec
+
+    @property
+    def dof(self) -> int:
+        """Number of joints."""
+        return len(self.joints)
+
+    def point_and_jacobian(self, q: list[float]) -> tuple[Vec, list[Vec]]:
+        """(p_B, columns of J): the point in the base frame (m) and, per joint i, the column
+        a_i x (p - o_i) of its translational Jacobian (m/rad), at joints q (rad)."""
+        r00, r01, r02 = 1.0, 0.0, 0.0
+        r10, r11, r12 = 0.0, 1.0, 0.0
+        r20, r21, r22 = 0.0, 0.0, 1.0
+        ox = oy = oz = 0.0
+        axes: list[Vec] = []
+        origins: list[Vec] = []
+        for R_PJ, t_PJ, axis_J in self.joints:
+            (p00, p01, p02), (p10, p11, p12), (p20, p21, p22) = R_PJ
+            (tx, ty, tz), (ax, ay, az) = t_PJ, axis_J
+            ox, oy, oz = (
+                r00 * tx + r01 * ty + r02 * tz + ox,
+                r10 * tx + r11 * ty + r12 * tz + oy,
+                r20 * tx + r21 * ty + r22 * tz + oz,
+            )
+            # M = R R_PJ: the joint frame in B
+            m00, m01, m02 = (
+                r00 * p00 + r01 * p10 + r02 * p20,
+                r00 * p01 + r01 * p11 + r02 * p21,
+                r00 * p02 + r01 * p12 + r02 * p22,
+            )
+            m10, m11, m12 = (
+                r10 * p00 + r11 * p10 + r12 * p20,
+                r10 * p01 + r11 * p11 + r12 * p21,
+                r10 * p02 + r11 * p12 + r12 * p22,
+            )
+            m20, m21, m22 = (
+                r20 * p00 + r21 * p10 + r22 * p20,
+                r20 * p01 + r21 * p11 + r22 * p21,
+                r20 * p02 + r21 * p12 + r22 * p22,
+            )
+            x = m00 * ax + m01 * ay + m02 * az
+            y = m10 * ax + m11 * ay + m12 * az
+            z = m20 * ax + m21 * ay + m22 * az
+            axes.append((x, y, z))
+            origins.append((ox, oy, oz))
+            qi = q[len(axes) - 1]
+            s, c1 = math.sin(qi), 1.0 - math.cos(qi)
+            # Rodrigues about the axis in B, applied on the left of M
+            g00, g01, g02 = 1.0 - c1 * (y * y + z * z), c1 * x * y - s * z, c1 * x * z + s * y
+            g10, g11, g12 = c1 * x * y + s * z, 1.0 - c1 * (x * x + z * z), c1 * y * z - s * x
+            g20, g21, g22 = c1 * x * z - s * y, c1 * y * z + s * x, 1.0 - c1 * (x * x + y * y)
+            r00, r01, r02 = (
+                g00 * m00 + g01 * m10 + g02 * m20,
+                g00 * m01 + g01 * m11 + g02 * m21,
+                g00 * m02 + g01 * m12 + g02 * m22,
+            )
+            r10, r11, r12 = (
+                g10 * m00 + g11 * m10 + g12 * m20,
+                g10 * m01 + g11 * m11 + g12 * m21,
+                g10 * m02 + g11 * m12 + g12 * m22,
+            )
+            r20, r21, r22 = (
+                g20 * m00 + g21 * m10 + g22 * m20,
+                g20 * m01 + g21 * m11 + g22 * m21,
+                g20 * m02 + g21 * m12 + g22 * m22,
+            )
+        lx, ly, lz = self.p_L
+        px = r00 * lx + r01 * ly + r02 * lz + ox
+        py = r10 * lx + r11 * ly + r12 * lz + oy
+        pz = r20 * lx + r21 * ly + r22 * lz + oz
+        cols = []
+        for (x, y, z), (jx, jy, jz) in zip(axes, origins, strict=True):
+            dx, dy, dz = px - jx, py - jy, pz - jz
+            cols.append((y * dz - z * dy, z * dx - x * dz, x * dy - y * dx))
+        return (px, py, pz), cols
+
+    def point(self, q: list[float]) -> Vec:
+        """The point in the base frame at joints q, m."""
+        return self.point_and_jacobian(q)[0]
+
+
+def _vec(a: ArrayLike) -> Vec:
+    x, y, z = (float(v) for v in np.asarray(a, dtype=float).reshape(3))
+    return (x, y, z)
+
+
+def float_chain(chain: SerialChain, p_L: ArrayLike) -> FloatChain:
+    """The chain's constants as floats, with the point p_L (m, in the last link)."""
+    joints = []
+    for j in chain.joints:
+        R = j.X_PJ[:3, :3]
+        joints.append(((_vec(R[0]), _vec(R[1]), _vec(R[2])), _vec(j.X_PJ[:3, 3]), _vec(j.axis_J)))
+    return FloatChain(joints=tuple(joints), p_L=_vec(p_L))
