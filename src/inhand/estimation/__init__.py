@@ -17,6 +17,12 @@ from inhand.estimation.haptic_tracking import (
     track_object_pose,
     tracking_jacobian,
 )
+from inhand.estimation.servo_force import (
+    ServoTipForce,
+    estimate_servo_tip_force,
+    estimate_servo_tip_forces,
+)
+from inhand.estimation.tip_stiffness import TipStiffnessFit, fit_tip_stiffness
 from inhand.estimation.touch_odometry import (
     TouchOdometryState,
     TwistEstimate,
@@ -35,12 +41,17 @@ __all__ = [
     "FingertipContact",
     "HandPoseEstimate",
     "HapticTrackInit",
+    "ServoTipForce",
+    "TipStiffnessFit",
     "TouchOdometryState",
     "TwistEstimate",
     "chi2_interval",
     "estimate_circular_contact",
     "estimate_fingertip_contact",
     "estimate_object_pose",
+    "estimate_servo_tip_force",
+    "estimate_servo_tip_forces",
+    "fit_tip_stiffness",
     "fuse_gaussians",
     "fuse_hand_estimates",
     "init_haptic_track",

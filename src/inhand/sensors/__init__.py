@@ -2,13 +2,15 @@
 
 Only the hardware-agnostic pieces are re-exported here (readings and stages), so a controller
 importing a reading type does not pull in the simulator. The simulated sensors live in
-``inhand.sensors.fingertip_force`` and ``inhand.sensors.joint_encoder``.
+``inhand.sensors.fingertip_force``, ``inhand.sensors.joint_encoder`` and
+``inhand.sensors.servo_effort``.
 """
 
 from __future__ import annotations
 
 from inhand.sensors.readings import (
     Force3,
+    JointEffort,
     JointState,
     PoseMeasurement,
     Reading,
@@ -20,6 +22,7 @@ from inhand.sensors.stages import GaussianNoise, Quantize, Sample, SampleAndDela
 __all__ = [
     "Force3",
     "GaussianNoise",
+    "JointEffort",
     "JointState",
     "PoseMeasurement",
     "Quantize",

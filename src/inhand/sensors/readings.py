@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 
 __all__ = [
     "Force3",
+    "JointEffort",
     "JointState",
     "OpticalDomeReading",
     "PoseMeasurement",
@@ -50,6 +51,24 @@ class JointState(Reading):
 
     q: FloatArray
     names: tuple[str, ...] = field(default=())
+
+
+@dataclass(frozen=True, kw_only=True)
+class JointEffort(Reading):
+    """Joint torques the servos report (e.g. a Dynamixel's present current times its torque
+    constant).
+
+    Attributes:
+        tau: torque each servo applies to its joint, N m, shape (n,) (positive along the
+            joint's axis).
+        names: joint names, in the order of ``tau``.
+        saturated: True when any servo was at its torque limit (the contact may push harder
+            than the reading says).
+    """
+
+    tau: FloatArray
+    names: tuple[str, ...] = field(default=())
+    saturated: bool = False
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -18,10 +18,11 @@ from inhand.sensors.stages import Sample, SampleAndDelay, check_rate, unknown_na
 
 __all__ = ["ElementKind", "SampledSensor", "element_id"]
 
-ElementKind = Literal["body", "camera", "geom", "joint", "mesh", "sensor", "site"]
+ElementKind = Literal["actuator", "body", "camera", "geom", "joint", "mesh", "sensor", "site"]
 """The kinds of model element a sensor looks up by name."""
 
 _ELEMENTS: dict[str, tuple[mujoco.mjtObj, str]] = {
+    "actuator": (mujoco.mjtObj.mjOBJ_ACTUATOR, "nu"),
     "body": (mujoco.mjtObj.mjOBJ_BODY, "nbody"),
     "camera": (mujoco.mjtObj.mjOBJ_CAMERA, "ncam"),
     "geom": (mujoco.mjtObj.mjOBJ_GEOM, "ngeom"),
