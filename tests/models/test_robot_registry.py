@@ -13,7 +13,7 @@ from inhand.errors import ConfigError
 from inhand.kinematics.hand import HandKinematics
 from inhand.kinematics.planar_arm import PlanarArm
 from inhand.models.arms import planar_dual_arm as pda
-from inhand.models.hands import allegro
+from inhand.models.hands import allegro, leap
 from inhand.models.registry import ROBOTS, get_hand, get_robot, register_robot, unregister_robot
 from inhand.models.robot import FingerOpening, GraspLayout
 
@@ -27,7 +27,8 @@ def compiled(request):
 
 
 def test_the_built_in_robots_are_registered() -> None:
-    assert {"allegro", "planar-dual-arm"} <= set(NAMES)
+    assert {"allegro", "leap", "planar-dual-arm"} <= set(NAMES)
+    assert get_hand("leap") is leap.DESCRIPTION and get_robot("leap").dof == 16
     assert get_robot("allegro") is allegro.DESCRIPTION
     assert get_robot("planar-dual-arm") is pda.DESCRIPTION
     assert get_robot("allegro").dof == 16 and get_robot("planar-dual-arm").dof == 4
@@ -86,12 +87,12 @@ def test_registering_a_duplicate_name_is_a_config_error() -> None:
 
 def test_unknown_names_list_the_registered_robots() -> None:
     with pytest.raises(
-        ConfigError, match=r"unknown robot 'teapot'.*allegro, kuka-pair, planar-dual-arm"
+        ConfigError, match=r"unknown robot 'teapot'.*allegro, kuka-pair, leap, planar-dual-arm"
     ):
         get_robot("teapot")
     with pytest.raises(ConfigError, match="teapot"):
         unregister_robot("teapot")
-    with pytest.raises(ConfigError, match="not a hand; the hands are allegro"):
+    with pytest.raises(ConfigError, match=r"not a hand; the hands are allegro, leap$"):
         get_hand("planar-dual-arm")
     with pytest.raises(ConfigError, match="no chain 'pinky'"):
         allegro.DESCRIPTION.chain("pinky")

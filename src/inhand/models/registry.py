@@ -14,7 +14,7 @@ from typing import Any, TypeVar, cast
 from inhand.errors import ConfigError
 from inhand.kinematics.hand import HandKinematics
 from inhand.models.arms import kuka_pair, planar_dual_arm_robot
-from inhand.models.hands import allegro
+from inhand.models.hands import allegro, leap
 from inhand.models.robot import RobotDescription
 
 __all__ = ["ROBOTS", "get_hand", "get_robot", "register_robot", "unregister_robot"]
@@ -66,5 +66,10 @@ def get_hand(name: str) -> RobotDescription[HandKinematics]:
     return cast(RobotDescription[HandKinematics], robot)
 
 
-for _builtin in (allegro.DESCRIPTION, planar_dual_arm_robot.DESCRIPTION, kuka_pair.DESCRIPTION):
+for _builtin in (
+    allegro.DESCRIPTION,
+    leap.DESCRIPTION,
+    planar_dual_arm_robot.DESCRIPTION,
+    kuka_pair.DESCRIPTION,
+):
     register_robot(_builtin)
