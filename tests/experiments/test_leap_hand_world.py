@@ -71,10 +71,10 @@ def _grip_posture(world: HandWorld, depth_m: float) -> np.ndarray:
 
 def test_four_fingertips_hold_the_egg_after_the_hand_over() -> None:
     """Close 4 mm into the egg (0.0525 kg, mu 0.6) in 0.8 s, release the weld, hold 2 s with
-    the commands fixed. Measured: the egg settles 3.5 mm towards the thumb within 0.05 s
-    (index and ring press on its sides 68 deg from the squeeze axis, so three fingers push it
-    against one; the middle finger then carries ~0 N), then stays (0.01 mm from 0.5 to 2 s);
-    2.9 N total normal force, under the 25 N crush force."""
+    the commands fixed. Measured: the egg settles 3.2 mm towards the thumb within 0.05 s
+    (index and ring press on its sides 57 deg from the squeeze axis, so three fingers push it
+    against one; the middle finger then carries 0.05 N), then stays (3 um from 0.5 to 2 s);
+    2.3 N total normal force, under the 25 N crush force."""
     world = _world("egg")
     plant = world.plant
     q_open, q_grip = plant.read().q_command.copy(), _grip_posture(world, 0.004)

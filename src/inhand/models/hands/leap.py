@@ -4,7 +4,7 @@ Four identical LEAP fingers (mcp flexion, rot abduction, pip and dip flexion; Me
 offsets and ranges, :mod:`~inhand.models.hands.leap_constants`): index, middle and ring side by
 side 45.4 mm apart, and a "thumb" of the same structure mounted on the palm opposite them, as
 in the s3 paper's modified LEAP hand (Sec. III.A). The four fingertips close on a common grasp
-centre above the palm; the default layout holds the paper's egg (43 x 57 mm) and cup (70 mm
+centre above the palm; the default layout closes on the paper's egg (43 x 57 mm) and cup (70 mm
 diameter). Numbers from MuJoCo Menagerie ``leap_hand/right_hand.xml`` (MIT licence, Copyright
 2023 Ananye Agarwal); this module is written from them, no code or file was copied.
 
@@ -244,11 +244,11 @@ GRASP_LAYOUT = GraspLayout(
     opening_m=c.GRASP_OPENING,
 )
 """How the hand opens around a grasp centre in {W}: index, middle and ring wait beyond it along
-the palm's z, the thumb before it, index and ring 31 mm to either side, so the middle finger and
-the thumb close on the object along z and index and ring meet its sides (an egg's at 68 deg
-from z, a 70 mm cup's at 41 deg). The default centre, 110 mm out along the palm normal and
-midway between the fingers' and the thumb's mcp axes, and the 60 mm opening hold the s3 egg
-and cup with 2-5 mm between neighbouring fingers' links (their motors are 26 mm wide)."""
+the palm's z, the thumb before it, index and ring 28 mm to either side, so the middle finger and
+the thumb close on the object along z and index and ring meet its sides (the egg's 57 deg from
+z, a 70 mm cup's 37 deg). The default centre, 115 mm out along the palm normal and midway
+between the fingers' and the thumb's mcp axes, and the 60 mm opening fit the s3 egg and cup
+with 2-6 mm between neighbouring fingers' links (2.7 mm open, 2.0 mm 4 mm into the cup)."""
 
 DESCRIPTION: RobotDescription[HandKinematics] = RobotDescription(
     name="leap",

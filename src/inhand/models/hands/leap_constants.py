@@ -119,12 +119,13 @@ FINGER_MOUNTS: dict[str, tuple[Vec3, Quat]] = {
 """Each finger's mount frame F in {W}: the three fingers side by side at the palm's top edge;
 the thumb on the middle finger's mid-plane at the palm's bottom edge, turned 180 deg about the
 palm normal so that it extends along -z and flexes towards the palm normal like the others."""
-GRASP_CENTER: Vec3 = (0.11, 0.0, THUMB_MOUNT_Z / 2.0)
-"""Default grasp centre in {W}, m: 110 mm out along the palm normal, midway between the
+GRASP_CENTER: Vec3 = (0.115, 0.0, THUMB_MOUNT_Z / 2.0)
+"""Default grasp centre in {W}, m: 115 mm out along the palm normal, midway between the
 fingers' and the thumb's mcp axes (ours)."""
-GRASP_LATERAL_OFFSET = 0.031
-"""Index and ring fingertips' offset from the grasp centre across the palm, m (ours): the
-least that keeps their medial links clear of the middle finger's around the egg and the cup."""
+GRASP_LATERAL_OFFSET = 0.028
+"""Index and ring fingertips' offset from the grasp centre across the palm, m (ours). Closer,
+their medial links (26 mm wide motors) hit the middle finger's around the egg or the cup;
+further, closing along z they would graze the 43 mm egg (a 5.5 mm overlap here)."""
 GRASP_OPENING = 0.06
 """Default distance of the waiting fingertips from the grasp centre along the palm's z, m:
 13 mm clear of the 70 mm cup, 27 mm of the egg (ours)."""
