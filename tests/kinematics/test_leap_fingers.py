@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
-import pytest
 
 from inhand.kinematics.chain import point_jacobian
 from inhand.kinematics.dls_ik import DlsIk
@@ -92,21 +91,25 @@ def test_mcp_pip_dip_flex_towards_the_palm_normal() -> None:
         assert abs(J[1, 1]) > 0.08  # rot moves the tip across the palm
 
 
-@pytest.mark.parametrize("finger", ["index", "middle", "ring", "thumb"])
-def test_dls_ik_reaches_fk_targets_from_a_perturbed_start(finger: str) -> None:
-    f = HAND.finger(finger)
+def test_dls_ik_reaches_fk_targets_from_a_perturbed_start() -> None:
+    """FK of random joints, then IK from those joints perturbed by 0.2 rad: DLS finds the
+    solution nearest its start, so a few starts end at a joint limit short of the target
+    (6 of these 1000, 3-27 mm short); those must say so, the others reach 1 um."""
     rng = np.random.default_rng(2)
-    lo, hi = f.lower, f.upper
-    misses = []
-    for _ in range(50):
-        q = rng.uniform(lo, hi)
-        p = f.fk(q)[:3, 3]
-        q0 = np.clip(q + rng.normal(0.0, 0.2, 4), lo, hi)
-        r = f.ik(p, q0)
-        assert np.all(lo <= r.q) and np.all(r.q <= hi)
-        misses.append(float(np.linalg.norm(f.fk(r.q)[:3, 3] - p)))
-        assert r.reachable == (misses[-1] < 1e-6)
-    assert max(misses) < 1e-6, max(misses)
+    reached, trials = 0, 0
+    for f in HAND.fingers:
+        lo, hi = f.lower, f.upper
+        for _ in range(250):
+            q = rng.uniform(lo, hi)
+            p = f.fk(q)[:3, 3]
+            r = f.ik(p, np.clip(q + rng.normal(0.0, 0.2, 4), lo, hi))
+            assert np.all(lo <= r.q) and np.all(r.q <= hi)
+            miss = float(np.linalg.norm(f.fk(r.q)[:3, 3] - p))
+            assert abs(miss - r.position_error_m) < 1e-12
+            assert r.reachable == (miss < 1e-6)
+            reached += r.reachable
+            trials += 1
+    assert reached >= 0.98 * trials, (reached, trials)
 
 
 def test_dls_ik_reports_a_target_out_of_reach() -> None:
