@@ -30,3 +30,14 @@ def test_reference_moves_at_its_speed_and_rests_at_the_end() -> None:
     assert np.allclose(p, [0.0, 0.0]) and np.allclose(v, 0.0)
     with pytest.raises(ConfigError, match="speed"):
         PathReference(SQUARE_10, speed=0.0)
+
+
+def test_reference_rests_at_each_waypoint_for_its_dwell() -> None:
+    ref = PathReference(SQUARE_10, speed=2.0, dwell=1.0)
+    assert np.allclose(ref.arrival_s, [0.0, 5.0, 11.0, 17.0, 23.0])
+    p, v = ref.at(5.5)  # resting at the first corner
+    assert np.allclose(p, [10.0, 0.0]) and np.allclose(v, 0.0)
+    p, v = ref.at(8.5)  # half way up the second edge (left the corner at 6 s)
+    assert np.allclose(p, [10.0, 5.0]) and np.allclose(v, [0.0, 2.0])
+    with pytest.raises(ConfigError, match="dwell"):
+        PathReference(SQUARE_10, speed=2.0, dwell=-1.0)

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from inhand.control.circular_reorientation import CircularReorientation
 from inhand.control.dual_arm_rolling import DualArmRolling
 from inhand.control.grasp_acquisition import GraspAcquisition
+from inhand.control.rigidity import RigidityController
 from inhand.control.visuotactile import VisuotactileController
 
 __all__ = ["CONTROLLERS", "ControllerEntry"]
@@ -54,6 +55,12 @@ CONTROLLERS: dict[str, ControllerEntry] = {
             DualArmRolling,
             "s5: squeeze and roll an object between two disc hands from encoders",
             "haptic-dual",
+        ),
+        ControllerEntry(
+            "rigidity",
+            RigidityController,
+            "s3: graph-rigidity force planning, penetration targets, no touch (LEAP-like hand)",
+            "rigidity-cup",
         ),
         ControllerEntry(
             "visuotactile",

@@ -39,6 +39,7 @@ BUILTIN_MODULES: tuple[str, ...] = (
     "inhand.experiments.haptic.ft_calibration",
     "inhand.experiments.visuotactile.experiment",
     "inhand.experiments.visuotactile.bench",
+    "inhand.experiments.rigidity.experiment",
     "inhand.experiments.bench",
 )
 """Modules that register the built-in experiments and benchmarks when imported."""

@@ -15,7 +15,14 @@ from numpy.typing import NDArray
 from inhand.errors import ConfigError
 from inhand.spatial.rotations import normalize_axis, skew
 
-__all__ = ["RevoluteJoint", "SerialChain", "forward_kinematics", "joint_frames", "point_jacobian"]
+__all__ = [
+    "RevoluteJoint",
+    "SerialChain",
+    "forward_kinematics",
+    "holding_torques",
+    "joint_frames",
+    "point_jacobian",
+]
 
 FloatArray = NDArray[np.float64]
 _EYE3 = np.eye(3)
@@ -141,3 +148,42 @@ def point_jacobian(
         J[1, i] = az * rx - ax * rz
         J[2, i] = ax * ry - ay * rx
     return J
+
+
+def holding_torques(
+    chain: SerialChain,
+    q: NDArray[np.float64],
+    masses_kg: NDArray[np.float64],
+    coms_L: NDArray[np.float64],
+    g_B: NDArray[np.float64],
+) -> FloatArray:
+    """The joint torques that hold the chain still against gravity, N m, shape (dof,).
+
+    tau_i = -a_i . sum_{k >= i} (c_k - o_i) x m_k g: link k of mass m_k with its centre of mass
+    c_k (``coms_L[k]`` in its link frame), joint i's axis a_i through o_i, all in B. This is
+    MuJoCo's ``qfrc_bias`` at zero velocity for the same chain.
+
+    Args:
+        chain: the chain.
+        q: joint angles, rad, (dof,).
+        masses_kg: each link's mass, kg, (dof,) (link i is the body moved by joint i).
+        coms_L: each link's centre of mass in its own frame, m, (dof, 3).
+        g_B: gravity in B, m/s^2, (3,).
+    """
+    frames = joint_frames(chain, q)
+    g = np.asarray(g_B, dtype=float)
+    weights = [float(m) * g for m in np.asarray(masses_kg, dtype=float)]
+    coms = [
+        X[:3, :3] @ c + X[:3, 3]
+        for X, c in zip(frames, np.asarray(coms_L, dtype=float), strict=True)
+    ]
+    tau = np.zeros(chain.dof)
+    moment = np.zeros(3)  # sum over the links beyond joint i of c_k x w_k, and their weight
+    weight = np.zeros(3)
+    for i in range(chain.dof - 1, -1, -1):
+        moment = moment + np.cross(coms[i], weights[i])
+        weight = weight + weights[i]
+        X = frames[i]
+        a, o = X[:3, :3] @ chain.joints[i].axis_J, X[:3, 3]
+        tau[i] = -float(a @ (moment - np.cross(o, weight)))
+    return tau

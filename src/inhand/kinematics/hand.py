@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from inhand.errors import ConfigError, ModelError
-from inhand.kinematics.chain import SerialChain
+from inhand.kinematics.chain import SerialChain, holding_torques
 from inhand.kinematics.finger_ik import ClosedFormFingerIk
 from inhand.kinematics.finger_kind import FingerKind
 from inhand.kinematics.tip_chain import (
@@ -46,6 +46,8 @@ class FingerKinematics(ChainLimits):
         sensor: name of the fingertip force sensor (key in ``Observation.readings``).
         ik_solver: the IK of the fingertip point; None: the closed form of ``kind`` (FINGER,
             THUMB; required for GENERIC).
+        link_masses_kg: each link's mass, kg, (dof,); None: not published (no gravity model).
+        link_coms_L: each link's centre of mass in its own link frame, m, (dof, 3).
     """
 
     name: str
@@ -56,9 +58,30 @@ class FingerKinematics(ChainLimits):
     tip_radius: float
     sensor: str
     ik_solver: ChainIkSolver | None = None
+    link_masses_kg: FloatArray | None = None
+    link_coms_L: FloatArray | None = None
 
     def __post_init__(self) -> None:
         self._check_joint_indices("finger")
+        if (self.link_masses_kg is None) != (self.link_coms_L is None):
+            raise ConfigError(
+                f"finger {self.name}: give both link masses and their centres or neither"
+            )
+        if self.link_masses_kg is not None and self.link_coms_L is not None:
+            m = np.asarray(self.link_masses_kg, dtype=float)
+            c = np.asarray(self.link_coms_L, dtype=float)
+            n = self.chain.dof
+            if (
+                m.shape != (n,)
+                or c.shape != (n, 3)
+                or not (np.all(np.isfinite(c)) and np.all(m >= 0))
+            ):
+                raise ConfigError(
+                    f"finger {self.name}: link masses must be {n} values >= 0 kg and centres "
+                    f"({n}, 3) finite m, got shapes {m.shape} and {c.shape}"
+                )
+            object.__setattr__(self, "link_masses_kg", m)
+            object.__setattr__(self, "link_coms_L", c)
         if self.tip_radius <= 0:
             raise ConfigError(f"finger {self.name}: tip_radius must be > 0, got {self.tip_radius}")
         if self.kind is FingerKind.GENERIC and self.ik_solver is None:
@@ -80,6 +103,16 @@ class FingerKinematics(ChainLimits):
     def fk(self, q: ArrayLike) -> FloatArray:
         """X_WT (4x4): the fingertip frame (L's axes at the dome centre) at joints q, rad."""
         return tip_pose(self.chain, np.asarray(self.tip_center_L, dtype=float), q)
+
+    def holding_torques(self, q: ArrayLike, g_W: ArrayLike) -> FloatArray:
+        """Joint torques holding this finger still against gravity ``g_W`` (m/s^2, in {W}) at
+        joints q, N m; zeros when the finger has no mass model."""
+        if self.link_masses_kg is None or self.link_coms_L is None:
+            return np.zeros(self.chain.dof)
+        return holding_torques(
+            self.chain, np.asarray(q, dtype=float), self.link_masses_kg, self.link_coms_L,
+            np.asarray(g_W, dtype=float),
+        )  # fmt: skip
 
     def ik(self, p_WT_target: ArrayLike, q0: ArrayLike) -> IkResult:
         """Joint angles placing the dome centre at p_WT_target (m, in {W}), from q0 (rad)."""

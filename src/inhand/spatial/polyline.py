@@ -37,15 +37,18 @@ def path_error_m(p: ArrayLike, points: ArrayLike) -> float:
 
 @dataclass(frozen=True)
 class PathReference:
-    """A reference point moving along waypoints at a constant speed, then resting at the last.
+    """A reference point moving along waypoints at a constant speed, resting ``dwell`` at each
+    waypoint after the first (s3's waypoint moves: the hand settles at each), then at the last.
 
     Attributes:
         waypoints: (n, d) points (n >= 2), in the caller's frame and units.
         speed: along the path, units per second (> 0).
+        dwell: rest at each waypoint reached, s (>= 0).
     """
 
     waypoints: FloatArray
     speed: float
+    dwell: float = 0.0
 
     def __post_init__(self) -> None:
         w = np.asarray(self.waypoints, dtype=float)
@@ -53,13 +56,15 @@ class PathReference:
             raise ConfigError(f"a path needs >= 2 finite waypoints, got shape {w.shape}")
         if not (math.isfinite(self.speed) and self.speed > 0):
             raise ConfigError(f"path speed must be > 0, got {self.speed}")
+        if not (math.isfinite(self.dwell) and self.dwell >= 0):
+            raise ConfigError(f"dwell must be >= 0 s, got {self.dwell}")
         object.__setattr__(self, "waypoints", w)
 
     @property
     def arrival_s(self) -> FloatArray:
         """When the reference reaches each waypoint, s from the start, (n,)."""
         seg = np.linalg.norm(np.diff(self.waypoints, axis=0), axis=1)
-        return np.concatenate([[0.0], np.cumsum(seg) / self.speed])
+        return np.concatenate([[0.0], np.cumsum(seg / self.speed + self.dwell) - self.dwell])
 
     @property
     def duration_s(self) -> float:
@@ -69,14 +74,17 @@ class PathReference:
     def at(self, t: float) -> tuple[FloatArray, FloatArray]:
         """(position, velocity) of the reference at ``t`` s from the start."""
         times, w = self.arrival_s, self.waypoints
+        still = np.zeros(w.shape[1])
         if t <= 0.0:
-            return w[0].copy(), np.zeros(w.shape[1])
+            return w[0].copy(), still
         if t >= times[-1]:
-            return w[-1].copy(), np.zeros(w.shape[1])
+            return w[-1].copy(), still
         k = int(np.searchsorted(times, t, side="right")) - 1
-        span = times[k + 1] - times[k]
+        leave = times[k] + (self.dwell if k > 0 else 0.0)
+        if t < leave:
+            return w[k].copy(), still
+        span = times[k + 1] - leave
         if span <= 0.0:
-            return w[k + 1].copy(), np.zeros(w.shape[1])
-        a = (t - times[k]) / span
-        direction = (w[k + 1] - w[k]) / span
-        return w[k] + a * (w[k + 1] - w[k]), direction
+            return w[k + 1].copy(), still
+        a = (t - leave) / span
+        return w[k] + a * (w[k + 1] - w[k]), (w[k + 1] - w[k]) / span

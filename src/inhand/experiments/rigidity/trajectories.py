@@ -28,21 +28,36 @@ _A = [(12, 0), (17, 15), (22, 0), (20.33, 5), (13.67, 5), (20.33, 5), (22, 0)]
 _L = [(26, 15), (26, 0), (34, 0)]
 
 
-def ral_path_mm() -> FloatArray:
-    """The letters "RAL" in one stroke, (n, 2) mm in the tag's plane, starting at (0, 0).
+def ral_path_mm(height_mm: float = 15.0, *, centred: bool = True) -> FloatArray:
+    """The letters "RAL" in one stroke, ``height_mm`` tall (34 x 15 mm at 15), (n, 2) mm in the
+    tag's plane.
 
     R: up the stem, round the bowl, back to the stem, down the leg; along the baseline to A;
     up and down A, out along its bar and back; across to the top of L, down, along its foot.
+    ``centred``: the path starts at the letters' centre (where the hand holds the tag at the
+    start) with a lead-in to the foot of the R, so the hand reaches half the letters' extent
+    either side of where it starts rather than all of it; otherwise it starts at the foot of
+    the R.
     """
-    return np.array(_R + _A + _L, dtype=float)
+    if not (math.isfinite(height_mm) and height_mm > 0):
+        raise ConfigError(f"letter height must be > 0 mm, got {height_mm}")
+    letters = np.array(_R + _A + _L, dtype=float) * (height_mm / 15.0)
+    if not centred:
+        return letters
+    centre = 0.5 * (letters.min(axis=0) + letters.max(axis=0))
+    return np.vstack([centre, letters]) - centre
 
 
-def square_path_mm(side_mm: float = 20.0) -> FloatArray:
-    """A closed square of ``side_mm`` (s3 Fig. 4's fingertip square), (5, 2) mm from (0, 0)."""
+def square_path_mm(side_mm: float = 20.0, *, centred: bool = False) -> FloatArray:
+    """A closed square of ``side_mm`` (s3 Fig. 4's fingertip square), (5, 2) mm from (0, 0);
+    ``centred``: from the square's centre out to a corner, round, and back (7, 2)."""
     if not (math.isfinite(side_mm) and side_mm > 0):
         raise ConfigError(f"square side must be > 0 mm, got {side_mm}")
     s = float(side_mm)
-    return np.array([(0, 0), (s, 0), (s, s), (0, s), (0, 0)], dtype=float)
+    square = np.array([(0, 0), (s, 0), (s, s), (0, s), (0, 0)], dtype=float)
+    if not centred:
+        return square
+    return np.vstack([(0.5 * s, 0.5 * s), square, (0.5 * s, 0.5 * s)]) - 0.5 * s
 
 
 def cup_path_mm(n_waypoints: int, step_mm: float = 10.0) -> FloatArray:

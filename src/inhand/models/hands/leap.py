@@ -206,6 +206,7 @@ def _finger_kinematics(finger: str, index: int) -> FingerKinematics:
         )
     tip_center_L = np.array(c.TIP_CENTER_L)
     tip_center_L.setflags(write=False)
+    masses, coms = _link_inertials(finger)
     return FingerKinematics(
         name=finger,
         kind=FingerKind.GENERIC,
@@ -215,7 +216,21 @@ def _finger_kinematics(finger: str, index: int) -> FingerKinematics:
         tip_radius=c.TIP_RADIUS,
         sensor=f"{finger}_force",
         ik_solver=DlsIk(),
+        link_masses_kg=masses,
+        link_coms_L=coms,
     )
+
+
+def _link_inertials(finger: str) -> tuple[FloatArray, FloatArray]:
+    """Each link's mass and centre of mass in its frame, as MuJoCo compiles them from the
+    links' geoms (robot knowledge: what the hand's CAD publishes)."""
+    model = leap_robot_model()
+    ids = [model.body(f"{finger}_{link}").id for link in c.LINK_NAMES]
+    masses = np.array([float(model.body_mass[i]) for i in ids])
+    coms = np.array([model.body_ipos[i] for i in ids], dtype=float)
+    masses.setflags(write=False)
+    coms.setflags(write=False)
+    return masses, coms
 
 
 @functools.cache
