@@ -171,19 +171,26 @@ def holding_torques(
         g_B: gravity in B, m/s^2, (3,).
     """
     frames = joint_frames(chain, q)
-    g = np.asarray(g_B, dtype=float)
-    weights = [float(m) * g for m in np.asarray(masses_kg, dtype=float)]
-    coms = [
-        X[:3, :3] @ c + X[:3, 3]
-        for X, c in zip(frames, np.asarray(coms_L, dtype=float), strict=True)
-    ]
-    tau = np.zeros(chain.dof)
-    moment = np.zeros(3)  # sum over the links beyond joint i of c_k x w_k, and their weight
-    weight = np.zeros(3)
+    gx, gy, gz = (float(v) for v in np.asarray(g_B, dtype=float))
+    masses = np.asarray(masses_kg, dtype=float).tolist()
+    coms_link = np.asarray(coms_L, dtype=float)
+    tau = [0.0] * chain.dof
+    # plain floats: numpy's cross on 3-vectors cost 0.7 ms per finger (half an s3 tick)
+    mx = my = mz = 0.0  # sum over the links beyond joint i of c_k x w_k ...
+    wx = wy = wz = 0.0  # ... and of their weights w_k
     for i in range(chain.dof - 1, -1, -1):
-        moment = moment + np.cross(coms[i], weights[i])
-        weight = weight + weights[i]
         X = frames[i]
-        a, o = X[:3, :3] @ chain.joints[i].axis_J, X[:3, 3]
-        tau[i] = -float(a @ (moment - np.cross(o, weight)))
-    return tau
+        cx, cy, cz = (X[:3, :3] @ coms_link[i] + X[:3, 3]).tolist()
+        m = masses[i]
+        ax_, ay_, az_ = m * gx, m * gy, m * gz
+        mx += cy * az_ - cz * ay_
+        my += cz * ax_ - cx * az_
+        mz += cx * ay_ - cy * ax_
+        wx, wy, wz = wx + ax_, wy + ay_, wz + az_
+        a0, a1, a2 = (X[:3, :3] @ chain.joints[i].axis_J).tolist()
+        ox, oy, oz = X[:3, 3].tolist()
+        rx = mx - (oy * wz - oz * wy)
+        ry = my - (oz * wx - ox * wz)
+        rz = mz - (ox * wy - oy * wx)
+        tau[i] = -(a0 * rx + a1 * ry + a2 * rz)
+    return np.array(tau)

@@ -48,6 +48,7 @@ class Trial:
         k_m_per_n: the controller's k per finger, m/N.
         waypoint_times_s: when the tag came within 0.5 mm of each waypoint, s after the start.
         tick_wall_s: the controller tick's wall time, s, every tick.
+        world: the trial's world (for benchmarks: its model and state at the end).
     """
 
     mode: Mode
@@ -62,6 +63,7 @@ class Trial:
     k_m_per_n: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
     waypoint_times_s: list[float] = field(default_factory=list)
     tick_wall_s: list[float] = field(default_factory=list)
+    world: RigidityWorld | None = None
 
 
 def path_for(config: RigidityRunConfig) -> FloatArray:
@@ -100,7 +102,7 @@ class _Run:
             SafetyConfig(q_lower=hw.hand.lower, q_upper=hw.hand.upper, max_step_rad=0.05),
             hw.plant.read().q_command,
         )
-        self.trial = Trial(mode=mode, crush_force_n=obj.crush_force)
+        self.trial = Trial(mode=mode, crush_force_n=obj.crush_force, world=self.world)
         self.progress = progress
         self.dt = self.ctl.config.dt
         self._t0 = 0.0
