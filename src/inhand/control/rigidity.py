@@ -134,6 +134,7 @@ class RigidityController:
         self._press_window: list[FloatArray] = []
         self._k = np.zeros((m, 3))
         self._offset = np.zeros((m, 3))
+        self._lost_since = np.full(m, np.inf)
         self._push = np.zeros((m, 3))
         self._push_fresh = False
         self._plan: ContactForcePlan | None = None
@@ -468,6 +469,7 @@ class RigidityController:
             f_c = plan.f_c_B
             if cfg.penetration == "normal":
                 f_c = np.einsum("ij,ij->i", f_c, n)[:, None] * n
+            self._reclose(t, n, plan.normal_forces_n)
             targets = self._anchor + self._k * f_c + self._offset
         if self._ramp_from is not None:
             a = min(1.0, (t - self._t_phase) / cfg.hold_ramp_s)
@@ -476,6 +478,18 @@ class RigidityController:
                 self._ramp_from = None
         status = self._status(t, observation, plan, e_p)
         return self._command(targets, status)
+
+    def _reclose(self, t: float, n: FloatArray, f_plan_n: FloatArray) -> None:
+        """A fingertip whose estimated push fell below ``reclose_fraction`` of its plan has
+        left the object (no touch sensing tells): its anchor closes in again along its normal
+        at the closing speed until the push returns."""
+        cfg = self.config
+        if self._push_fresh:
+            f_est = np.einsum("ij,ij->i", self._push, n)
+            lost = f_est < cfg.reclose_fraction * f_plan_n
+            self._lost_since = np.where(lost, np.minimum(self._lost_since, t), np.inf)
+        moving = t - self._lost_since >= cfg.reclose_after_s
+        self._anchor = self._anchor + (cfg.close_speed_m_s * cfg.dt) * moving[:, None] * n
 
     def _status(
         self,

@@ -67,6 +67,10 @@ class RigidityConfig:
         force_gain_per_s: the outer force loop's rate: each tick the targets move by
             ``force_gain_per_s dt k (f_planned - f_estimated)``, 1/s (0 disables it).
         max_force_offset_m: bound of the outer loop's accumulated offset per finger, m.
+        reclose_fraction, reclose_after_s: a fingertip whose estimated push stays below this
+            fraction of its plan this long, s, closes in again along its normal (at
+            ``close_speed_m_s``) until it pushes: with the palm sideways the egg sags off
+            the upper fingers once the hand-over lets go.
         tau_bias_s: time over which the no-contact servo torques are averaged at reset, s.
         penetration: ``"full"`` pushes each target by D_i = diag(k) f_ci (s3), ``"normal"``
             (default) by the normal component of f_ci only, the tangential part left to
@@ -101,6 +105,8 @@ class RigidityConfig:
     max_rotation_deg_s: float = 5.0
     force_gain_per_s: float = 2.0
     max_force_offset_m: float = 0.001
+    reclose_fraction: float = 0.3
+    reclose_after_s: float = 0.2
     tau_bias_s: float = 0.2
     gravity_feedforward: bool = True
     penetration: Literal["full", "normal"] = "normal"
