@@ -1,0 +1,345 @@
+"""Versioned messages between a plant server and its remote clients.
+
+Every message is a frozen dataclass carrying the schema version it was written against
+(:data:`SCHEMA_VERSION`); a peer that speaks another version is refused by the codec, never
+half-understood. A request carries a sequence number its reply echoes, so a late reply to an
+earlier request cannot be taken for the answer to this one.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from inhand.control.interface import Command, Observation
+from inhand.errors import TransportError
+from inhand.sensors.readings import JointState, Reading
+
+__all__ = [
+    "MESSAGE_TYPES",
+    "SCHEMA_VERSION",
+    "AckReply",
+    "ActionRequest",
+    "CommandMessage",
+    "ErrorKind",
+    "ErrorReply",
+    "InfoReply",
+    "InfoRequest",
+    "Message",
+    "ObservationMessage",
+    "ReadRequest",
+    "Reply",
+    "Request",
+    "StepRequest",
+    "WriteRequest",
+]
+
+FloatArray = NDArray[np.float64]
+
+SCHEMA_VERSION = 1
+"""The message schema this build speaks; bump it on any change of a message's fields."""
+
+
+def _check_version(version: int) -> None:
+    if version != SCHEMA_VERSION:
+        raise TransportError(
+            f"message schema version {version}, this build speaks {SCHEMA_VERSION}"
+        )
+
+
+def _check_seq(seq: int) -> None:
+    if isinstance(seq, bool) or not isinstance(seq, int) or seq < 0:
+        raise TransportError(f"seq must be an integer >= 0, got {seq!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ObservationMessage:
+    """What :meth:`Plant.read` returns, as it travels.
+
+    Attributes:
+        t: robot clock at the observation, s.
+        joints: the joint encoder reading.
+        q_command: the joint targets the plant applied last, rad, shape (n,).
+        readings: the other sensor readings by sensor name.
+        version: schema version.
+    """
+
+    t: float
+    joints: JointState
+    q_command: FloatArray
+    readings: Mapping[str, Reading] = field(default_factory=dict)
+    version: int = SCHEMA_VERSION
+
+    def __post_init__(self) -> None:
+        _check_version(self.version)
+        if not isinstance(self.joints, JointState):
+            raise TransportError(f"joints must be a JointState, got {type(self.joints).__name__}")
+        if not isinstance(self.q_command, np.ndarray) or self.q_command.ndim != 1:
+            raise TransportError(f"q_command must be a 1-D array, got {self.q_command!r}")
+        for name, reading in self.readings.items():
+            if not isinstance(name, str) or not isinstance(reading, Reading):
+                raise TransportError(f"reading {name!r} is not a named Reading: {reading!r}")
+
+    @classmethod
+    def from_observation(cls, observation: Observation) -> ObservationMessage:
+        """The message carrying ``observation``."""
+        return cls(
+            t=float(observation.t),
+            joints=observation.joints,
+            q_command=np.asarray(observation.q_command, dtype=float),
+            readings=dict(observation.readings),
+        )
+
+    def to_observation(self) -> Observation:
+        """The observation this message carries."""
+        return Observation(
+            t=self.t, joints=self.joints, q_command=self.q_command, readings=dict(self.readings)
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class CommandMessage:
+    """Joint position targets, as they travel.
+
+    Attributes:
+        q_target: joint position targets, rad, shape (n,), all finite.
+        version: schema version.
+    """
+
+    q_target: FloatArray
+    version: int = SCHEMA_VERSION
+
+    def __post_init__(self) -> None:
+        _check_version(self.version)
+        q = self.q_target
+        if not isinstance(q, np.ndarray) or q.ndim != 1 or q.dtype.kind != "f":
+            raise TransportError(f"q_target must be a 1-D float array, got {q!r}")
+        if not np.all(np.isfinite(q)):
+            raise TransportError(f"q_target must be finite, got {q!r}")
+
+    @classmethod
+    def from_command(cls, command: Command) -> CommandMessage:
+        """The message carrying ``command``."""
+        return cls(q_target=np.asarray(command.q_target, dtype=float))
+
+    def to_command(self) -> Command:
+        """The command this message carries."""
+        return Command(q_target=self.q_target.copy())
+
+
+@dataclass(frozen=True, kw_only=True)
+class InfoRequest:
+    """Ask for the plant's clock and base period (the client's first call; also a keep-alive).
+
+    Attributes:
+        seq: request sequence number, echoed by the reply.
+        version: schema version.
+    """
+
+    seq: int
+    version: int = SCHEMA_VERSION
+
+    def __post_init__(self) -> None:
+        _check_version(self.version)
+        _check_seq(self.seq)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ReadRequest:
+    """Ask for :meth:`Plant.read`.
+
+    Attributes:
+        seq: request sequence number.
+        version: schema version.
+    """
+
+    seq: int
+    version: int = SCHEMA_VERSION
+
+    def __post_init__(self) -> None:
+        _check_version(self.version)
+        _check_seq(self.seq)
+
+
+@dataclass(frozen=True, kw_only=True)
+class WriteRequest:
+    """Ask for :meth:`Plant.write`.
+
+    Attributes:
+        seq: request sequence number.
+        command: the targets to send.
+        version: schema version.
+    """
+
+    seq: int
+    command: CommandMessage
+    version: int = SCHEMA_VERSION
+
+    def __post_init__(self) -> None:
+        _check_version(self.version)
+        _check_seq(self.seq)
+        if not isinstance(self.command, CommandMessage):
+            raise TransportError(f"command must be a CommandMessage, got {self.command!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class StepRequest:
+    """Ask for :meth:`Plant.step`.
+
+    Attributes:
+        seq: request sequence number.
+        n_steps: base periods to advance, >= 1.
+        version: schema version.
+    """
+
+    seq: int
+    n_steps: int = 1
+    version: int = SCHEMA_VERSION
+
+    def __post_init__(self) -> None:
+        _check_version(self.version)
+        _check_seq(self.seq)
+        n = self.n_steps
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise TransportError(f"n_steps must be an integer >= 1, got {n!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ActionRequest:
+    """Ask for a named scenario action the server was given (e.g. a simulated hand-over
+    letting go of the object); a real plant offers none.
+
+    Attributes:
+        seq: request sequence number.
+        name: the action's name.
+        version: schema version.
+    """
+
+    seq: int
+    name: str
+    version: int = SCHEMA_VERSION
+
+    def __post_init__(self) -> None:
+        _check_version(self.version)
+        _check_seq(self.seq)
+        if not isinstance(self.name, str) or not self.name:
+            raise TransportError(f"action name must be a non-empty string, got {self.name!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class InfoReply:
+    """The plant's clock and base period.
+
+    Attributes:
+        seq: the request's sequence number.
+        t: plant clock, s.
+        dt: base period of one step, s, > 0.
+        version: schema version.
+    """
+
+    seq: int
+    t: float
+    dt: float
+    version: int = SCHEMA_VERSION
+
+    def __post_init__(self) -> None:
+        _check_version(self.version)
+        _check_seq(self.seq)
+        if not (isinstance(self.dt, float) and math.isfinite(self.dt) and self.dt > 0):
+            raise TransportError(f"dt must be a finite float > 0 s, got {self.dt!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ObservationReply:
+    """The answer to a :class:`ReadRequest`.
+
+    Attributes:
+        seq: the request's sequence number.
+        observation: the plant's latest observation.
+        version: schema version.
+    """
+
+    seq: int
+    observation: ObservationMessage
+    version: int = SCHEMA_VERSION
+
+    def __post_init__(self) -> None:
+        _check_version(self.version)
+        _check_seq(self.seq)
+        if not isinstance(self.observation, ObservationMessage):
+            raise TransportError(f"observation must be an ObservationMessage: {self.observation!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class AckReply:
+    """The answer to a write, step or action request that succeeded.
+
+    Attributes:
+        seq: the request's sequence number.
+        t: plant clock after the request, s.
+        version: schema version.
+    """
+
+    seq: int
+    t: float
+    version: int = SCHEMA_VERSION
+
+    def __post_init__(self) -> None:
+        _check_version(self.version)
+        _check_seq(self.seq)
+
+
+ErrorKind = Literal["malformed", "plant_failure", "refused"]
+"""Why a request failed: it could not be decoded or checked (``malformed``, including a wrong
+version or an unknown type), the plant cannot go on (``plant_failure``), or the server would not
+do it (``refused``: an unknown action, a plant error)."""
+
+_ERROR_KINDS = ("malformed", "plant_failure", "refused")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ErrorReply:
+    """A request that failed.
+
+    Attributes:
+        seq: the request's sequence number (0 when it could not be read).
+        kind: why, see :data:`ErrorKind`.
+        reason: what was wrong, for the log.
+        version: schema version.
+    """
+
+    seq: int
+    kind: ErrorKind
+    reason: str
+    version: int = SCHEMA_VERSION
+
+    def __post_init__(self) -> None:
+        _check_version(self.version)
+        _check_seq(self.seq)
+        if self.kind not in _ERROR_KINDS:
+            raise TransportError(f"error kind must be one of {_ERROR_KINDS}, got {self.kind!r}")
+
+
+Request = InfoRequest | ReadRequest | WriteRequest | StepRequest | ActionRequest
+Reply = InfoReply | ObservationReply | AckReply | ErrorReply
+Message = Request | Reply | ObservationMessage | CommandMessage
+
+MESSAGE_TYPES: tuple[type, ...] = (
+    InfoRequest,
+    ReadRequest,
+    WriteRequest,
+    StepRequest,
+    ActionRequest,
+    InfoReply,
+    ObservationReply,
+    AckReply,
+    ErrorReply,
+    ObservationMessage,
+    CommandMessage,
+)
+"""Every top-level message type the codec may carry."""
