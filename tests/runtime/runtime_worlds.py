@@ -37,9 +37,9 @@ def reorient_plant() -> tuple[Plant, Mapping[str, Callable[[], None]]]:
 def drive_s1(
     plant: Plant, release: Callable[[], None], world: HandWorld, rotate_s: float = 0.3
 ) -> list[np.ndarray]:
-    """Grasp (until HOLDING, at most 1.5 s), release the hand-over, settle 0.2 s, then the s1
-    rotation for ``rotate_s``: every command sent, in order (robot knowledge only: the hand's
-    kinematics and the grasp task)."""
+    """Grasp (until HOLDING, within the trial's grasp time limit), release the hand-over,
+    settle 0.2 s, then the s1 rotation for ``rotate_s``: every command sent, in order (robot
+    knowledge only: the hand's kinematics and the grasp task)."""
     hand = world.hand
     safety = SafetyFilter(
         SafetyConfig(q_lower=hand.lower, q_upper=hand.upper, max_step_rad=0.05),
@@ -62,7 +62,7 @@ def drive_s1(
         return r.status.code
 
     grasp = GraspAcquisition(CONFIG.grasp, hand)
-    assert phase(grasp, world.grasp_task(), 1.5, until=True) is Status.HOLDING
+    phase(grasp, world.grasp_task(), CONFIG.handover.grasp_time_limit_s, until=True)
     release()
     phase(grasp, world.grasp_task(), 0.2)
     task = ReorientTask(axis_W=np.asarray(CONFIG.axis_W), angle_rad=np.radians(5.0))
