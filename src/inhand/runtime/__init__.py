@@ -1,1 +1,11 @@
-"""inhand.runtime."""
+"""inhand.runtime: the Plant protocol over a transport, so a controller can drive a plant in
+another process.
+
+- :mod:`~inhand.runtime.messages`: versioned request / reply / observation / command messages.
+- :mod:`~inhand.runtime.codec`: bytes on the wire (JSON header + raw little-endian arrays),
+  strict decoding.
+- :mod:`~inhand.runtime.transport`: request/reply channels, ``inproc`` and ``zenoh`` (loopback
+  only, no scouting).
+- :mod:`~inhand.runtime.plant_server`: a server owning a Plant, with a watchdog hold.
+- :mod:`~inhand.runtime.remote_plant`: :class:`RemotePlant`, the Plant protocol over a channel.
+"""
