@@ -17,13 +17,17 @@ torques (a real LEAP hand's present current). Each tick:
    normals are estimated as pointing from each anchor to the anchors' centroid (the shape is
    unknown).
 4. **Penetration** (Sec. II.C). Each fingertip's virtual target is its anchor pushed in by
-   D_i = diag(k) f_ci, plus an outer loop's offset that closes on the servo-torque force
-   estimate (displacement is not force: FACTS s3); SLSQP with analytic gradients finds the
-   joints (:func:`~inhand.kinematics.penetration_ik.solve_penetration_ik`).
+   D_i = diag(k) f_ci (by default its normal part only, ``penetration``), plus an outer
+   loop's offset that closes on the servo-torque force estimate along the normal
+   (displacement is not force: FACTS s3); a fingertip whose push vanishes closes in again.
+   SLSQP with analytic gradients finds the joints
+   (:func:`~inhand.kinematics.penetration_ik.solve_penetration_ik`), and the hand's gravity
+   holding torques over kp are added to the command.
 
-Before the task: each finger closes until its servo force estimate shows touch, then a press
-test (three steps into the object, the hand-over still holding it) identifies k per finger
-(:func:`~inhand.estimation.tip_stiffness.fit_tip_stiffness`), or the paper's k is used.
+Before the task: each finger closes until it stalls on the object (encoders only), then a
+press test (three slewed steps into the object, the hand-over still holding it) identifies k
+per finger (:func:`~inhand.estimation.tip_stiffness.fit_tip_stiffness`), or the paper's k is
+used.
 
 ``mode="baseline"`` is the paper's comparison: the same motion with a fixed squeeze (a fixed
 depth k f along each normal), no force planning and no force loop.
