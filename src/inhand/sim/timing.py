@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import mujoco
 import numpy as np
 
-__all__ = ["bare_step_times_us", "step_with_times_us"]
+__all__ = ["bare_step_times_us", "step_with_times_us", "tick_beside_physics"]
 
 
 def bare_step_times_us(
@@ -25,6 +25,26 @@ def bare_step_times_us(
             mujoco.mj_step(model, d)
 
     return _chunk_times_us(model, data, steps, n_steps=n_steps, chunk=chunk)
+
+
+def tick_beside_physics(
+    tick_wall_s: Sequence[float], model: mujoco.MjModel, data: mujoco.MjData, control_dt: float
+) -> dict[str, float]:
+    """A controller's tick times (s, one per tick of a trial) beside the bare physics of the
+    same world (``data``: its state at the trial's end), us: p50 / p99 of the tick, the bare
+    step, the bare physics of one tick, their ratio, the ticks and the control period."""
+    us = np.asarray(tick_wall_s, dtype=float) * 1e6
+    bare = float(np.median(bare_step_times_us(model, data, n_steps=2000)))
+    per_tick = round(control_dt / float(model.opt.timestep))
+    return {
+        "controller_tick_p50_us": float(np.median(us)),
+        "controller_tick_p99_us": float(np.percentile(us, 99)),
+        "bare_step_us": bare,
+        "bare_physics_per_tick_us": bare * per_tick,
+        "tick_over_physics_ratio": float(np.median(us) / (bare * per_tick)),
+        "ticks": float(us.size),
+        "control_dt_s": float(control_dt),
+    }
 
 
 def step_with_times_us(

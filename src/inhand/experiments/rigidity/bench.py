@@ -15,14 +15,12 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-import numpy as np
-
 from inhand.checks import check_int
 from inhand.errors import ConfigError
 from inhand.experiments.criteria import Criterion, at_most, is_true
 from inhand.experiments.registry import register
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext
-from inhand.sim.timing import bare_step_times_us
+from inhand.sim.timing import tick_beside_physics
 
 from .config import RigidityRunConfig
 from .run import run_trial
@@ -37,19 +35,8 @@ def bench_rigidity(
     trial = run_trial(config, "method", progress=progress)
     if not trial.tick_wall_s or trial.world is None:
         raise ConfigError(f"the benchmark trial ran no tick: {trial.failure}")
-    us = np.asarray(trial.tick_wall_s) * 1e6
     plant = trial.world.hand_world.plant
-    bare = float(np.median(bare_step_times_us(plant.model, plant.data, n_steps=2000)))
-    per_tick = round(config.controller.dt / plant.dt)
-    return {
-        "controller_tick_p50_us": float(np.median(us)),
-        "controller_tick_p99_us": float(np.percentile(us, 99)),
-        "bare_step_us": bare,
-        "bare_physics_per_tick_us": bare * per_tick,
-        "tick_over_physics_ratio": float(np.median(us) / (bare * per_tick)),
-        "ticks": float(us.size),
-        "control_dt_s": config.controller.dt,
-    }
+    return tick_beside_physics(trial.tick_wall_s, plant.model, plant.data, config.controller.dt)
 
 
 @dataclass(frozen=True, kw_only=True)
