@@ -65,7 +65,12 @@ from inhand.kinematics.hand import HandKinematics
 from inhand.kinematics.penetration_ik import solve_penetration_ik
 from inhand.sensors.readings import JointEffort, PoseMeasurement
 from inhand.spatial.polyline import PathReference
-from inhand.spatial.rigidity import ContactGraph, complete_graph, edge_lengths
+from inhand.spatial.rigidity import (
+    ContactGraph,
+    complete_graph,
+    edge_lengths,
+    total_relative_deviation_pct,
+)
 from inhand.spatial.rotations import so3_log
 
 __all__ = ["RigidityController"]
@@ -117,6 +122,7 @@ class RigidityController:
         self._q_cmd = np.zeros(hand.n_joints)
         self._task: Task | None = None
         self._grasp: FragileGraspTask | None = None
+        self._forces = config.forces
         self._phase = "idle"
         self._reset_grasp_state()
 
@@ -141,7 +147,6 @@ class RigidityController:
         self._lost_since = np.full(m, np.inf)
         self._push = np.zeros((m, 3))
         self._push_fresh = False
-        self._plan: ContactForcePlan | None = None
         self._tips_ref: FloatArray | None = None
         self._d0: FloatArray | None = None
         self._path: PathReference | None = None
@@ -177,13 +182,17 @@ class RigidityController:
             self._phase = "bias"
             self._t_phase = observation.t
             self._anchor = self._tip_centres(self._q_cmd)
+            self._forces = dataclasses.replace(
+                self.config.forces, mu=task.mu, f_max_n=task.max_force_n, squeeze_n=task.squeeze_n
+            )
             return
         if isinstance(task, TrackPathTask):
             if self._phase not in ("hold", "track"):
                 raise ConfigError(
                     f"a path needs a held object: the controller is in phase {self._phase!r}"
                 )
-            estimate = self._pose.estimate(observation.t, [self._grasp_frame(observation)])
+            p = self._tip_centres(np.asarray(observation.joints.q, dtype=float))
+            estimate = self._pose.estimate(observation.t, [self._grasp_frame(p)])
             if not estimate.valid:
                 raise ConfigError("no camera pose of the object yet: cannot start a path")
             self._task = task
@@ -192,8 +201,7 @@ class RigidityController:
             self._t_track = observation.t
             self._integral = np.zeros(3)
             self._phase = "track"
-            q = np.asarray(observation.joints.q, dtype=float)
-            self._d0 = edge_lengths(self._tip_centres(q), self._graph)
+            self._d0 = edge_lengths(p, self._graph)
             return
         raise ConfigError(
             f"RigidityController takes a FragileGraspTask or a TrackPathTask, got {type(task)}"
@@ -204,9 +212,9 @@ class RigidityController:
     def _tip_centres(self, q: FloatArray) -> FloatArray:
         return np.array([f.fk(q[list(f.joint_indices)])[:3, 3] for f in self._fingers])
 
-    def _grasp_frame(self, observation: Observation) -> FloatArray:
-        """G: the rigid motion of the measured tip centres since the grasp (Kabsch), 4x4."""
-        p = self._tip_centres(np.asarray(observation.joints.q, dtype=float))
+    def _grasp_frame(self, p: FloatArray) -> FloatArray:
+        """G: the rigid motion of the measured tip centres ``p`` since the grasp (Kabsch),
+        4x4."""
         if self._tips_ref is None:
             self._tips_ref = p
         c_now, c_ref = p.mean(axis=0), self._tips_ref.mean(axis=0)
@@ -243,10 +251,10 @@ class RigidityController:
             out[i] = n[i] * float(a @ tau[idx]) / max(float(a @ a), 1e-12)
         return out
 
-    def _perceive(self, observation: Observation) -> FloatArray:
-        """Record the grasp frame, add a fresh camera sample, update the servo force estimate;
-        returns G."""
-        X_BG = self._grasp_frame(observation)
+    def _perceive(self, observation: Observation, p: FloatArray) -> FloatArray:
+        """Record the grasp frame of the measured tip centres ``p``, add a fresh camera
+        sample, update the servo force estimate; returns G."""
+        X_BG = self._grasp_frame(p)
         self._pose.record_tips(observation.joints.t, [X_BG])
         vision = observation.readings.get(self._camera)
         if isinstance(vision, PoseMeasurement):
@@ -272,15 +280,16 @@ class RigidityController:
             return fault_hold(observation, f"joint reading of shape {q.shape} is not usable")
         if self._grasp is None:
             return fault_hold(observation, "step before reset with a FragileGraspTask")
-        X_BG = self._perceive(observation)
+        p = self._tip_centres(q)  # measured tip centres: once per tick
+        X_BG = self._perceive(observation, p)
         t = observation.t
         if self._phase == "bias":
             return self._bias(t)
         if self._phase == "close":
-            return self._close(t, q)
+            return self._close(t, p)
         if self._phase == "press":
             return self._press(t)
-        return self._hold_or_track(t, observation, X_BG)
+        return self._hold_or_track(t, p, X_BG)
 
     def _bias(self, t: float) -> tuple[Command, ControlStatus]:
         """Average the servo torques less the gravity model's in free air: the bias left (the
@@ -290,7 +299,7 @@ class RigidityController:
             self._phase = "close"
         return self._command(None, ControlStatus(code=Status.OK, reason="measuring servo bias"))
 
-    def _close(self, t: float, q: FloatArray) -> tuple[Command, ControlStatus]:
+    def _close(self, t: float, measured: FloatArray) -> tuple[Command, ControlStatus]:
         """Each fingertip closes towards the grasp centre until it stalls on the object.
 
         Touch is read from the encoders, not from the servo torques: a fingertip that advanced
@@ -308,7 +317,6 @@ class RigidityController:
             ]
         )
         direction = _unit_rows(direction)
-        measured = self._tip_centres(q)
         self._close_history.append((t, self._anchor.copy(), measured))
         while self._close_history and self._close_history[0][0] < t - cfg.stall_window_s:
             self._close_history.pop(0)
@@ -434,7 +442,7 @@ class RigidityController:
         )
 
     def _hold_or_track(
-        self, t: float, observation: Observation, X_BG: FloatArray
+        self, t: float, p: FloatArray, X_BG: FloatArray
     ) -> tuple[Command, ControlStatus]:
         assert self._grasp is not None
         cfg, dt, task = self.config, self.config.dt, self._grasp
@@ -452,18 +460,14 @@ class RigidityController:
             targets = self._anchor + self._k * (cfg.baseline_squeeze_n * n)
             plan = None
         else:
-            forces = dataclasses.replace(
-                cfg.forces, mu=task.mu, f_max_n=task.max_force_n, squeeze_n=task.squeeze_n
-            )
             plan = plan_contact_forces(
                 p_c,
                 p_c.mean(axis=0),
                 n,
                 quasi_static_wrench(task.mass_kg, task.g_B),
-                forces,
+                self._forces,
                 graph=self._graph,
             )
-            self._plan = plan
             if self._push_fresh and cfg.force_gain_per_s > 0:
                 # along the normals only: the estimate's weak directions are noise (FACTS s3)
                 err = np.einsum("ij,ij->i", plan.f_c_B - self._push, n)[:, None] * n
@@ -480,7 +484,7 @@ class RigidityController:
             targets = (1.0 - a) * self._ramp_from + a * targets
             if a >= 1.0:
                 self._ramp_from = None
-        status = self._status(t, observation, plan, e_p)
+        status = self._status(t, p, plan, e_p)
         return self._command(targets, status)
 
     def _reclose(self, t: float, n: FloatArray, f_plan_n: FloatArray) -> None:
@@ -498,14 +502,14 @@ class RigidityController:
     def _status(
         self,
         t: float,
-        observation: Observation,
+        p: FloatArray,
         plan: ContactForcePlan | None,
         e_p: FloatArray,
     ) -> ControlStatus:
         tel: dict[str, float | FloatArray] = {
             "tracking_error_m": float(np.linalg.norm(e_p)),
             "push_n": np.einsum("ij,ij->i", self._push, self._normals()),
-            "trd_pct": self._trd(observation),
+            "trd_pct": self._trd(p),
         }
         if plan is not None:
             tel.update(
@@ -526,13 +530,12 @@ class RigidityController:
             telemetry=tel,
         )
 
-    def _trd(self, observation: Observation) -> float:
-        """TRD of the measured tip centres against their distances when the path started, %
-        (s3 Sec. III.B.1); 0 before."""
+    def _trd(self, p: FloatArray) -> float:
+        """TRD of the measured tip centres ``p`` against their distances when the path
+        started, % (s3 Sec. III.B.1); 0 before."""
         if self._d0 is None:
             return 0.0
-        d = edge_lengths(self._tip_centres(np.asarray(observation.joints.q)), self._graph)
-        return float(np.sum(np.abs(d - self._d0) / self._d0) * 100.0)
+        return float(total_relative_deviation_pct(edge_lengths(p, self._graph), self._d0))
 
     # -- command -------------------------------------------------------------------------------
 
