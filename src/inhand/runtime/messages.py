@@ -133,7 +133,24 @@ class CommandMessage:
 
 
 @dataclass(frozen=True, kw_only=True)
-class InfoRequest:
+class _Sequenced:
+    """The fields every request and reply carries.
+
+    Attributes:
+        seq: request sequence number (a reply echoes its request's).
+        version: schema version.
+    """
+
+    seq: int
+    version: int = SCHEMA_VERSION
+
+    def __post_init__(self) -> None:
+        _check_version(self.version)
+        _check_seq(self.seq)
+
+
+@dataclass(frozen=True, kw_only=True)
+class InfoRequest(_Sequenced):
     """Ask for the plant's clock and base period (the client's first call; also a keep-alive).
 
     Attributes:
@@ -141,16 +158,9 @@ class InfoRequest:
         version: schema version.
     """
 
-    seq: int
-    version: int = SCHEMA_VERSION
-
-    def __post_init__(self) -> None:
-        _check_version(self.version)
-        _check_seq(self.seq)
-
 
 @dataclass(frozen=True, kw_only=True)
-class ReadRequest:
+class ReadRequest(_Sequenced):
     """Ask for :meth:`Plant.read`.
 
     Attributes:
@@ -158,16 +168,9 @@ class ReadRequest:
         version: schema version.
     """
 
-    seq: int
-    version: int = SCHEMA_VERSION
-
-    def __post_init__(self) -> None:
-        _check_version(self.version)
-        _check_seq(self.seq)
-
 
 @dataclass(frozen=True, kw_only=True)
-class WriteRequest:
+class WriteRequest(_Sequenced):
     """Ask for :meth:`Plant.write`.
 
     Attributes:
@@ -176,19 +179,16 @@ class WriteRequest:
         version: schema version.
     """
 
-    seq: int
     command: CommandMessage
-    version: int = SCHEMA_VERSION
 
     def __post_init__(self) -> None:
-        _check_version(self.version)
-        _check_seq(self.seq)
+        super().__post_init__()
         if not isinstance(self.command, CommandMessage):
             raise TransportError(f"command must be a CommandMessage, got {self.command!r}")
 
 
 @dataclass(frozen=True, kw_only=True)
-class StepRequest:
+class StepRequest(_Sequenced):
     """Ask for :meth:`Plant.step`.
 
     Attributes:
@@ -197,20 +197,17 @@ class StepRequest:
         version: schema version.
     """
 
-    seq: int
     n_steps: int = 1
-    version: int = SCHEMA_VERSION
 
     def __post_init__(self) -> None:
-        _check_version(self.version)
-        _check_seq(self.seq)
+        super().__post_init__()
         n = self.n_steps
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise TransportError(f"n_steps must be an integer >= 1, got {n!r}")
 
 
 @dataclass(frozen=True, kw_only=True)
-class ActionRequest:
+class ActionRequest(_Sequenced):
     """Ask for a named scenario action the server was given (e.g. a simulated hand-over
     letting go of the object); a real plant offers none.
 
@@ -220,19 +217,16 @@ class ActionRequest:
         version: schema version.
     """
 
-    seq: int
     name: str
-    version: int = SCHEMA_VERSION
 
     def __post_init__(self) -> None:
-        _check_version(self.version)
-        _check_seq(self.seq)
+        super().__post_init__()
         if not isinstance(self.name, str) or not self.name:
             raise TransportError(f"action name must be a non-empty string, got {self.name!r}")
 
 
 @dataclass(frozen=True, kw_only=True)
-class InfoReply:
+class InfoReply(_Sequenced):
     """The plant's clock and base period.
 
     Attributes:
@@ -242,20 +236,17 @@ class InfoReply:
         version: schema version.
     """
 
-    seq: int
     t: float
     dt: float
-    version: int = SCHEMA_VERSION
 
     def __post_init__(self) -> None:
-        _check_version(self.version)
-        _check_seq(self.seq)
+        super().__post_init__()
         if not (isinstance(self.dt, float) and math.isfinite(self.dt) and self.dt > 0):
             raise TransportError(f"dt must be a finite float > 0 s, got {self.dt!r}")
 
 
 @dataclass(frozen=True, kw_only=True)
-class ObservationReply:
+class ObservationReply(_Sequenced):
     """The answer to a :class:`ReadRequest`.
 
     Attributes:
@@ -264,19 +255,16 @@ class ObservationReply:
         version: schema version.
     """
 
-    seq: int
     observation: ObservationMessage
-    version: int = SCHEMA_VERSION
 
     def __post_init__(self) -> None:
-        _check_version(self.version)
-        _check_seq(self.seq)
+        super().__post_init__()
         if not isinstance(self.observation, ObservationMessage):
             raise TransportError(f"observation must be an ObservationMessage: {self.observation!r}")
 
 
 @dataclass(frozen=True, kw_only=True)
-class AckReply:
+class AckReply(_Sequenced):
     """The answer to a write, step or action request that succeeded.
 
     Attributes:
@@ -285,13 +273,7 @@ class AckReply:
         version: schema version.
     """
 
-    seq: int
     t: float
-    version: int = SCHEMA_VERSION
-
-    def __post_init__(self) -> None:
-        _check_version(self.version)
-        _check_seq(self.seq)
 
 
 ErrorKind = Literal["malformed", "plant_failure", "refused"]
@@ -303,7 +285,7 @@ _ERROR_KINDS = ("malformed", "plant_failure", "refused")
 
 
 @dataclass(frozen=True, kw_only=True)
-class ErrorReply:
+class ErrorReply(_Sequenced):
     """A request that failed.
 
     Attributes:
@@ -313,14 +295,11 @@ class ErrorReply:
         version: schema version.
     """
 
-    seq: int
     kind: ErrorKind
     reason: str
-    version: int = SCHEMA_VERSION
 
     def __post_init__(self) -> None:
-        _check_version(self.version)
-        _check_seq(self.seq)
+        super().__post_init__()
         if self.kind not in _ERROR_KINDS:
             raise TransportError(f"error kind must be one of {_ERROR_KINDS}, got {self.kind!r}")
 

@@ -1,8 +1,9 @@
 """The s3 world: a LEAP-like hand at a palm orientation, the object with a tag, a camera, servo
 currents.
 
-The tag sits on the object's face that looks away from the palm (s3: "a raw egg with an
-AprilTag on top", the cup's on its rim side), and the camera looks back at it from 0.2 m along
+The tag sits where the palm normal leaves the object, on the face that looks away from the
+palm (s3: "a raw egg with an AprilTag on top"; s3's cup carries it on the rim, ours, a solid
+cylinder, at the centre of its top), and the camera looks back at it from 0.2 m along
 the palm normal: fixed to the hand's frame, so the same view serves the palm up, sideways and
 down. The camera is the fast fiducial sensor with the noise the rendered AprilTag pipeline
 measured (``inhand run pose-filter --seed 0``, docs/sensing.md), at 30 Hz (s3's D405); the
