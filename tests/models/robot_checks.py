@@ -8,6 +8,7 @@ from typing import Any
 
 import mujoco
 import numpy as np
+import pytest
 
 from inhand.models.robot import RobotDescription
 
@@ -36,10 +37,11 @@ def check_joints_and_gains(robot: RobotDescription[Any], model: mujoco.MjModel) 
             np.testing.assert_allclose(model.jnt_range[j], [lo, hi], atol=1e-12)
         else:  # a continuous hinge: the description covers one turn
             assert hi - lo >= 2 * np.pi - 1e-9, (name, lo, hi)
-        kp = robot.gains.kp_nm_per_rad
+        gains = robot.joint_gains(i)
+        kp = gains.kp_nm_per_rad
         assert model.actuator_gainprm[i, 0] == kp and model.actuator_biasprm[i, 1] == -kp
         damping = model.dof_damping[model.jnt_dofadr[j]] - model.actuator_biasprm[i, 2]
-        assert damping == robot.gains.damping_nms_per_rad
+        assert damping == pytest.approx(gains.damping_nms_per_rad, abs=1e-12)
     for mount in robot.sensors:
         model.site(mount.site)  # raises if missing
     for chain in robot.chains:

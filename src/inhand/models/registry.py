@@ -13,7 +13,7 @@ from typing import Any, TypeVar, cast
 
 from inhand.errors import ConfigError
 from inhand.kinematics.hand import HandKinematics
-from inhand.models.arms import kuka_pair, planar_dual_arm_robot
+from inhand.models.arms import kuka_pair, planar_dual_arm_robot, s4_arm_robot
 from inhand.models.hands import allegro, leap
 from inhand.models.robot import RobotDescription
 
@@ -71,5 +71,6 @@ for _builtin in (
     leap.DESCRIPTION,
     planar_dual_arm_robot.DESCRIPTION,
     kuka_pair.DESCRIPTION,
+    s4_arm_robot.DESCRIPTION,
 ):
     register_robot(_builtin)

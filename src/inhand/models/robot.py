@@ -151,7 +151,8 @@ class RobotDescription(Generic[K]):
         actuator_names: the position actuator of each joint, same order.
         lower: lower joint limits, rad, joint-vector order.
         upper: upper joint limits, rad (a continuous hinge spans one turn, [-pi, pi]).
-        gains: the joint servos.
+        gains: the joint servos: one ServoGains for every joint, or one per joint (an arm's
+            stiff drives beside a hand's small servos); :meth:`joint_gains` reads either.
         chains: the kinematic chains (fingers or arms), each with its tip site and IK solver.
         sensors: the sensor mount points.
         open_pose: the default open posture, rad, joint-vector order.
@@ -169,7 +170,7 @@ class RobotDescription(Generic[K]):
     actuator_names: tuple[str, ...]
     lower: tuple[float, ...]
     upper: tuple[float, ...]
-    gains: ServoGains
+    gains: ServoGains | tuple[ServoGains, ...]
     chains: tuple[KinematicChain, ...]
     sensors: tuple[SensorMount, ...]
     open_pose: tuple[float, ...]
@@ -183,6 +184,12 @@ class RobotDescription(Generic[K]):
         _check_joints(self)
         _check_chains(self)
         _check_grasp(self)
+
+    def joint_gains(self, index: int) -> ServoGains:
+        """The servo gains of joint ``index`` (joint-vector order)."""
+        if isinstance(self.gains, ServoGains):
+            return self.gains
+        return self.gains[index]
 
     @property
     def dof(self) -> int:
@@ -219,6 +226,10 @@ def _check_joints(d: RobotDescription[object]) -> None:
             raise ConfigError(
                 f"robot {d.name}: {name} has {len(getattr(d, name))} entries, not {n}"
             )
+    if not isinstance(d.gains, ServoGains) and (
+        len(d.gains) != n or not all(isinstance(g, ServoGains) for g in d.gains)
+    ):
+        raise ConfigError(f"robot {d.name}: gains must be one ServoGains or {n} of them")
     lo, hi, q = np.array(d.lower), np.array(d.upper), np.array(d.open_pose)
     if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(lo < hi)):
         raise ConfigError(f"robot {d.name}: need finite lower < upper, got {d.lower}, {d.upper}")
