@@ -101,6 +101,8 @@ class DomeImage:
         normal_force_n: (n,) g(G), N, >= 0.
         shear_force_K: (n, 2) (f(u_x), f(u_y)), N.
         saturated: (n,) True where G or u was clipped.
+        slip_speed_m_s: (n,) each element's sliding speed over the object, m/s (the sensor
+            fills it from the taxels; empty when the transduction alone made the image).
     """
 
     grey_value: FloatArray
@@ -108,6 +110,7 @@ class DomeImage:
     normal_force_n: FloatArray
     shear_force_K: FloatArray
     saturated: NDArray[np.bool_]
+    slip_speed_m_s: FloatArray = field(default_factory=lambda: np.zeros(0))
 
 
 @dataclass(frozen=True, kw_only=True)

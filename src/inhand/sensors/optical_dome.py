@@ -24,7 +24,7 @@ The layout and the transduction live in :mod:`inhand.sensors.dome_layout` and
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import mujoco
 import numpy as np
@@ -208,10 +208,24 @@ class OpticalDomeSensor(SampledSensor[OpticalDomeConfig, DomeImage]):
             out += share[:, None] * forces[c][None, :]
         return out
 
+    def element_slip_speed(self, data: mujoco.MjData) -> FloatArray:
+        """Each element's sliding speed, m/s, shape (n,): over its lit taxels, the depth x area
+        weighted mean of the tactile sensor's tangential speed (0 where none is lit)."""
+        a, n_tax = self._depth_adr, self._n_taxels
+        sd = data.sensordata
+        w = np.asarray(sd[a : a + n_tax], dtype=float) * self.taxel_area
+        v = np.hypot(sd[a + n_tax : a + 2 * n_tax], sd[a + 2 * n_tax : a + 3 * n_tax])
+        n = self.layout.n_elements
+        sw = np.bincount(self.taxel_element, weights=w, minlength=n)
+        swv = np.bincount(self.taxel_element, weights=w * v, minlength=n)
+        return np.asarray(np.where(sw > 0.0, swv / np.where(sw > 0.0, sw, 1.0), 0.0))
+
     def sample(self, data: mujoco.MjData, rng: np.random.Generator) -> DomeImage:
-        """One camera frame now (no rate or delay): ideal forces through the transduction."""
+        """One camera frame now (no rate or delay): ideal forces through the transduction, and
+        the elements' slip speeds."""
         f_K = self.layout.to_element_frames(self.ideal_element_forces_S(data))
-        return self.config.transduction(f_K, rng)
+        image = self.config.transduction(f_K, rng)
+        return replace(image, slip_speed_m_s=self.element_slip_speed(data))
 
     def read(self, data: mujoco.MjData, rng: np.random.Generator) -> OpticalDomeReading:
         """Advance the sensor to ``data.time`` and return its latest delivered reading.
@@ -235,6 +249,7 @@ class OpticalDomeSensor(SampledSensor[OpticalDomeConfig, DomeImage]):
             img.grey_value.copy(),
             img.centroid_displacement.copy(),
             img.saturated.copy(),
+            img.slip_speed_m_s.copy(),
         )
         for a in arrays:
             a.setflags(write=False)
@@ -247,6 +262,7 @@ class OpticalDomeSensor(SampledSensor[OpticalDomeConfig, DomeImage]):
             centroid_displacement=arrays[4],
             frame=self.config.prefix + "site",
             saturated=arrays[5],
+            slip_speed_m_s=arrays[6],
         )
         self._last = (s, reading)
         return reading
@@ -263,6 +279,7 @@ class OpticalDomeSensor(SampledSensor[OpticalDomeConfig, DomeImage]):
             centroid_displacement=np.zeros((n, 2)),
             frame=self.config.prefix + "site",
             saturated=np.zeros(n, dtype=bool),
+            slip_speed_m_s=np.zeros(n),
         )
 
     def ideal_force_S(self, data: mujoco.MjData) -> FloatArray:

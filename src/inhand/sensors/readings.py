@@ -169,6 +169,9 @@ class OpticalDomeReading(Reading):
             image (s4 Eq. 1), m, in the element frames, shape (n, 2); zero where G is zero.
         frame: name of the sensor frame S.
         saturated: per element, True when G or u was clipped at the element's range, shape (n,).
+        slip_speed_m_s: per element, how fast the object slides over it, m/s, shape (n,): the
+            load-weighted mean tangential speed of its taxels (MuJoCo's tactile slip channel).
+            It sees steady creep, which leaves the centroids still (FACTS, s4).
     """
 
     element_force_S: FloatArray
@@ -178,3 +181,4 @@ class OpticalDomeReading(Reading):
     centroid_displacement: FloatArray
     frame: str = ""
     saturated: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    slip_speed_m_s: FloatArray = field(default_factory=lambda: np.zeros(0))
