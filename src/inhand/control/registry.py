@@ -13,6 +13,7 @@ from inhand.control.circular_reorientation import CircularReorientation
 from inhand.control.dual_arm_rolling import DualArmRolling
 from inhand.control.grasp_acquisition import GraspAcquisition
 from inhand.control.rigidity import RigidityController
+from inhand.control.threshold import ThresholdController
 from inhand.control.visuotactile import VisuotactileController
 
 __all__ = ["CONTROLLERS", "ControllerEntry"]
@@ -61,6 +62,12 @@ CONTROLLERS: dict[str, ControllerEntry] = {
             RigidityController,
             "s3: graph-rigidity force planning, penetration targets, no touch (LEAP-like hand)",
             "rigidity-cup",
+        ),
+        ControllerEntry(
+            "threshold",
+            ThresholdController,
+            "s4: STOP / EVADE thresholds, slip re-push and hardness from the first touch, domes",
+            "threshold",
         ),
         ControllerEntry(
             "visuotactile",
