@@ -41,6 +41,7 @@ BUILTIN_MODULES: tuple[str, ...] = (
     "inhand.experiments.visuotactile.bench",
     "inhand.experiments.rigidity.experiment",
     "inhand.experiments.rigidity.bench",
+    "inhand.experiments.threshold.experiment",
     "inhand.experiments.runtime_bench",
     "inhand.experiments.bench",
 )

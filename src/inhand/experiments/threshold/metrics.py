@@ -1,0 +1,56 @@
+"""The s4 trial's figures for results.json (issue 11: crushed, dropped, peak and crush force,
+hardness and whether it was right)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .objects import S4Object
+from .run import ThresholdTrial
+
+__all__ = ["trial_metrics"]
+
+
+def trial_metrics(trial: ThresholdTrial, obj: S4Object) -> dict[str, Any]:
+    """Named figures of one trial, units in the names."""
+    h = trial.hardness
+    rows = trial.rows
+    out: dict[str, Any] = {
+        "crushed": trial.crushed,
+        "dropped": trial.dropped,
+        "completed": trial.completed,
+        "peak_force_n": trial.peak_force_n,
+        "crush_force_n": obj.spec.crush_force,
+        "hardness": h.hardness if h else None,
+        "hardness_true": obj.hardness,
+        "hardness_correct": bool(h is not None and h.hardness == obj.hardness),
+        "contact_stiffness_est_n_per_m": h.contact_stiffness_n_per_m if h else None,
+        "contact_stiffness_true_n_per_m": obj.contact_stiffness_n_per_m,
+        "hardness_fit_samples": h.n_samples if h else 0,
+        "object_lift_mm": trial.object_lift_m * 1e3,
+        "object_rotation_deg": trial.object_rotation_deg,
+    }
+    if len(rows):
+        for f in ("f1", "f2"):
+            grip = rows.column(f"ctl_{f}_grip_n")
+            out[f"{f}_final_grip_n"] = float(grip[-1])
+            out[f"{f}_max_element_to_total"] = _spread(rows, f)
+        slips = sum(
+            float(np.sum(np.diff(rows.column(f"ctl_{f}_slipping")) > 0)) for f in ("f1", "f2")
+        )
+        out["slip_onsets"] = int(slips)
+        tick = np.asarray(trial.tick_wall_s, dtype=float)
+        if tick.size:
+            out["tick_p50_us"] = float(np.percentile(tick, 50) * 1e6)
+            out["tick_p99_us"] = float(np.percentile(tick, 99) * 1e6)
+    return out
+
+
+def _spread(rows: Any, f: str) -> float:
+    """Median of (largest element / fingertip total) while the fingertip pushes > 0.2 N."""
+    total = np.asarray(rows.column(f"ctl_{f}_total_normal_n"), dtype=float)
+    top = np.asarray(rows.column(f"ctl_{f}_max_element_n"), dtype=float)
+    m = total > 0.2
+    return float(np.median(top[m] / total[m])) if np.any(m) else float("nan")
