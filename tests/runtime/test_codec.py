@@ -162,7 +162,7 @@ STEP = m.StepRequest(seq=3, n_steps=2)
 @pytest.mark.parametrize(
     ("payload", "kind", "words"),
     [
-        (_tamper(STEP, _set(("v",), 2)), "version", "schema version 2"),
+        (_tamper(STEP, _set(("v",), 99)), "version", "schema version 99"),
         (_tamper(STEP, _set(("body", "$f", "version"), 9)), "version", "schema version 9"),
         (_tamper(STEP, _set(("body", "$dc"), "LaunchRequest")), "unknown_type", "LaunchRequest"),
         (_tamper(STEP, _set(("body", "$dc"), "Force3")), "malformed", "not a message"),

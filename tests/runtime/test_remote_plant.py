@@ -94,7 +94,7 @@ def test_bad_messages_are_rejected_counted_and_never_reach_the_plant(
     server = PlantServer(plant=world.plant, channel=server_ch)
     t0, q0 = world.plant.time, world.plant.read().q_command
     good = encode(m.StepRequest(seq=1, n_steps=3))
-    wrong_version = good.replace(b'"v":1', b'"v":2', 1)
+    wrong_version = good.replace(b'"v":2', b'"v":9', 1)
     unknown = good.replace(b"StepRequest", b"StopRequest", 1)
     not_request = encode(m.AckReply(seq=1, t=0.0))
     nan_write = encode(
@@ -116,7 +116,7 @@ def test_bad_messages_are_rejected_counted_and_never_reach_the_plant(
     assert c.requests == 0
     assert world.plant.time == t0 and np.array_equal(world.plant.read().q_command, q0)
     assert sum("rejected a message" in r.message for r in caplog.records) == 6
-    assert any("schema version 2" in r.message for r in caplog.records)
+    assert any("schema version 9" in r.message for r in caplog.records)
     # the server still serves
     reply = decode(server.handle(good))
     assert isinstance(reply, m.AckReply) and reply.seq == 1

@@ -1,17 +1,20 @@
 """Bytes on the wire: a self-describing frame of a JSON header and raw little-endian arrays.
 
 A frame is ``b"INHD"``, the header's length (uint32, little-endian), the header (UTF-8 JSON) and
-then the array buffers back to back. The header holds the schema version and the message as a
-tree: plain JSON for numbers, strings, booleans and None; ``{"$nd": [i, dtype, shape]}`` for the
-i-th array buffer; ``{"$tu": [...]}`` for a tuple; ``{"$map": [[key, value], ...]}`` for a
-mapping; ``{"$dc": name, "$f": {...}}`` for a message or reading dataclass. Arrays travel
-bit-exact with their dtype and shape; floats in the header use Python's shortest round-trip
-repr, so they come back exactly too.
+then the array buffers back to back. The header holds the schema version (``v``), the sender's
+id (``from``: a node or client name, ``""`` when unnamed) and the message (``body``) as a tree:
+plain JSON for numbers, strings, booleans and None; ``{"$nd": [i, dtype, shape]}`` for the i-th
+array buffer; ``{"$tu": [...]}`` for a tuple; ``{"$map": [[key, value], ...]}`` for a mapping;
+``{"$dc": name, "$f": {...}}`` for a message or reading dataclass. Arrays travel bit-exact with
+their dtype and shape; floats in the header use Python's shortest round-trip repr, so they come
+back exactly too.
 
 Decoding trusts nothing: a wrong magic or version, an unknown type name, a missing or extra
 field, a value of the wrong type or an array whose buffer does not fit raises
 :class:`DecodeError` naming what was wrong. Only the message and reading types listed here can
-be built, so a payload cannot make the decoder construct anything else.
+be built, so a payload cannot make the decoder construct anything else. The sender id is what
+the sender claims: it is trustworthy only on a link that authenticates its peer (TLS with mutual
+authentication, or zenoh's user/password authentication), see ``docs/runtime.md``.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import re
 import struct
 import types
 from collections.abc import Mapping
@@ -31,7 +35,7 @@ from inhand.errors import TransportError
 from inhand.runtime.messages import MESSAGE_TYPES, SCHEMA_VERSION, Message
 from inhand.sensors import readings as _readings
 
-__all__ = ["DecodeError", "DecodeErrorKind", "decode", "encode"]
+__all__ = ["DecodeError", "DecodeErrorKind", "Frame", "decode", "decode_frame", "encode"]
 
 MAGIC = b"INHD"
 _HEAD = struct.Struct("<4sI")
@@ -51,6 +55,21 @@ _READING_TYPES: tuple[type, ...] = (
 _TYPES: dict[str, type] = {t.__name__: t for t in (*MESSAGE_TYPES, *_READING_TYPES)}
 _TOP_LEVEL = frozenset(t.__name__ for t in MESSAGE_TYPES)
 _ARRAY_KINDS = frozenset("fiub")
+SENDER_PATTERN = re.compile(r"^[A-Za-z0-9_.\-]{0,64}$")
+"""A sender id: up to 64 letters, digits, ``_``, ``.`` or ``-`` (empty: unnamed)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Frame:
+    """A decoded frame: who sent it and what.
+
+    Attributes:
+        sender: the sender's id as it claims it (``""`` when unnamed).
+        message: the message.
+    """
+
+    sender: str
+    message: Message
 
 
 class DecodeError(TransportError):
@@ -67,13 +86,17 @@ class DecodeError(TransportError):
 
 
 # -- encoding -------------------------------------------------------------------------------
-def encode(message: Message) -> bytes:
-    """The frame carrying ``message`` (one of :data:`~inhand.runtime.messages.MESSAGE_TYPES`)."""
+def encode(message: Message, sender: str = "") -> bytes:
+    """The frame carrying ``message`` (one of :data:`~inhand.runtime.messages.MESSAGE_TYPES`)
+    from ``sender`` (see :data:`SENDER_PATTERN`)."""
     if type(message).__name__ not in _TOP_LEVEL:
         raise TransportError(f"cannot send a {type(message).__name__}: not a message type")
+    if not isinstance(sender, str) or not SENDER_PATTERN.match(sender):
+        raise TransportError(f"sender id {sender!r} is not up to 64 of [A-Za-z0-9_.-]")
     buffers: list[bytes] = []
     body = _encode_value(message, buffers)
-    header = json.dumps({"v": SCHEMA_VERSION, "body": body}, separators=(",", ":")).encode()
+    head = {"v": SCHEMA_VERSION, "from": sender, "body": body}
+    header = json.dumps(head, separators=(",", ":")).encode()
     return b"".join((_HEAD.pack(MAGIC, len(header)), header, *buffers))
 
 
@@ -106,6 +129,12 @@ def _encode_array(a: np.ndarray, buffers: list[bytes]) -> dict[str, Any]:
 # -- decoding -------------------------------------------------------------------------------
 def decode(payload: bytes) -> Message:
     """The message in ``payload``; :class:`DecodeError` naming what is wrong otherwise."""
+    return decode_frame(payload).message
+
+
+def decode_frame(payload: bytes) -> Frame:
+    """The sender and message in ``payload``; :class:`DecodeError` naming what is wrong
+    otherwise."""
     if len(payload) < _HEAD.size:
         raise DecodeError("malformed", f"a {len(payload)}-byte payload is shorter than a header")
     magic, n_header = _HEAD.unpack_from(payload)
@@ -118,13 +147,17 @@ def decode(payload: bytes) -> Message:
         header = json.loads(payload[_HEAD.size : end])
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise DecodeError("malformed", f"the header is not JSON: {exc}") from None
-    if not isinstance(header, dict) or header.keys() != {"v", "body"}:
-        raise DecodeError("malformed", f"the header must hold 'v' and 'body', got {header!r}")
-    version = header["v"]
-    if version != SCHEMA_VERSION:
+    if isinstance(header, dict) and "v" in header and header["v"] != SCHEMA_VERSION:
         raise DecodeError(
-            "version", f"schema version {version!r}, this build speaks {SCHEMA_VERSION}"
+            "version", f"schema version {header['v']!r}, this build speaks {SCHEMA_VERSION}"
         )
+    if not isinstance(header, dict) or header.keys() != {"v", "from", "body"}:
+        raise DecodeError(
+            "malformed", f"the header must hold 'v', 'from' and 'body', got {header!r}"
+        )
+    sender = header["from"]
+    if not isinstance(sender, str) or not SENDER_PATTERN.match(sender):
+        raise DecodeError("malformed", f"sender id {sender!r} is not up to 64 of [A-Za-z0-9_.-]")
     body = header["body"]
     if not (isinstance(body, dict) and body.get("$dc") in _TOP_LEVEL):
         name = body.get("$dc") if isinstance(body, dict) else body
@@ -134,7 +167,7 @@ def decode(payload: bytes) -> Message:
     reader = _Buffers(memoryview(payload)[end:])
     message = _decode_value(body, reader, "body")
     reader.check_consumed()
-    return message
+    return Frame(sender=sender, message=message)
 
 
 class _Buffers:

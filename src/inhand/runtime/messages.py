@@ -1,9 +1,11 @@
-"""Versioned messages between a plant server and its remote clients.
+"""Versioned messages between a plant server and its remote clients, and between nodes.
 
 Every message is a frozen dataclass carrying the schema version it was written against
 (:data:`SCHEMA_VERSION`); a peer that speaks another version is refused by the codec, never
 half-understood. A request carries a sequence number its reply echoes, so a late reply to an
-earlier request cannot be taken for the answer to this one.
+earlier request cannot be taken for the answer to this one. A node's stream samples and
+heartbeats (:class:`StreamSample`, :class:`Heartbeat`) carry a sequence number too, counted by
+their publisher, so a receiver can see gaps.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ __all__ = [
     "CommandMessage",
     "ErrorKind",
     "ErrorReply",
+    "Heartbeat",
     "InfoReply",
     "InfoRequest",
     "Message",
@@ -36,13 +39,15 @@ __all__ = [
     "Reply",
     "Request",
     "StepRequest",
+    "StreamSample",
     "WriteRequest",
 ]
 
 FloatArray = NDArray[np.float64]
 
-SCHEMA_VERSION = 1
-"""The message schema this build speaks; bump it on any change of a message's fields."""
+SCHEMA_VERSION = 2
+"""The message schema this build speaks; bump it on any change of a message's fields or of the
+frame (2: the frame names its sender; heartbeats and stream samples)."""
 
 
 def _check_version(version: int) -> None:
@@ -304,9 +309,67 @@ class ErrorReply(_Sequenced):
             raise TransportError(f"error kind must be one of {_ERROR_KINDS}, got {self.kind!r}")
 
 
+@dataclass(frozen=True, kw_only=True)
+class Heartbeat(_Sequenced):
+    """A node saying it is alive, published once per loop period.
+
+    Attributes:
+        seq: the node's heartbeat count (0 first).
+        node: the node's name.
+        t: the node's clock when it sent this, s (its own monotonic clock: not comparable
+            across computers).
+        held: True while the node is in its safe hold.
+        version: schema version.
+    """
+
+    node: str
+    t: float
+    held: bool = False
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not isinstance(self.node, str) or not self.node:
+            raise TransportError(f"node must be a non-empty string, got {self.node!r}")
+        if not (isinstance(self.t, float | int) and math.isfinite(self.t)):
+            raise TransportError(f"t must be a finite number of seconds, got {self.t!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class StreamSample(_Sequenced):
+    """One sample of a named stream (a sensor's element forces, an arm's joint state, a
+    controller's set-points): a float array and, optionally, typed readings.
+
+    Attributes:
+        seq: the publisher's sample count on this stream (0 first).
+        stream: the stream's name (e.g. ``"dome/f1"``).
+        t: the publisher's clock at the sample, s.
+        values: the sample's numbers, any shape, all finite (units are the stream's own).
+        readings: typed sensor readings by name (e.g. an OpticalDomeReading), may be empty.
+        version: schema version.
+    """
+
+    stream: str
+    t: float
+    values: FloatArray
+    readings: Mapping[str, Reading] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not isinstance(self.stream, str) or not self.stream:
+            raise TransportError(f"stream must be a non-empty string, got {self.stream!r}")
+        if not (isinstance(self.t, float | int) and math.isfinite(self.t)):
+            raise TransportError(f"t must be a finite number of seconds, got {self.t!r}")
+        v = self.values
+        if not isinstance(v, np.ndarray) or v.dtype.kind != "f" or not np.all(np.isfinite(v)):
+            raise TransportError(f"values must be a finite float array, got {v!r}")
+        for name, reading in self.readings.items():
+            if not isinstance(name, str) or not isinstance(reading, Reading):
+                raise TransportError(f"reading {name!r} is not a named Reading: {reading!r}")
+
+
 Request = InfoRequest | ReadRequest | WriteRequest | StepRequest | ActionRequest
 Reply = InfoReply | ObservationReply | AckReply | ErrorReply
-Message = Request | Reply | ObservationMessage | CommandMessage
+Message = Request | Reply | ObservationMessage | CommandMessage | Heartbeat | StreamSample
 
 MESSAGE_TYPES: tuple[type, ...] = (
     InfoRequest,
@@ -320,5 +383,7 @@ MESSAGE_TYPES: tuple[type, ...] = (
     ErrorReply,
     ObservationMessage,
     CommandMessage,
+    Heartbeat,
+    StreamSample,
 )
 """Every top-level message type the codec may carry."""

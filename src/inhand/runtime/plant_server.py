@@ -20,7 +20,7 @@ from typing import Protocol
 from inhand.control.interface import Command
 from inhand.control.plant import Plant
 from inhand.errors import ConfigError, InHandError, PlantFailure
-from inhand.runtime.codec import DecodeError, decode, encode
+from inhand.runtime.codec import DecodeError, decode_frame, encode
 from inhand.runtime.messages import (
     AckReply,
     ActionRequest,
@@ -74,6 +74,8 @@ class ServerCounters:
         not_a_request: decodable messages that are not requests.
         plant_failures: requests the plant could not carry out (PlantFailure).
         refused: requests refused otherwise (unknown action, a plant error).
+        rejected_peer: requests from a sender outside the allowed set (answered "refused",
+            never reaching the plant).
         watchdog_trips: times the watchdog put the plant in a safe hold.
     """
 
@@ -84,12 +86,19 @@ class ServerCounters:
     not_a_request: int = 0
     plant_failures: int = 0
     refused: int = 0
+    rejected_peer: int = 0
     watchdog_trips: int = 0
 
     @property
     def rejected(self) -> int:
         """Payloads refused before reaching the plant."""
-        return self.malformed + self.wrong_version + self.unknown_type + self.not_a_request
+        return (
+            self.malformed
+            + self.wrong_version
+            + self.unknown_type
+            + self.not_a_request
+            + self.rejected_peer
+        )
 
 
 class _Clock(Protocol):
@@ -107,6 +116,10 @@ class PlantServer:
         actions: named scenario actions a client may ask for (e.g. ``"release_object"`` of a
             simulated hand-over); empty for a real plant.
         clock: wall clock for the watchdog, s.
+        allowed_peers: sender ids whose requests are served; None serves any sender (the
+            loopback default). A request from anyone else is answered ``refused``, counted in
+            ``rejected_peer`` and never reaches the plant (nor feeds the watchdog).
+        name: the server's sender id on its replies.
     """
 
     plant: Plant
@@ -114,6 +127,8 @@ class PlantServer:
     config: PlantServerConfig = field(default_factory=PlantServerConfig)
     actions: Mapping[str, Callable[[], None]] = field(default_factory=dict)
     clock: _Clock = time.monotonic
+    allowed_peers: frozenset[str] | None = None
+    name: str = "plant"
     counters: ServerCounters = field(default_factory=ServerCounters)
     held: bool = False
     """True while the watchdog holds the plant (cleared by the next valid request)."""
@@ -151,16 +166,23 @@ class PlantServer:
     def handle(self, payload: bytes) -> bytes:
         """The encoded reply to one request payload; never raises on what it is sent."""
         try:
-            request = decode(payload)
+            frame = decode_frame(payload)
         except DecodeError as exc:
             return self._reject(exc.kind, str(exc))
+        request = frame.message
+        if self.allowed_peers is not None and frame.sender not in self.allowed_peers:
+            self.counters.rejected_peer += 1
+            _LOG.warning("plant server: ignored a request from sender %r", frame.sender)
+            seq = getattr(request, "seq", 0)
+            refusal = ErrorReply(seq=seq, kind="refused", reason="sender not allowed")
+            return encode(refusal, sender=self.name)
         if not isinstance(
             request, InfoRequest | ReadRequest | WriteRequest | StepRequest | ActionRequest
         ):
             return self._reject("not_a_request", f"a {type(request).__name__} is not a request")
         self.counters.requests += 1
         self._fed()
-        return encode(self._dispatch(request))
+        return encode(self._dispatch(request), sender=self.name)
 
     def _dispatch(
         self, request: InfoRequest | ReadRequest | WriteRequest | StepRequest | ActionRequest
@@ -198,7 +220,8 @@ class PlantServer:
         counter = {"version": "wrong_version"}.get(what, what)
         setattr(self.counters, counter, getattr(self.counters, counter) + 1)
         _LOG.warning("plant server: rejected a message (%s): %s", what, reason)
-        return encode(ErrorReply(seq=0, kind="malformed", reason=f"{what}: {reason}"))
+        reply = ErrorReply(seq=0, kind="malformed", reason=f"{what}: {reason}")
+        return encode(reply, sender=self.name)
 
     # -- watchdog -----------------------------------------------------------------------------
     def _fed(self) -> None:

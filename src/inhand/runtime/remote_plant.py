@@ -44,15 +44,23 @@ class RemotePlant:
         timeout_s: longest wait for one reply, s.
         connect_timeout_s: how long the first (info) request is retried while the server
             comes up, s.
+        sender: this client's id on its requests (a server with an allowed set serves only
+            the ids in it).
     """
 
     def __init__(
-        self, channel: ClientChannel, *, timeout_s: float = 2.0, connect_timeout_s: float = 10.0
+        self,
+        channel: ClientChannel,
+        *,
+        timeout_s: float = 2.0,
+        connect_timeout_s: float = 10.0,
+        sender: str = "",
     ) -> None:
         for name, v in (("timeout_s", timeout_s), ("connect_timeout_s", connect_timeout_s)):
             if not (math.isfinite(v) and v > 0):
                 raise ConfigError(f"{name} must be a finite number > 0 s, got {v!r}")
         self._channel = channel
+        self._sender = sender
         self._timeout_s = timeout_s
         self._seq = 0
         info = self._connect(connect_timeout_s)
@@ -120,7 +128,7 @@ class RemotePlant:
 
     def _call(self, request: Request) -> Reply:
         try:
-            payload = self._channel.request(encode(request), self._timeout_s)
+            payload = self._channel.request(encode(request, self._sender), self._timeout_s)
         except TransportError as exc:
             raise RemoteLinkLost(f"the link to the remote plant was lost: {exc}") from None
         reply = decode(payload)

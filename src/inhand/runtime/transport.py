@@ -4,7 +4,9 @@ Two implementations: ``inproc`` (queues in one process: tests, ``--transport inp
 ``zenoh`` (eclipse-zenoh queries and a queryable over TCP). The zenoh one is loopback only: the
 server listens and the client connects on ``tcp/127.0.0.1:PORT`` with explicit endpoints,
 multicast scouting and gossip are off, so a session talks to the configured peer and nobody
-else. Binding beyond loopback (with TLS and access control) is not offered here.
+else. A :class:`~inhand.runtime.network.RuntimeNetworkConfig` (one TOML file) may add TLS,
+user/password authentication and zenoh access control, and only with it, by saying so, may a
+session bind or connect beyond loopback.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 from inhand.errors import ConfigError, TransportError
+from inhand.runtime.network import RuntimeNetworkConfig
 
 __all__ = [
     "ClientChannel",
@@ -31,6 +34,8 @@ __all__ = [
     "ZenohServer",
     "free_loopback_port",
     "inproc_pair",
+    "open_zenoh",
+    "zenoh_config",
 ]
 
 _LOOPBACK = "127.0.0.1"
@@ -178,16 +183,32 @@ def _zenoh() -> Any:
     return zenoh
 
 
-def _config(zenoh: Any, mode: str, listen: list[str], connect: list[str]) -> Any:
+def zenoh_config(
+    zenoh: Any,
+    mode: str,
+    listen: list[str],
+    connect: list[str],
+    network: RuntimeNetworkConfig | None = None,
+) -> Any:
     """A session config that reaches only the given endpoints: no multicast scouting, no
-    gossip, explicit listen / connect locators."""
+    gossip, explicit listen / connect locators, and ``network``'s TLS, authentication and
+    access control."""
     c = zenoh.Config()
+    if network is not None:
+        for path, value in network.zenoh_settings().items():
+            c.insert_json5(path, json.dumps(value))
     c.insert_json5("mode", json.dumps(mode))
     c.insert_json5("scouting/multicast/enabled", "false")
     c.insert_json5("scouting/gossip/enabled", "false")
     c.insert_json5("listen/endpoints", json.dumps(listen))
     c.insert_json5("connect/endpoints", json.dumps(connect))
     return c
+
+
+def open_zenoh(config_of: Callable[[Any], Any], what: str) -> Any:
+    """A zenoh session opened with the config ``config_of(zenoh)`` builds."""
+    zenoh = _zenoh()
+    return _open(zenoh, config_of(zenoh), what)
 
 
 def _open(zenoh: Any, config: Any, what: str) -> Any:
@@ -201,10 +222,15 @@ class ZenohServer:
     """A zenoh peer listening on loopback with a queryable at ``endpoint.key``; each query is
     one request, answered by one reply."""
 
-    def __init__(self, endpoint: ZenohEndpoint) -> None:
+    def __init__(
+        self, endpoint: ZenohEndpoint, network: RuntimeNetworkConfig | None = None
+    ) -> None:
         zenoh = _zenoh()
         self.endpoint = endpoint
-        self._session = _open(zenoh, _config(zenoh, "peer", [endpoint.locator], []), "server")
+        net = network or RuntimeNetworkConfig()
+        listen = [net.listen_locator(endpoint.port)]
+        config = zenoh_config(zenoh, "peer", listen, [], network)
+        self._session = _open(zenoh, config, "server")
         self._requests: queue.Queue[IncomingRequest] = queue.Queue()
         self._lock = threading.Lock()
         self._closed = False
@@ -241,12 +267,26 @@ class ZenohServer:
 
 
 class ZenohClient:
-    """A zenoh client connected to one server on loopback; a request is a query on its key."""
+    """A zenoh client connected to one server; a request is a query on its key.
 
-    def __init__(self, endpoint: ZenohEndpoint) -> None:
+    Args:
+        endpoint: the server's port and key.
+        network: TLS, authentication and access control; None for plain TCP on loopback.
+        host: the server's address; beyond 127.0.0.1 only where ``network`` allows it.
+    """
+
+    def __init__(
+        self,
+        endpoint: ZenohEndpoint,
+        network: RuntimeNetworkConfig | None = None,
+        host: str = _LOOPBACK,
+    ) -> None:
         zenoh = _zenoh()
         self.endpoint = endpoint
-        self._session = _open(zenoh, _config(zenoh, "client", [], [endpoint.locator]), "client")
+        net = network or RuntimeNetworkConfig()
+        connect = [net.connect_locator(host, endpoint.port)]
+        config = zenoh_config(zenoh, "client", [], connect, network)
+        self._session = _open(zenoh, config, "client")
         self._closed = False
 
     def request(self, payload: bytes, timeout_s: float) -> bytes:
