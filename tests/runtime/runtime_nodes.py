@@ -26,8 +26,10 @@ class SensorNode(Node):
 
     def on_tick(self, now: float, inputs: Mapping[str, Message]) -> None:
         values = np.array([0.0, 0.0, 0.2 + 0.01 * np.sin(now)])
-        self.publish("dome/f1", StreamSample(seq=self.next_seq("dome/f1"), stream="dome/f1",
-                                             t=now, values=values))  # fmt: skip
+        self.publish(
+            "dome/f1",
+            StreamSample(seq=self.next_seq("dome/f1"), stream="dome/f1", t=now, values=values),
+        )
 
 
 class FingerNode(Node):

@@ -119,10 +119,13 @@ def test_a_killed_peer_heartbeat_alone_puts_the_node_in_safe_hold(
     bus = InprocBus()
     finger = SensorNode(NodeConfig(name="finger", period_s=PERIOD_S), bus)
     arm = FingerNode(
-        NodeConfig(name="arm", period_s=PERIOD_S,
-                   peers=(PeerWatch(name="finger", timeout_s=PEER_TIMEOUT_S),)),
+        NodeConfig(
+            name="arm",
+            period_s=PERIOD_S,
+            peers=(PeerWatch(name="finger", timeout_s=PEER_TIMEOUT_S),),
+        ),
         bus,
-    )  # fmt: skip
+    )
     caplog.set_level(logging.WARNING, logger="inhand.runtime.arm")
     a_thread, a_stop = arm.start()
     f_thread, f_stop = finger.start()
@@ -232,8 +235,9 @@ def test_recovery_follows_the_stated_rule(recovery: str) -> None:
         nonlocal seq
         for t in np.arange(t0, t1, PERIOD_S):
             if publish:
-                dome.put(encode(StreamSample(seq=seq, stream="dome/f1", t=float(t),
-                                             values=np.zeros(1))))  # fmt: skip
+                dome.put(
+                    encode(StreamSample(seq=seq, stream="dome/f1", t=float(t), values=np.zeros(1)))
+                )
                 seq += 1
             finger.tick(float(t))
 

@@ -8,6 +8,7 @@ import time
 
 import numpy as np
 import pytest
+from runtime_nodes import FakePlant
 
 from inhand.errors import ConfigError, TransportError
 from inhand.runtime.codec import decode_frame, encode
@@ -16,10 +17,14 @@ from inhand.runtime.messages import Heartbeat, InfoReply, InfoRequest, StreamSam
 from inhand.runtime.network import RuntimeNetworkConfig
 from inhand.runtime.plant_server import PlantServer
 from inhand.runtime.streams import Bus, InprocBus, Subscriber, ZenohBus, ZenohBusConfig
-from inhand.runtime.transport import free_loopback_port, inproc_pair
+from inhand.runtime.transport import (
+    ZenohClient,
+    ZenohEndpoint,
+    ZenohServer,
+    free_loopback_port,
+    inproc_pair,
+)
 from inhand.sensors.readings import Force3
-
-from runtime_nodes import FakePlant
 
 
 def _bus(kind: str) -> Bus:
@@ -48,8 +53,9 @@ def test_a_stream_sample_arrives_bit_exact_with_its_sender(kind: str) -> None:
         values = np.array([[0.1, -2.5e-7, 3.0], [np.pi, 0.0, -0.0]])
         force = Force3(t=0.25, force_S=np.array([0.0, 0.0, 0.3]))
         for seq in range(3):
-            sample = StreamSample(seq=seq, stream="dome/f1", t=0.01 * seq, values=values,
-                                  readings={"tip": force})  # fmt: skip
+            sample = StreamSample(
+                seq=seq, stream="dome/f1", t=0.01 * seq, values=values, readings={"tip": force}
+            )
             pub.put(encode(sample, sender="sensor"))
         got = _wait_for(sub, 3)
         assert len(got) == 3 and other.drain() == []
@@ -89,7 +95,7 @@ def test_the_latency_model_draws_are_seeded_clipped_and_lose_their_fraction() ->
     assert delays.min() == 0.0 and np.mean(delays == 0.0) > 0.2  # clipped, not negative
     uniform = LatencyModel(latency_s=0.010, jitter_s=0.003)
     u = np.array([uniform.sample(rng) for _ in range(2000)], dtype=float)
-    assert 0.007 <= u.min() and u.max() <= 0.013 and abs(u.mean() - 0.010) < 3e-4
+    assert u.min() >= 0.007 and u.max() <= 0.013 and abs(u.mean() - 0.010) < 3e-4
     for bad in ({"latency_s": -1.0}, {"jitter_s": float("nan")}, {"drop_fraction": 1.5}):
         with pytest.raises(ConfigError):
             LatencyModel(**bad)  # type: ignore[arg-type]
@@ -107,8 +113,6 @@ def _round_trips(client: DelayedClient, n: int) -> list[float]:
 
 @pytest.mark.parametrize("kind", ["inproc", "zenoh"])
 def test_injected_latency_shows_up_in_the_round_trip(kind: str) -> None:
-    from inhand.runtime.transport import ZenohClient, ZenohEndpoint, ZenohServer
-
     if kind == "inproc":
         server_ch, client_ch = inproc_pair()
     else:

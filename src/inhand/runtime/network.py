@@ -133,6 +133,11 @@ class RuntimeNetworkConfig:
                 raise ConfigError("zenoh_acl needs allowed_peers (whom to allow)")
             if self.auth is None and self.tls is None:
                 raise ConfigError("zenoh_acl needs auth or tls: zenoh matches peers by them")
+            if self.tls is None and self.auth is not None and self.auth.dictionary_file is None:
+                raise ConfigError(
+                    "zenoh_acl with [auth] needs its dictionary_file: only the side that checks "
+                    "the peers' passwords knows their user names (give the ACL to the listener)"
+                )
         if not _PREFIX.match(self.key_prefix):
             raise ConfigError(f"key_prefix must be plain segments, got {self.key_prefix!r}")
 

@@ -192,8 +192,9 @@ class Node:
         setattr(self.counters, counter, getattr(self.counters, counter) + 1)
         level = logging.DEBUG if (counter, key) in self._warned else logging.WARNING
         self._warned.add((counter, key))
-        self.log.log(level, "%s: rejected a message on %s (%s): %s", self.config.name, key,
-                     counter, reason)  # fmt: skip
+        self.log.log(
+            level, "%s: rejected a message on %s (%s): %s", self.config.name, key, counter, reason
+        )
 
     def _accept(self, key: str, payload: bytes, now: float) -> None:
         try:
