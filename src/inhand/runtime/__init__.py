@@ -8,4 +8,10 @@ another process.
   only, no scouting).
 - :mod:`~inhand.runtime.plant_server`: a server owning a Plant, with a watchdog hold.
 - :mod:`~inhand.runtime.remote_plant`: :class:`RemotePlant`, the Plant protocol over a channel.
+- :mod:`~inhand.runtime.streams`: publish/subscribe buses, ``inproc`` and ``zenoh``.
+- :mod:`~inhand.runtime.node` / :mod:`~inhand.runtime.node_config`: a named fixed-period node
+  with heartbeats, stream staleness limits and a safe hold on a fault.
+- :mod:`~inhand.runtime.latency`: latency, jitter and loss injection on channels and streams.
+- :mod:`~inhand.runtime.network`: the network file: bind address, TLS, authentication, allowed
+  peers, zenoh access control.
 """
