@@ -27,6 +27,7 @@ import threading
 import time
 from collections.abc import Callable, Mapping
 
+from inhand.errors import ConfigError
 from inhand.runtime.codec import DecodeError, decode_frame, encode
 from inhand.runtime.messages import (
     CommandMessage,
@@ -100,7 +101,12 @@ class Node:
 
     def publish(self, key: str, message: Message) -> None:
         """Send ``message`` on output ``key`` (one of ``config.outputs``), as this node."""
-        self._pubs[key].put(encode(message, sender=self.config.name))
+        pub = self._pubs.get(key)
+        if pub is None:
+            raise ConfigError(
+                f"{key!r} is not an output of {self.config.name}: {sorted(self._pubs)}"
+            )
+        pub.put(encode(message, sender=self.config.name))
 
     def next_seq(self, key: str) -> int:
         """The next sample number on output ``key`` (0, 1, ...), for a StreamSample's seq."""
