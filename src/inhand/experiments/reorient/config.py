@@ -16,6 +16,7 @@ from inhand.experiments.hand_world import HandWorldConfig
 from inhand.experiments.handover import HandoverConfig
 from inhand.experiments.skeleton import check_seed
 from inhand.models.hands import allegro
+from inhand.runtime.plant_host import Transport, check_transport
 from inhand.spatial.rotations import normalize_axis
 
 __all__ = [
@@ -91,7 +92,11 @@ class ReorientExperimentConfig:
         tactile_rate_hz: taxel image rate, Hz, with ``fingertip_sensor="tactile"``. At most the
             physics rate; default 250 like the force sensor, so the two differ only in what they
             measure (the controller runs at 100 Hz).
-        video: write an MP4.
+        video: write an MP4 (not with ``transport="zenoh"``: the scene is in another process).
+        transport: where the plant runs (:func:`~inhand.runtime.plant_host.open_plant_host`):
+            "local" (default, this process), "inproc" (behind an in-process plant server and
+            RemotePlant) or "zenoh" (a spawned plant process over zenoh on loopback). The
+            controllers are the same; the metrics then carry the link's message latency.
     """
 
     axis_W: tuple[float, float, float] = (1.0, 0.0, 0.0)
@@ -107,6 +112,7 @@ class ReorientExperimentConfig:
     fingertip_sensor: FingertipSensor = "force"
     tactile_rate_hz: float = 250.0
     video: bool = False
+    transport: Transport = "local"
 
     def __post_init__(self) -> None:
         normalize_axis(self.axis_W, name="axis")
@@ -136,6 +142,12 @@ class ReorientExperimentConfig:
             raise ConfigError(
                 f"fingertip sensor {self.fingertip_sensor!r} unknown; use one of "
                 f"{', '.join(FINGERTIP_SENSORS)}"
+            )
+        check_transport(self.transport)
+        if self.video and self.transport == "zenoh":
+            raise ConfigError(
+                "video needs the scene in this process: use transport 'local' or 'inproc', "
+                "not 'zenoh'"
             )
 
     @property

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,12 +18,15 @@ from inhand.experiments.results import ExperimentResult
 from inhand.experiments.values import phase_starts, save_rows
 from inhand.loop.phase import PhaseResult, TickRecord, run_phase
 from inhand.loop.safety import SafetyConfig, SafetyFilter
+from inhand.runtime.hosted_plant import PlantHost
+from inhand.runtime.plant_host import open_plant_host
 from inhand.sim.recorder import Recorder
+from inhand.sim.truth import Truth
 from inhand.spatial.rotations import normalize_axis
 
 from .config import ReorientExperimentConfig
 from .metrics import ReorientMetrics, force_rms_error, rotation_about_axis, success
-from .world import ReorientWorld, build_world, choose_object
+from .world import ReorientWorld, hosted_trial_plant, hosted_world, trial_world
 
 __all__ = ["TrialOutcome", "run_trial"]
 
@@ -46,12 +49,19 @@ class TrialOutcome:
 
 
 class _Trial:
-    """Runs the phases of one trial on one world and records every tick."""
+    """Runs the phases of one trial on one hosted plant and records every tick.
+
+    The controllers drive ``host.plant`` (the Plant protocol); the recorder reads
+    ``host.truth()``. ``world`` is this process's build of the trial's world: the hand's
+    kinematics and the grasp task come from it (robot knowledge), and with the local transport
+    its plant is ``host.plant``.
+    """
 
     def __init__(
         self,
         config: ReorientExperimentConfig,
         world: ReorientWorld,
+        host: PlantHost[Truth],
         progress: Callable[[float], None] | None,
         on_physics: Callable[[], None] | None,
         on_phase: Callable[[str, ReorientWorld], None] | None = None,
@@ -61,10 +71,11 @@ class _Trial:
         self.axis_W = normalize_axis(config.axis_W)
         self.config = config
         self.world = world
+        self.host = host
         self.recorder = Recorder()
         self.progress = progress
         self.on_physics = on_physics
-        plant = world.plant
+        plant = host.plant
         self.safety = SafetyFilter(
             SafetyConfig(q_lower=world.hand.lower, q_upper=world.hand.upper, max_step_rad=0.05),
             plant.read().q_command,
@@ -87,10 +98,10 @@ class _Trial:
         self.phase = phase
         if self.on_phase is not None:
             self.on_phase(phase, self.world)
-        obs = self.world.plant.read()
+        obs = self.host.plant.read()
         controller.reset(obs, task)  # type: ignore[arg-type]
         result = run_phase(
-            self.world.plant,
+            self.host.plant,
             controller,
             self.safety,
             control_dt=self.config.control_dt,
@@ -108,7 +119,7 @@ class _Trial:
             if self.on_physics is not None:
                 self.on_physics()
             return
-        truth = self.world.plant.truth()
+        truth = self.host.truth()
         achieved, off_axis = rotation_about_axis(self.R_PO_0, truth.X_PO[:3, :3], self.axis_W)
         row: dict[str, object] = {
             "t": truth.t,
@@ -168,10 +179,14 @@ def run_trial(
             time the closed loop without the recorder; the metrics are then missing).
     """
     wall0 = time.perf_counter()
-    object_seq, sensor_seq = np.random.SeedSequence(config.seed).spawn(2)
-    obj = choose_object(config.object_name, np.random.default_rng(object_seq))
-    world = build_world(config, obj, np.random.default_rng(sensor_seq))
-    trial = _Trial(config, world, progress, frame_hook(world) if frame_hook else None, phase_hook)
+    world = trial_world(config)
+    host = open_plant_host(config.transport, hosted_trial_plant, config, built=hosted_world(world))
+    try:
+        hook = frame_hook(world) if frame_hook else None
+        trial = _Trial(config, world, host, progress, hook, phase_hook)
+    except BaseException:
+        host.close()
+        raise
     failure = ""
     rotate: PhaseResult | None = None
     error: Exception | None = None
@@ -182,11 +197,15 @@ def run_trial(
     except Exception as exc:  # keep what was recorded; the caller decides how to report it
         error = exc
         failure = failure or f"internal error: {type(exc).__name__}: {exc}"
+    finally:
+        host.close()
     if phase_hook is not None:
         phase_hook("end", world)
     final_status = rotate.status.code.value if rotate is not None else ""
     metrics = _metrics(config, trial, rotate, final_status, time.perf_counter() - wall0)
-    return _outcome(config, trial, obj.describe(), metrics, failure, error)
+    link = host.link_stats()
+    extra = {} if link is None else link.metrics()
+    return _outcome(config, trial, world.obj.describe(), metrics, failure, error, extra)
 
 
 def _outcome(
@@ -196,6 +215,7 @@ def _outcome(
     metrics: ReorientMetrics | None,
     failure: str,
     error: Exception | None,
+    link_metrics: Mapping[str, object],
 ) -> TrialOutcome:
     goal = "" if failure or metrics is None or metrics.success else _goal_missed(config, metrics)
     result = ExperimentResult(
@@ -205,7 +225,7 @@ def _outcome(
         seed=config.seed,
         config=config,
         object=obj,
-        metrics=dataclasses.asdict(metrics) if metrics else {},
+        metrics={**(dataclasses.asdict(metrics) if metrics else {}), **link_metrics},
     )
     return TrialOutcome(
         result=result,
@@ -227,7 +247,7 @@ def _goal_missed(config: ReorientExperimentConfig, metrics: ReorientMetrics) -> 
 
 def _grasp_and_release(trial: _Trial) -> str:
     """Grasp the held-out object, let the hand-over go, check it holds; the failure or ""."""
-    config, plant, hand = trial.config, trial.world.plant, trial.world.hand
+    config, host, hand = trial.config, trial.host, trial.world.hand
     task = trial.world.grasp_task()
     r = trial.run(
         trial.grasp,
@@ -247,10 +267,10 @@ def _grasp_and_release(trial: _Trial) -> str:
             f"({n_touching} of {len(hand.fingers)} fingers touching; "
             f"{r.status.reason or r.status.code.value})"
         )
-    p_before = plant.truth().X_PO[:3, 3].copy()
-    plant.release_object()
+    p_before = host.truth().X_PO[:3, 3].copy()
+    host.action("release_object")
     r = trial.run(trial.grasp, task, "settle", config.handover.release_settle_s)
-    moved = float(np.linalg.norm(plant.truth().X_PO[:3, 3] - p_before))
+    moved = float(np.linalg.norm(host.truth().X_PO[:3, 3] - p_before))
     if r.failure:
         return f"simulation failed after release: {r.failure}"
     if moved > config.handover.release_max_motion_m:
@@ -260,8 +280,8 @@ def _grasp_and_release(trial: _Trial) -> str:
 
 def _rotate_and_hold(trial: _Trial, record_rotation: bool) -> tuple[str, PhaseResult]:
     """The s1 rotation, then the final hold; the first failure (or "") and the rotation."""
-    config, plant = trial.config, trial.world.plant
-    trial.R_PO_0 = plant.truth().X_PO[:3, :3].copy()
+    config = trial.config
+    trial.R_PO_0 = trial.host.truth().X_PO[:3, :3].copy()
     task = ReorientTask(
         axis_W=np.asarray(config.axis_W),
         angle_rad=np.radians(config.angle_deg),

@@ -17,11 +17,20 @@ from inhand.kinematics.hand import FingerKinematics
 from inhand.models.hands import allegro
 from inhand.models.objects import ObjectSpec
 from inhand.models.registry import get_hand
+from inhand.runtime.hosted_plant import HostedPlant
 from inhand.sensors.tactile_array import FOAM_THICKNESS_M, TactileArrayConfig, TactileArraySensor
+from inhand.sim.truth import Truth
 
 from .config import ReorientExperimentConfig
 
-__all__ = ["ReorientWorld", "build_world", "choose_object"]
+__all__ = [
+    "ReorientWorld",
+    "build_world",
+    "choose_object",
+    "hosted_trial_plant",
+    "hosted_world",
+    "trial_world",
+]
 
 _ROBOT = "allegro"
 """The registered hand of the reorientation trials (its builder options are Allegro's)."""
@@ -50,6 +59,29 @@ def build_world(
         },
         tip_sensor=None if tips is None else _tactile_factory(config, tips),
     )
+
+
+def trial_world(config: ReorientExperimentConfig) -> ReorientWorld:
+    """The world of the trial ``config`` describes, its object and sensor noise drawn from
+    ``config.seed`` (deterministic: every process builds the same world from the same config)."""
+    object_seq, sensor_seq = np.random.SeedSequence(config.seed).spawn(2)
+    obj = choose_object(config.object_name, np.random.default_rng(object_seq))
+    return build_world(config, obj, np.random.default_rng(sensor_seq))
+
+
+def hosted_world(world: ReorientWorld) -> HostedPlant[Truth]:
+    """The world's plant as a runtime host serves it: its truth, and the hand-over release as
+    the ``release_object`` action."""
+    plant = world.plant
+    return HostedPlant(
+        plant=plant, truth=plant.truth, actions={"release_object": plant.release_object}
+    )
+
+
+def hosted_trial_plant(config: ReorientExperimentConfig) -> HostedPlant[Truth]:
+    """The trial's plant factory for :func:`~inhand.runtime.plant_host.open_plant_host` (a
+    plant process builds :func:`trial_world` from ``config``)."""
+    return hosted_world(trial_world(config))
 
 
 def _tactile_factory(
