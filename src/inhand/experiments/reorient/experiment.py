@@ -13,7 +13,14 @@ from inhand.models.scene import OBJECT_BODY
 
 from .config import ReorientExperimentConfig, parse_axis
 from .metrics import trial_criteria
-from .options import add_fingertip_sensor, check_object, fingertip_sensor, parse_point
+from .options import (
+    add_fingertip_sensor,
+    add_transport,
+    check_object,
+    fingertip_sensor,
+    parse_point,
+    transport,
+)
 from .run import ReorientWorld, TrialOutcome, run_trial, write_outputs
 
 __all__ = ["ReorientExperiment", "trial_outcome"]
@@ -72,6 +79,7 @@ class ReorientExperiment(Experiment[ReorientExperimentConfig]):
         p.add_argument("--object", default="cube_50", help="catalog object name or 'random'")
         p.add_argument("--video", action="store_true", help="also write an MP4 rendered offscreen")
         add_fingertip_sensor(p)
+        add_transport(p)
 
     def config_from_args(self, args: argparse.Namespace) -> ReorientExperimentConfig:
         return ReorientExperimentConfig(
@@ -82,6 +90,7 @@ class ReorientExperiment(Experiment[ReorientExperimentConfig]):
             seed=args.seed,
             video=args.video,
             fingertip_sensor=fingertip_sensor(args.fingertip_sensor),
+            transport=transport(args.transport),
         ).with_feedback(FeedbackMode(args.feedback))
 
     def default_config(self) -> ReorientExperimentConfig:
@@ -117,7 +126,8 @@ class ReorientExperiment(Experiment[ReorientExperimentConfig]):
 
     def headline(self, config: ReorientExperimentConfig) -> str:
         tactile = "tactile fingertips, " if config.fingertip_sensor == "tactile" else ""
+        link = "" if config.transport == "local" else f", plant over {config.transport}"
         return (
             f"reorient: {config.object_name} about {config.axis_W} by {config.angle_deg:g} deg, "
-            f"feedback {config.feedback.value}, {tactile}seed {config.seed}"
+            f"feedback {config.feedback.value}, {tactile}seed {config.seed}{link}"
         )

@@ -7,10 +7,18 @@ import argparse
 from inhand.errors import ConfigError
 from inhand.experiments.values import parse_triple
 from inhand.models.objects import CATALOG
+from inhand.runtime.plant_host import TRANSPORTS, Transport, check_transport
 
 from .config import FINGERTIP_SENSORS, FingertipSensor
 
-__all__ = ["add_fingertip_sensor", "check_object", "fingertip_sensor", "parse_point"]
+__all__ = [
+    "add_fingertip_sensor",
+    "add_transport",
+    "check_object",
+    "fingertip_sensor",
+    "parse_point",
+    "transport",
+]
 
 
 def parse_point(text: str | None) -> tuple[float, float, float] | None:
@@ -43,3 +51,19 @@ def fingertip_sensor(text: str) -> FingertipSensor:
             f"--fingertip-sensor {text!r} unknown; use one of {', '.join(FINGERTIP_SENSORS)}"
         )
     return "tactile" if text == "tactile" else "force"
+
+
+def add_transport(p: argparse.ArgumentParser) -> None:
+    """The ``--transport`` option: where the plant runs (the controllers are the same)."""
+    p.add_argument(
+        "--transport",
+        default="local",
+        metavar="{" + ",".join(TRANSPORTS) + "}",
+        help="local: the plant in this process (default); inproc: behind an in-process plant "
+        "server and RemotePlant; zenoh: a spawned plant process over zenoh on loopback",
+    )
+
+
+def transport(text: str) -> Transport:
+    """The option's value, checked."""
+    return check_transport(text)

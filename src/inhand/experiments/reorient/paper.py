@@ -20,10 +20,11 @@ from inhand.control.circular_reorientation import FeedbackMode
 from inhand.errors import ConfigError
 from inhand.experiments.criteria import Criterion, at_most, is_true, within
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext, check_seed, run_experiment
+from inhand.runtime.plant_host import Transport, check_transport
 
 from .config import FINGERTIP_SENSORS, PAPER_CASES, FingertipSensor, ReorientExperimentConfig
 from .experiment import ReorientExperiment
-from .options import add_fingertip_sensor, check_object, fingertip_sensor
+from .options import add_fingertip_sensor, add_transport, check_object, fingertip_sensor, transport
 
 __all__ = ["PaperConfig", "ReorientPaperExperiment"]
 
@@ -56,6 +57,7 @@ class PaperConfig:
         cases: which of the paper's cases to run (``x``, ``y``, ``z``).
         rotation_time_limit_s: None: each case's default limit; a number shortens every case
             (smoke tests).
+        transport: where each trial's plant runs (:attr:`ReorientExperimentConfig.transport`).
     """
 
     object_name: str = "cube_50"
@@ -64,9 +66,11 @@ class PaperConfig:
     fingertip_sensor: FingertipSensor = "force"
     cases: tuple[str, ...] = tuple(PAPER_CASES)
     rotation_time_limit_s: float | None = None
+    transport: Transport = "local"
 
     def __post_init__(self) -> None:
         check_seed(self.seed)
+        check_transport(self.transport)
         if self.fingertip_sensor not in FINGERTIP_SENSORS:
             raise ConfigError(
                 f"fingertip sensor {self.fingertip_sensor!r} unknown; use one of "
@@ -86,6 +90,7 @@ class PaperConfig:
             seed=self.seed,
             fingertip_sensor=self.fingertip_sensor,
             rotation_time_limit_s=self.rotation_time_limit_s,
+            transport=self.transport,
         ).with_feedback(mode)
 
 
@@ -97,13 +102,22 @@ class ReorientPaperExperiment(Experiment[PaperConfig]):
 
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
         p.add_argument("--object", default="cube_50", help="catalog object name")
+        p.add_argument(
+            "--cases",
+            default=",".join(PAPER_CASES),
+            help="which of the paper's cases, comma-separated: "
+            + ", ".join(f"{c} ({a:g} deg)" for c, (_, a) in PAPER_CASES.items()),
+        )
         add_fingertip_sensor(p)
+        add_transport(p)
 
     def config_from_args(self, args: argparse.Namespace) -> PaperConfig:
         return PaperConfig(
             object_name=check_object(args.object, random_ok=False),
             seed=args.seed,
             fingertip_sensor=fingertip_sensor(args.fingertip_sensor),
+            cases=tuple(c.strip() for c in args.cases.split(",")),
+            transport=transport(args.transport),
         )
 
     def default_config(self) -> PaperConfig:
@@ -114,7 +128,8 @@ class ReorientPaperExperiment(Experiment[PaperConfig]):
 
     def run(self, config: PaperConfig, ctx: RunContext) -> Outcome:
         rows: list[dict[str, Any]] = []
-        outcome = Outcome(metrics={"cases": rows}, data=rows, artifacts=["cases.json"])
+        link = {} if config.transport == "local" else {"transport": config.transport}
+        outcome = Outcome(metrics={**link, "cases": rows}, data=rows, artifacts=["cases.json"])
         ctx.keep(outcome)
         jobs = [(case, mode) for case in config.cases for mode in config.modes]
         update = ctx.progress(len(jobs), "trial")
@@ -185,7 +200,8 @@ class ReorientPaperExperiment(Experiment[PaperConfig]):
         return ["commanded_vs_achieved.png"]
 
     def headline(self, config: PaperConfig) -> str:
+        link = "" if config.transport == "local" else f", plant over {config.transport}"
         return (
             f"reorient-paper: {config.object_name}, cases {','.join(config.cases)}, seed "
-            f"{config.seed} (one folder per case)"
+            f"{config.seed}{link} (one folder per case)"
         )

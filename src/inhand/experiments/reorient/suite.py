@@ -16,9 +16,10 @@ from inhand.errors import ConfigError
 from inhand.experiments.criteria import Criterion, at_least
 from inhand.experiments.results import wilson_interval
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext, check_seed
+from inhand.runtime.plant_host import Transport
 
 from .config import FingertipSensor, ReorientExperimentConfig
-from .options import add_fingertip_sensor, fingertip_sensor
+from .options import add_fingertip_sensor, add_transport, fingertip_sensor, transport
 from .run import TrialOutcome, run_trial
 
 __all__ = ["ReorientSuiteExperiment", "SuiteConfig", "mode_counts", "suite_trials"]
@@ -36,6 +37,7 @@ class SuiteConfig:
         modes: feedback modes compared side by side.
         fingertip_sensor: "force" (default) or "tactile" fingertips
             (:attr:`ReorientExperimentConfig.fingertip_sensor`).
+        transport: where each trial's plant runs (:attr:`ReorientExperimentConfig.transport`).
     """
 
     trials: int = 30
@@ -43,13 +45,18 @@ class SuiteConfig:
     seed: int = 0
     modes: tuple[FeedbackMode, ...] = (FeedbackMode.TOUCH, FeedbackMode.NONE)
     fingertip_sensor: FingertipSensor = "force"
+    transport: Transport = "local"
 
     def __post_init__(self) -> None:
         if not 1 <= self.trials <= 1000:
             raise ConfigError(f"trials must be between 1 and 1000, got {self.trials}")
         check_seed(self.seed)
-        # validates the angle and the sensor
-        ReorientExperimentConfig(angle_deg=self.angle_deg, fingertip_sensor=self.fingertip_sensor)
+        # validates the angle, the sensor and the transport
+        ReorientExperimentConfig(
+            angle_deg=self.angle_deg,
+            fingertip_sensor=self.fingertip_sensor,
+            transport=self.transport,
+        )
 
 
 def suite_trials(config: SuiteConfig) -> list[ReorientExperimentConfig]:
@@ -66,6 +73,7 @@ def suite_trials(config: SuiteConfig) -> list[ReorientExperimentConfig]:
                 object_name="random",
                 seed=config.seed * 1000 + i,
                 fingertip_sensor=config.fingertip_sensor,
+                transport=config.transport,
             )
         )
     return out
@@ -150,6 +158,7 @@ class ReorientSuiteExperiment(Experiment[SuiteConfig]):
         p.add_argument("--trials", type=int, default=30, help="number of random objects / axes")
         p.add_argument("--angle", type=float, default=20.0, help="total rotation per trial, deg")
         add_fingertip_sensor(p)
+        add_transport(p)
 
     def config_from_args(self, args: argparse.Namespace) -> SuiteConfig:
         return SuiteConfig(
@@ -157,6 +166,7 @@ class ReorientSuiteExperiment(Experiment[SuiteConfig]):
             angle_deg=args.angle,
             seed=args.seed,
             fingertip_sensor=fingertip_sensor(args.fingertip_sensor),
+            transport=transport(args.transport),
         )
 
     def default_config(self) -> SuiteConfig:
