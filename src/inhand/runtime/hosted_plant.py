@@ -149,6 +149,11 @@ class PlantHost(abc.ABC, Generic[TruthT]):
         this process without a link."""
         return None
 
+    def link_metrics(self) -> dict[str, float | int | str]:
+        """:meth:`LinkStats.metrics` of the link, or {} without one (``local``)."""
+        stats = self.link_stats()
+        return {} if stats is None else stats.metrics()
+
     def close(self) -> None:
         """Release the host; idempotent."""
 

@@ -18,15 +18,12 @@ from inhand.experiments.results import ExperimentResult
 from inhand.experiments.values import phase_starts, save_rows
 from inhand.loop.phase import PhaseResult, TickRecord, run_phase
 from inhand.loop.safety import SafetyConfig, SafetyFilter
-from inhand.runtime.hosted_plant import PlantHost
-from inhand.runtime.plant_host import open_plant_host
 from inhand.sim.recorder import Recorder
-from inhand.sim.truth import Truth
 from inhand.spatial.rotations import normalize_axis
 
 from .config import ReorientExperimentConfig
 from .metrics import ReorientMetrics, force_rms_error, rotation_about_axis, success
-from .world import ReorientWorld, hosted_trial_plant, hosted_world, trial_world
+from .world import ReorientWorld, TrialHost, open_trial_plant, trial_world
 
 __all__ = ["TrialOutcome", "run_trial"]
 
@@ -49,19 +46,13 @@ class TrialOutcome:
 
 
 class _Trial:
-    """Runs the phases of one trial on one hosted plant and records every tick.
-
-    The controllers drive ``host.plant`` (the Plant protocol); the recorder reads
-    ``host.truth()``. ``world`` is this process's build of the trial's world: the hand's
-    kinematics and the grasp task come from it (robot knowledge), and with the local transport
-    its plant is ``host.plant``.
-    """
+    """Runs one trial's phases on ``host.plant``, recording every tick with ``host.truth()``."""
 
     def __init__(
         self,
         config: ReorientExperimentConfig,
         world: ReorientWorld,
-        host: PlantHost[Truth],
+        host: TrialHost,
         progress: Callable[[float], None] | None,
         on_physics: Callable[[], None] | None,
         on_phase: Callable[[str, ReorientWorld], None] | None = None,
@@ -180,32 +171,25 @@ def run_trial(
     """
     wall0 = time.perf_counter()
     world = trial_world(config)
-    host = open_plant_host(config.transport, hosted_trial_plant, config, built=hosted_world(world))
-    try:
-        hook = frame_hook(world) if frame_hook else None
-        trial = _Trial(config, world, host, progress, hook, phase_hook)
-    except BaseException:
-        host.close()
-        raise
+    hook = frame_hook(world) if frame_hook else None
     failure = ""
     rotate: PhaseResult | None = None
     error: Exception | None = None
-    try:
-        failure = _grasp_and_release(trial)
-        if not failure:
-            failure, rotate = _rotate_and_hold(trial, record_rotation)
-    except Exception as exc:  # keep what was recorded; the caller decides how to report it
-        error = exc
-        failure = failure or f"internal error: {type(exc).__name__}: {exc}"
-    finally:
-        host.close()
+    with open_trial_plant(config, world) as host:
+        trial = _Trial(config, world, host, progress, hook, phase_hook)
+        try:
+            failure = _grasp_and_release(trial)
+            if not failure:
+                failure, rotate = _rotate_and_hold(trial, record_rotation)
+        except Exception as exc:  # keep what was recorded; the caller decides how to report it
+            error = exc
+            failure = failure or f"internal error: {type(exc).__name__}: {exc}"
     if phase_hook is not None:
         phase_hook("end", world)
     final_status = rotate.status.code.value if rotate is not None else ""
     metrics = _metrics(config, trial, rotate, final_status, time.perf_counter() - wall0)
-    link = host.link_stats()
-    extra = {} if link is None else link.metrics()
-    return _outcome(config, trial, world.obj.describe(), metrics, failure, error, extra)
+    link = host.link_metrics()  # the whole run's link, kept when the host closed
+    return _outcome(config, trial, world.obj.describe(), metrics, failure, error, link)
 
 
 def _outcome(

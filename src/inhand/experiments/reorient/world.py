@@ -17,7 +17,8 @@ from inhand.kinematics.hand import FingerKinematics
 from inhand.models.hands import allegro
 from inhand.models.objects import ObjectSpec
 from inhand.models.registry import get_hand
-from inhand.runtime.hosted_plant import HostedPlant
+from inhand.runtime.hosted_plant import HostedPlant, PlantHost
+from inhand.runtime.plant_host import open_plant_host
 from inhand.sensors.tactile_array import FOAM_THICKNESS_M, TactileArrayConfig, TactileArraySensor
 from inhand.sim.truth import Truth
 
@@ -25,10 +26,12 @@ from .config import ReorientExperimentConfig
 
 __all__ = [
     "ReorientWorld",
+    "TrialHost",
     "build_world",
     "choose_object",
     "hosted_trial_plant",
     "hosted_world",
+    "open_trial_plant",
     "trial_world",
 ]
 
@@ -37,6 +40,9 @@ _ROBOT = "allegro"
 
 ReorientWorld = HandWorld
 """The pieces of one trial (the shared hand world)."""
+
+TrialHost = PlantHost[Truth]
+"""A trial's hosted plant (:func:`open_trial_plant`)."""
 
 
 def build_world(
@@ -82,6 +88,12 @@ def hosted_trial_plant(config: ReorientExperimentConfig) -> HostedPlant[Truth]:
     """The trial's plant factory for :func:`~inhand.runtime.plant_host.open_plant_host` (a
     plant process builds :func:`trial_world` from ``config``)."""
     return hosted_world(trial_world(config))
+
+
+def open_trial_plant(config: ReorientExperimentConfig, world: ReorientWorld) -> TrialHost:
+    """The trial's plant over ``config.transport``: ``world``'s own plant (``local``,
+    ``inproc``) or the same world built in a plant process (``zenoh``)."""
+    return open_plant_host(config.transport, hosted_trial_plant, config, built=hosted_world(world))
 
 
 def _tactile_factory(
