@@ -8,4 +8,8 @@ another process.
   only, no scouting).
 - :mod:`~inhand.runtime.plant_server`: a server owning a Plant, with a watchdog hold.
 - :mod:`~inhand.runtime.remote_plant`: :class:`RemotePlant`, the Plant protocol over a channel.
+- :mod:`~inhand.runtime.plant_host`: :func:`open_plant_host`, an experiment's plant ``local``,
+  ``inproc`` or in a spawned process over ``zenoh`` (:mod:`~inhand.runtime.plant_process`), its
+  truth for the driver only (:mod:`~inhand.runtime.hosted_plant`), the link's timing
+  (:mod:`~inhand.runtime.link_timing`).
 """
