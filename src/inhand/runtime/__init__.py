@@ -14,4 +14,8 @@ another process.
 - :mod:`~inhand.runtime.latency`: latency, jitter and loss injection on channels and streams.
 - :mod:`~inhand.runtime.network`: the network file: bind address, TLS, authentication, allowed
   peers, zenoh access control.
+- :mod:`~inhand.runtime.plant_host`: :func:`open_plant_host`, an experiment's plant ``local``,
+  ``inproc`` or in a spawned process over ``zenoh`` (:mod:`~inhand.runtime.plant_process`), its
+  truth for the driver only (:mod:`~inhand.runtime.hosted_plant`), the link's timing
+  (:mod:`~inhand.runtime.link_timing`).
 """

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,7 +23,7 @@ from inhand.spatial.rotations import normalize_axis
 
 from .config import ReorientExperimentConfig
 from .metrics import ReorientMetrics, force_rms_error, rotation_about_axis, success
-from .world import ReorientWorld, build_world, choose_object
+from .world import ReorientWorld, TrialHost, open_trial_plant, trial_world
 
 __all__ = ["TrialOutcome", "run_trial"]
 
@@ -46,12 +46,13 @@ class TrialOutcome:
 
 
 class _Trial:
-    """Runs the phases of one trial on one world and records every tick."""
+    """Runs one trial's phases on ``host.plant``, recording every tick with ``host.truth()``."""
 
     def __init__(
         self,
         config: ReorientExperimentConfig,
         world: ReorientWorld,
+        host: TrialHost,
         progress: Callable[[float], None] | None,
         on_physics: Callable[[], None] | None,
         on_phase: Callable[[str, ReorientWorld], None] | None = None,
@@ -61,10 +62,11 @@ class _Trial:
         self.axis_W = normalize_axis(config.axis_W)
         self.config = config
         self.world = world
+        self.host = host
         self.recorder = Recorder()
         self.progress = progress
         self.on_physics = on_physics
-        plant = world.plant
+        plant = host.plant
         self.safety = SafetyFilter(
             SafetyConfig(q_lower=world.hand.lower, q_upper=world.hand.upper, max_step_rad=0.05),
             plant.read().q_command,
@@ -87,10 +89,10 @@ class _Trial:
         self.phase = phase
         if self.on_phase is not None:
             self.on_phase(phase, self.world)
-        obs = self.world.plant.read()
+        obs = self.host.plant.read()
         controller.reset(obs, task)  # type: ignore[arg-type]
         result = run_phase(
-            self.world.plant,
+            self.host.plant,
             controller,
             self.safety,
             control_dt=self.config.control_dt,
@@ -108,7 +110,7 @@ class _Trial:
             if self.on_physics is not None:
                 self.on_physics()
             return
-        truth = self.world.plant.truth()
+        truth = self.host.truth()
         achieved, off_axis = rotation_about_axis(self.R_PO_0, truth.X_PO[:3, :3], self.axis_W)
         row: dict[str, object] = {
             "t": truth.t,
@@ -168,25 +170,26 @@ def run_trial(
             time the closed loop without the recorder; the metrics are then missing).
     """
     wall0 = time.perf_counter()
-    object_seq, sensor_seq = np.random.SeedSequence(config.seed).spawn(2)
-    obj = choose_object(config.object_name, np.random.default_rng(object_seq))
-    world = build_world(config, obj, np.random.default_rng(sensor_seq))
-    trial = _Trial(config, world, progress, frame_hook(world) if frame_hook else None, phase_hook)
+    world = trial_world(config)
+    hook = frame_hook(world) if frame_hook else None
     failure = ""
     rotate: PhaseResult | None = None
     error: Exception | None = None
-    try:
-        failure = _grasp_and_release(trial)
-        if not failure:
-            failure, rotate = _rotate_and_hold(trial, record_rotation)
-    except Exception as exc:  # keep what was recorded; the caller decides how to report it
-        error = exc
-        failure = failure or f"internal error: {type(exc).__name__}: {exc}"
+    with open_trial_plant(config, world) as host:
+        trial = _Trial(config, world, host, progress, hook, phase_hook)
+        try:
+            failure = _grasp_and_release(trial)
+            if not failure:
+                failure, rotate = _rotate_and_hold(trial, record_rotation)
+        except Exception as exc:  # keep what was recorded; the caller decides how to report it
+            error = exc
+            failure = failure or f"internal error: {type(exc).__name__}: {exc}"
     if phase_hook is not None:
         phase_hook("end", world)
     final_status = rotate.status.code.value if rotate is not None else ""
     metrics = _metrics(config, trial, rotate, final_status, time.perf_counter() - wall0)
-    return _outcome(config, trial, obj.describe(), metrics, failure, error)
+    link = host.link_metrics()  # the whole run's link, kept when the host closed
+    return _outcome(config, trial, world.obj.describe(), metrics, failure, error, link)
 
 
 def _outcome(
@@ -196,6 +199,7 @@ def _outcome(
     metrics: ReorientMetrics | None,
     failure: str,
     error: Exception | None,
+    link_metrics: Mapping[str, object],
 ) -> TrialOutcome:
     goal = "" if failure or metrics is None or metrics.success else _goal_missed(config, metrics)
     result = ExperimentResult(
@@ -205,7 +209,7 @@ def _outcome(
         seed=config.seed,
         config=config,
         object=obj,
-        metrics=dataclasses.asdict(metrics) if metrics else {},
+        metrics={**(dataclasses.asdict(metrics) if metrics else {}), **link_metrics},
     )
     return TrialOutcome(
         result=result,
@@ -227,7 +231,7 @@ def _goal_missed(config: ReorientExperimentConfig, metrics: ReorientMetrics) -> 
 
 def _grasp_and_release(trial: _Trial) -> str:
     """Grasp the held-out object, let the hand-over go, check it holds; the failure or ""."""
-    config, plant, hand = trial.config, trial.world.plant, trial.world.hand
+    config, host, hand = trial.config, trial.host, trial.world.hand
     task = trial.world.grasp_task()
     r = trial.run(
         trial.grasp,
@@ -247,10 +251,10 @@ def _grasp_and_release(trial: _Trial) -> str:
             f"({n_touching} of {len(hand.fingers)} fingers touching; "
             f"{r.status.reason or r.status.code.value})"
         )
-    p_before = plant.truth().X_PO[:3, 3].copy()
-    plant.release_object()
+    p_before = host.truth().X_PO[:3, 3].copy()
+    host.action("release_object")
     r = trial.run(trial.grasp, task, "settle", config.handover.release_settle_s)
-    moved = float(np.linalg.norm(plant.truth().X_PO[:3, 3] - p_before))
+    moved = float(np.linalg.norm(host.truth().X_PO[:3, 3] - p_before))
     if r.failure:
         return f"simulation failed after release: {r.failure}"
     if moved > config.handover.release_max_motion_m:
@@ -260,8 +264,8 @@ def _grasp_and_release(trial: _Trial) -> str:
 
 def _rotate_and_hold(trial: _Trial, record_rotation: bool) -> tuple[str, PhaseResult]:
     """The s1 rotation, then the final hold; the first failure (or "") and the rotation."""
-    config, plant = trial.config, trial.world.plant
-    trial.R_PO_0 = plant.truth().X_PO[:3, :3].copy()
+    config = trial.config
+    trial.R_PO_0 = trial.host.truth().X_PO[:3, :3].copy()
     task = ReorientTask(
         axis_W=np.asarray(config.axis_W),
         angle_rad=np.radians(config.angle_deg),

@@ -17,17 +17,32 @@ from inhand.kinematics.hand import FingerKinematics
 from inhand.models.hands import allegro
 from inhand.models.objects import ObjectSpec
 from inhand.models.registry import get_hand
+from inhand.runtime.hosted_plant import HostedPlant, PlantHost
+from inhand.runtime.plant_host import open_plant_host
 from inhand.sensors.tactile_array import FOAM_THICKNESS_M, TactileArrayConfig, TactileArraySensor
+from inhand.sim.truth import Truth
 
 from .config import ReorientExperimentConfig
 
-__all__ = ["ReorientWorld", "build_world", "choose_object"]
+__all__ = [
+    "ReorientWorld",
+    "TrialHost",
+    "build_world",
+    "choose_object",
+    "hosted_trial_plant",
+    "hosted_world",
+    "open_trial_plant",
+    "trial_world",
+]
 
 _ROBOT = "allegro"
 """The registered hand of the reorientation trials (its builder options are Allegro's)."""
 
 ReorientWorld = HandWorld
 """The pieces of one trial (the shared hand world)."""
+
+TrialHost = PlantHost[Truth]
+"""A trial's hosted plant (:func:`open_trial_plant`)."""
 
 
 def build_world(
@@ -50,6 +65,35 @@ def build_world(
         },
         tip_sensor=None if tips is None else _tactile_factory(config, tips),
     )
+
+
+def trial_world(config: ReorientExperimentConfig) -> ReorientWorld:
+    """The world of the trial ``config`` describes, its object and sensor noise drawn from
+    ``config.seed`` (deterministic: every process builds the same world from the same config)."""
+    object_seq, sensor_seq = np.random.SeedSequence(config.seed).spawn(2)
+    obj = choose_object(config.object_name, np.random.default_rng(object_seq))
+    return build_world(config, obj, np.random.default_rng(sensor_seq))
+
+
+def hosted_world(world: ReorientWorld) -> HostedPlant[Truth]:
+    """The world's plant as a runtime host serves it: its truth, and the hand-over release as
+    the ``release_object`` action."""
+    plant = world.plant
+    return HostedPlant(
+        plant=plant, truth=plant.truth, actions={"release_object": plant.release_object}
+    )
+
+
+def hosted_trial_plant(config: ReorientExperimentConfig) -> HostedPlant[Truth]:
+    """The trial's plant factory for :func:`~inhand.runtime.plant_host.open_plant_host` (a
+    plant process builds :func:`trial_world` from ``config``)."""
+    return hosted_world(trial_world(config))
+
+
+def open_trial_plant(config: ReorientExperimentConfig, world: ReorientWorld) -> TrialHost:
+    """The trial's plant over ``config.transport``: ``world``'s own plant (``local``,
+    ``inproc``) or the same world built in a plant process (``zenoh``)."""
+    return open_plant_host(config.transport, hosted_trial_plant, config, built=hosted_world(world))
 
 
 def _tactile_factory(
