@@ -10,14 +10,19 @@ import numpy as np
 from inhand.checks import check_fields
 from inhand.control.threshold_config import ThresholdConfig, ThresholdOn
 from inhand.errors import ConfigError
+from inhand.runtime.hosted_plant import HostedPlant
+from inhand.runtime.plant_host import TRANSPORTS as RUNTIME_TRANSPORTS
+from inhand.runtime.plant_host import Transport
+from inhand.sim.truth import Truth
 
 from .objects import S4Object, s4_object
 from .run import TrialSettings
+from .world import S4World, build_s4_world, hosted_s4_world
 
-__all__ = ["OBJECTS", "TRANSPORTS", "ThresholdRunConfig"]
+__all__ = ["OBJECTS", "TRANSPORTS", "ThresholdRunConfig", "hosted_threshold_plant"]
 
 OBJECTS = ("wood-block", "paper-box", "random")
-TRANSPORTS = ("local", "inproc", "zenoh")
+TRANSPORTS = RUNTIME_TRANSPORTS
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -40,7 +45,7 @@ class ThresholdRunConfig:
     object_name: Literal["wood-block", "paper-box", "random"] = "wood-block"
     seed: int = 0
     threshold_on: ThresholdOn = "total"
-    transport: Literal["local", "inproc", "zenoh"] = "local"
+    transport: Transport = "local"
     settings: TrialSettings = field(default_factory=TrialSettings)
     controller: ThresholdConfig = field(default_factory=ThresholdConfig)
     timestep_s: float = 0.0005
@@ -70,3 +75,13 @@ class ThresholdRunConfig:
     def object(self) -> S4Object:
         """The trial's object (the same for a given seed)."""
         return s4_object(self.object_name, self.rngs()[0])
+
+    def world(self) -> S4World:
+        """The trial's world (the same for a given config, in any process)."""
+        return build_s4_world(self.object(), self.rngs()[1], timestep_s=self.timestep_s)
+
+
+def hosted_threshold_plant(config: ThresholdRunConfig) -> HostedPlant[Truth]:
+    """The trial's plant factory for :func:`~inhand.runtime.plant_host.open_plant_host` (a plant
+    process builds the same world from ``config``)."""
+    return hosted_s4_world(config.world())

@@ -15,12 +15,13 @@ from inhand.experiments.criteria import Criterion, is_true
 from inhand.experiments.registry import register
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext
 from inhand.experiments.values import save_rows
+from inhand.runtime.plant_host import open_plant_host
 from inhand.viz.threshold import plot_threshold
 
-from .config import OBJECTS, TRANSPORTS, ThresholdRunConfig
+from .config import OBJECTS, TRANSPORTS, ThresholdRunConfig, hosted_threshold_plant
 from .metrics import trial_metrics
 from .run import ThresholdTrial, TrialSettings, run_threshold_trial
-from .world import build_s4_world
+from .world import hosted_s4_world
 
 __all__ = ["ThresholdExperiment"]
 
@@ -65,14 +66,26 @@ class ThresholdExperiment(Experiment[ThresholdRunConfig]):
         )
 
     def run(self, config: ThresholdRunConfig, ctx: RunContext) -> Outcome:
-        obj = config.object()
-        world = build_s4_world(obj, config.rngs()[1], timestep_s=config.timestep_s)
+        world = config.world()
+        obj = world.obj
         s = config.settings
         progress = ctx.progress(round(s.grasp_timeout_s + 6.0, 1), "sim s")
-        trial = run_threshold_trial(world, config.controller_config(), s, progress=progress)
+        built = hosted_s4_world(world)
+        with open_plant_host(config.transport, hosted_threshold_plant, config, built=built) as host:
+            trial = run_threshold_trial(
+                world,
+                config.controller_config(),
+                s,
+                plant=host.plant,
+                release=lambda: host.action("release_object"),
+                truth=host.truth,
+                progress=progress,
+            )
+            link = host.link_metrics()
         metrics = trial_metrics(trial, obj)
         metrics["threshold_on"] = config.threshold_on
         metrics["transport"] = config.transport
+        metrics.update(link)
         return Outcome(
             metrics=metrics,
             failure_reason=trial.failure,

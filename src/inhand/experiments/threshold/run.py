@@ -17,6 +17,7 @@ from inhand.control.threshold_config import ManipulateTask, ThresholdConfig, Tou
 from inhand.loop.phase import TickRecord, run_phase
 from inhand.loop.safety import SafetyConfig, SafetyFilter
 from inhand.sim.recorder import Recorder
+from inhand.sim.truth import Truth
 
 from .world import DOME_KEYS, S4World
 
@@ -68,10 +69,12 @@ class _Run:
         config: ThresholdConfig,
         settings: TrialSettings,
         release: Callable[[], None],
+        truth: Callable[[], Truth],
         progress: Callable[[float], None] | None,
     ) -> None:
         self.world, self.plant, self.settings = world, plant, settings
         self.release = release
+        self.truth = truth
         self.ctl = ThresholdController(config, world.kinematics, dome_sensors=dict(DOME_KEYS))
         kin = world.kinematics
         self.safety = SafetyFilter(
@@ -130,10 +133,10 @@ class _Run:
         return self._finish()
 
     def _broken(self) -> bool:
-        return bool(self.world.plant.truth().object_broken)
+        return bool(self.truth().object_broken)
 
     def _dropped(self) -> bool:
-        truth = self.world.plant.truth()
+        truth = self.truth()
         return sum(bool(v) for v in truth.finger_in_contact.values()) < 2 and self._released()
 
     def _released(self) -> bool:
@@ -141,7 +144,7 @@ class _Run:
 
     def _record(self, tick: TickRecord) -> None:
         """Peak force every servo tick; a row every controller sample (25 ms)."""
-        truth = self.world.plant.truth()
+        truth = self.truth()
         forces = [
             float(np.linalg.norm(truth.finger_force_P.get(f, np.zeros(3))))
             for f in self.world.kinematics.fingers
@@ -163,7 +166,7 @@ class _Run:
         self.trial.rows.record(row)
 
     def _finish(self) -> ThresholdTrial:
-        truth = self.world.plant.truth()
+        truth = self.truth()
         trial = self.trial
         trial.crushed = bool(truth.object_broken)
         if trial.crushed:
@@ -192,9 +195,12 @@ def run_threshold_trial(
     *,
     plant: Plant | None = None,
     release: Callable[[], None] | None = None,
+    truth: Callable[[], Truth] | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> ThresholdTrial:
-    """One trial on ``world`` (its SimPlant, or ``plant`` driving it from elsewhere)."""
+    """One trial on ``world``: its SimPlant, or ``plant`` (with its ``release`` of the hand-over
+    and its ``truth`` for the metrics) where the world runs behind a transport."""
     p = plant if plant is not None else world.plant
     rel = release if release is not None else world.plant.release_object
-    return _Run(world, p, config, settings, rel, progress).run()
+    tru = truth if truth is not None else world.plant.truth
+    return _Run(world, p, config, settings, rel, tru, progress).run()

@@ -20,9 +20,11 @@ from inhand.kinematics.s4_robot import S4Kinematics
 from inhand.models.arms import s4_arm_robot as s4
 from inhand.models.scene import HANDOVER_EQUALITY, OBJECT_BODY, PhysicsOptions, compose_scene
 from inhand.models.sensor_domes import dome_names
+from inhand.runtime.hosted_plant import HostedPlant
 from inhand.sensors.joint_encoder import JointEncoder, JointEncoderConfig
 from inhand.sensors.optical_dome import DomeLayout, OpticalDomeConfig, OpticalDomeSensor
 from inhand.sim.plant import SimPlant, SimPlantConfig
+from inhand.sim.truth import Truth
 
 from .objects import CONTACT_IMPEDANCE, S4Object, contact_solref
 
@@ -32,6 +34,7 @@ __all__ = [
     "PREGRASP_POSE",
     "S4World",
     "build_s4_world",
+    "hosted_s4_world",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -148,3 +151,12 @@ def build_s4_world(
     )
     plant.set_joint_positions(PREGRASP_POSE)
     return S4World(plant=plant, kinematics=kin, obj=obj, center_B=center_B, model=model)
+
+
+def hosted_s4_world(world: S4World) -> HostedPlant[Truth]:
+    """The world's plant as the runtime serves it: its truth (for metrics) and the hand-over's
+    release as the ``release_object`` action."""
+    plant = world.plant
+    return HostedPlant(
+        plant=plant, truth=plant.truth, actions={"release_object": plant.release_object}
+    )
