@@ -235,6 +235,12 @@ class MotionInformation:
         max_element_direction_S: direction cosines of the most loaded element (Eq. 17).
         slipping: slip or creep in the last sample.
         in_contact: some element touches.
+        frame_t: exposure time of the frame the last feedback came from, s (None: none yet).
+        force_n_total: the fingertip's total normal force, N (whatever the thresholds read).
+        element_sum_n: the sum of the elements' own normal forces, N.
+        max_element_n: the largest element's normal force, N.
+        max_centroid_change_m: the largest centroid change since the previous frame, m.
+        max_slip_speed_m_s: the fastest element's slip speed, m/s.
     """
 
     v0_m_s: float
@@ -249,6 +255,12 @@ class MotionInformation:
     max_element_direction_S: FloatArray = field(default_factory=lambda: np.zeros(3))
     slipping: bool = False
     in_contact: bool = False
+    frame_t: float | None = None
+    force_n_total: float = 0.0
+    element_sum_n: float = 0.0
+    max_element_n: float = 0.0
+    max_centroid_change_m: float = 0.0
+    max_slip_speed_m_s: float = 0.0
 
 
 class FingerController:
@@ -299,6 +311,12 @@ class FingerController:
         m.max_element_direction_S = forces.direction_S
         m.slipping = fb.slipping
         m.in_contact = fb.in_contact
+        m.frame_t = forces.t
+        m.force_n_total = forces.total_normal_n
+        m.element_sum_n = float(np.sum(forces.normal_n))
+        m.max_element_n = float(np.max(forces.normal_n, initial=0.0))
+        m.max_centroid_change_m = fb.max_centroid_change_m
+        m.max_slip_speed_m_s = fb.max_slip_speed_m_s
 
     def touch_velocity(self, approach_B: FloatArray) -> FloatArray:
         """Fig. 10 during the search: V0 along ``approach_B``, zero on STOP, Eq. 19 on EVADE."""
