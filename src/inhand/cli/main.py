@@ -120,6 +120,28 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return int(code)
 
 
+def _cmd_up(args: argparse.Namespace) -> int:
+    from inhand.experiments.threshold.config import ThresholdRunConfig
+    from inhand.experiments.threshold.up import UpOptions, run_up
+
+    config = ThresholdRunConfig(
+        object_name=args.object, seed=args.seed, threshold_on=args.threshold_on
+    )
+    options = UpOptions(
+        bus=args.bus,
+        duration_s=args.duration,
+        out=Path(args.out),
+        network=Path(args.network) if args.network else None,
+    )
+    summary = run_up(config, options)
+    for key in ("ended", "crushed", "dropped", "completed", "peak_force_n", "hardness"):
+        print(f"{key:>14}: {summary.get(key)}")
+    path = Path(args.out) / "up_summary.json"
+    if path.exists():
+        print(f"wrote {path}")
+    return 0 if summary.get("completed") else 1
+
+
 def _cmd_schema(_: argparse.Namespace) -> int:
     from inhand.experiments.schema import schema_text
 
@@ -148,6 +170,25 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("name", help="benchmark name (see inhand list)")
     bench.add_argument("--json", default=None, help="also write the figures to this JSON file")
     bench.add_argument("rest", nargs=argparse.REMAINDER)
+    up = subs.add_parser(
+        "up",
+        help="start a method's controllers as separate processes beside the simulated plant",
+    )
+    up.add_argument("method", choices=("threshold",), help="the method (s4: threshold)")
+    up.add_argument("--object", choices=("wood-block", "paper-box", "random"), default="wood-block")
+    up.add_argument("--seed", type=int, default=0)
+    up.add_argument("--threshold-on", choices=("total", "element"), default="total")
+    up.add_argument(
+        "--bus",
+        choices=("zenoh", "inproc"),
+        default="zenoh",
+        help="zenoh: one process per node on loopback (default); inproc: threads",
+    )
+    up.add_argument("--duration", type=float, default=30.0, help="simulated time limit, s")
+    up.add_argument("--out", default="runs/up-threshold", help="folder of up_summary.json")
+    up.add_argument(
+        "--network", default=None, help="network file: allowed peers, TLS (docs/runtime.md)"
+    )
     return parser
 
 
@@ -155,7 +196,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``inhand`` command."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    commands = {"list": _cmd_list, "run": _cmd_run, "bench": _cmd_bench, "schema": _cmd_schema}
+    commands = {
+        "list": _cmd_list,
+        "run": _cmd_run,
+        "bench": _cmd_bench,
+        "schema": _cmd_schema,
+        "up": _cmd_up,
+    }
     try:
         return commands[args.command](args)
     except (ConfigError, SensorError) as exc:  # bad input: the message names the value

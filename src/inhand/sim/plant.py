@@ -207,6 +207,9 @@ class SimPlant:
         self.data.ctrl[self._act_ids] = q
         self._q_command = q.copy()
         mujoco.mj_forward(self.model, self.data)
+        reset = getattr(self._joint_sensor, "reset", None)
+        if callable(reset):  # the encoders' sample of the old posture would stand until the next
+            reset()
         self._sample()
 
     def release_object(self) -> None:

@@ -140,7 +140,7 @@ class _Run:
         return sum(bool(v) for v in truth.finger_in_contact.values()) < 2 and self._released()
 
     def _released(self) -> bool:
-        return bool(self.ctl._task is not None and isinstance(self.ctl._task, ManipulateTask))
+        return bool(isinstance(self.ctl.task, ManipulateTask))
 
     def _record(self, tick: TickRecord) -> None:
         """Peak force every servo tick; a row every controller sample (25 ms)."""

@@ -1,0 +1,80 @@
+"""``inhand up threshold`` on an in-process bus: the four nodes run s4 to its end; a sensor
+controller that dies mid-grasp stops the fingers (STOP) within the stated limit, with a line
+that names the stale stream."""
+
+from __future__ import annotations
+
+import json
+import logging
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from inhand.experiments.threshold.config import ThresholdRunConfig
+from inhand.experiments.threshold.nodes import NODE_NAMES, FingerNode, PlantNode, UpTimings
+from inhand.experiments.threshold.run import TrialSettings
+from inhand.experiments.threshold.up import UpOptions, make_node, run_up
+from inhand.runtime.streams import InprocBus
+
+SHORT = TrialSettings(lift_m=0.005, forward_m=0.005, twist_deg=4.0, hold_s=0.1)
+SLACK_S = 0.5
+"""Detection may take this much longer than its stated limit on a loaded 2-core machine."""
+
+
+def test_the_four_nodes_grasp_lift_and_twist_the_paper_box(tmp_path: Path) -> None:
+    config = ThresholdRunConfig(object_name="paper-box", settings=SHORT)
+    summary = run_up(config, UpOptions(bus="inproc", duration_s=15.0, out=tmp_path))
+    assert summary["ended"] == "done"
+    assert summary["completed"] and not summary["crushed"] and not summary["dropped"]
+    assert summary["hardness"] == "soft" and summary["hardness_correct"]
+    assert 0.3 < summary["peak_force_n"] < summary["crush_force_n"]
+    assert json.loads((tmp_path / "up_summary.json").read_text()) == summary
+
+
+def test_a_dead_sensor_controller_stops_the_fingers(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    caplog.set_level(logging.INFO, logger="inhand.runtime")
+    timings = UpTimings()
+    config = ThresholdRunConfig(object_name="paper-box", settings=SHORT)
+    options = UpOptions(bus="inproc", duration_s=15.0, out=tmp_path, timings=timings)
+    bus, finished = InprocBus(), threading.Event()
+    nodes = {n: make_node(n, config, bus, options, finished) for n in NODE_NAMES}
+    running = {n: node.start() for n, node in nodes.items()}
+    finger = nodes["finger"]
+    plant = nodes["plant"]
+    assert isinstance(finger, FingerNode) and isinstance(plant, PlantNode)
+    try:
+        deadline = time.monotonic() + 20.0
+        while finger.sequencer.phase != "probe" and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert finger.sequencer.phase == "probe", "the fingers never touched"
+        thread, stop = running.pop("sensor")
+        stop.set()
+        thread.join(2.0)
+        killed = time.monotonic()
+        while not finger.held and time.monotonic() - killed < timings.pins_stale_s + SLACK_S:
+            time.sleep(0.005)
+        detected = time.monotonic() - killed
+        assert finger.held, "the finger node did not STOP"
+        assert detected < timings.pins_stale_s + timings.controller_period_s + SLACK_S
+        assert np.all(finger._rates == 0.0)
+        time.sleep(0.3)  # the plant and the arm hold too once the finger's state goes stale
+        assert plant.held and nodes["arm"].held
+        kin = finger.kin
+        q0 = plant.plant.read().joints.q.copy()
+        time.sleep(0.3)
+        q1 = plant.plant.read().joints.q.copy()
+        for f in ("f1", "f2"):  # held still: the fingertips move less than 0.05 mm
+            assert float(np.linalg.norm(kin.tip_B(f, q1) - kin.tip_B(f, q0))) < 5e-5
+        lines = [r.getMessage() for r in caplog.records if "STOP" in r.getMessage()]
+        assert any("finger: stream pins/f" in s and "stale" in s for s in lines), lines
+    finally:
+        for thread, stop in running.values():
+            stop.set()
+        for thread, _ in running.values():
+            thread.join(5.0)
+        bus.close()
