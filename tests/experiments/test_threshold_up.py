@@ -73,7 +73,7 @@ def test_a_dead_sensor_controller_stops_the_fingers(
         lines = [r.getMessage() for r in caplog.records if "STOP" in r.getMessage()]
         assert any("finger: stream pins/f" in s and "stale" in s for s in lines), lines
     finally:
-        for thread, stop in running.values():
+        for _, stop in running.values():
             stop.set()
         for thread, _ in running.values():
             thread.join(5.0)
