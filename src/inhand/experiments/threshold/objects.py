@@ -104,8 +104,8 @@ def random_s4_object(rng: np.random.Generator) -> S4Object:
     """A box of random size (24-44 mm), hardness class (even odds) and stiffness (log-uniform in
     the class's range); soft ones are light (0.5-5 g) and crush at 1.5 N, hard ones weigh
     10-40 g."""
+    hard = bool(rng.integers(2))
     side = float(rng.uniform(0.024, 0.044))
-    hard = bool(rng.random() < 0.5)
     lo, hi = (HARD_MIN_N_PER_M, 1.0e5) if hard else (150.0, SOFT_MAX_N_PER_M)
     k = float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
     mass = float(rng.uniform(0.010, 0.040) if hard else rng.uniform(0.0005, 0.005))
