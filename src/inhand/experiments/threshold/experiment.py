@@ -9,7 +9,9 @@ forward along z_B (a hard object) or the fingertips twist it about z_B (a soft o
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from inhand.experiments.criteria import Criterion, is_true
 from inhand.experiments.registry import register
@@ -23,7 +25,32 @@ from .metrics import trial_metrics
 from .run import ThresholdTrial, TrialSettings, run_threshold_trial
 from .world import hosted_s4_world
 
-__all__ = ["ThresholdExperiment"]
+__all__ = ["ThresholdExperiment", "run_configured_trial"]
+
+
+def run_configured_trial(
+    config: ThresholdRunConfig, *, progress: Callable[[float], None] | None = None
+) -> tuple[ThresholdTrial, dict[str, Any]]:
+    """One trial of ``config`` with its plant over ``config.transport``; the trial and its
+    metrics (the link's latency included when the plant is behind a transport)."""
+    world = config.world()
+    built = hosted_s4_world(world)
+    with open_plant_host(config.transport, hosted_threshold_plant, config, built=built) as host:
+        trial = run_threshold_trial(
+            world,
+            config.controller_config(),
+            config.settings,
+            plant=host.plant,
+            release=lambda: host.action("release_object"),
+            truth=host.truth,
+            progress=progress,
+        )
+        link = host.link_metrics()
+    metrics = trial_metrics(trial, world.obj)
+    metrics["threshold_on"] = config.threshold_on
+    metrics["transport"] = config.transport
+    metrics.update(link)
+    return trial, metrics
 
 
 class ThresholdExperiment(Experiment[ThresholdRunConfig]):
@@ -66,30 +93,13 @@ class ThresholdExperiment(Experiment[ThresholdRunConfig]):
         )
 
     def run(self, config: ThresholdRunConfig, ctx: RunContext) -> Outcome:
-        world = config.world()
-        obj = world.obj
         s = config.settings
         progress = ctx.progress(round(s.grasp_timeout_s + 6.0, 1), "sim s")
-        built = hosted_s4_world(world)
-        with open_plant_host(config.transport, hosted_threshold_plant, config, built=built) as host:
-            trial = run_threshold_trial(
-                world,
-                config.controller_config(),
-                s,
-                plant=host.plant,
-                release=lambda: host.action("release_object"),
-                truth=host.truth,
-                progress=progress,
-            )
-            link = host.link_metrics()
-        metrics = trial_metrics(trial, obj)
-        metrics["threshold_on"] = config.threshold_on
-        metrics["transport"] = config.transport
-        metrics.update(link)
+        trial, metrics = run_configured_trial(config, progress=progress)
         return Outcome(
             metrics=metrics,
             failure_reason=trial.failure,
-            object=obj.describe(),
+            object=config.object().describe(),
             data=trial,
         )
 
