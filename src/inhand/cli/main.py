@@ -185,7 +185,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="zenoh: one process per node on loopback (default); inproc: threads",
     )
     up.add_argument("--duration", type=float, default=30.0, help="simulated time limit, s")
-    up.add_argument("--out", default="runs/up-threshold", help="folder of up_summary.json")
+    up.add_argument("--out", default="out/up-threshold", help="folder of up_summary.json")
     up.add_argument(
         "--network", default=None, help="network file: allowed peers, TLS (docs/runtime.md)"
     )

@@ -54,7 +54,7 @@ class UpOptions:
 
     bus: BusKind = "zenoh"
     duration_s: float = 30.0
-    out: Path = Path("runs/up-threshold")
+    out: Path = Path("out/up-threshold")
     network: Path | None = None
     timings: UpTimings = field(default_factory=UpTimings)
 
