@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from inhand.experiments.threshold.config import ThresholdRunConfig
-from inhand.experiments.threshold.nodes import NODE_NAMES, FingerNode, PlantNode, UpTimings
+from inhand.experiments.threshold.nodes import NODE_NAMES, FingerNode, UpTimings
+from inhand.experiments.threshold.plant_node import PlantNode
 from inhand.experiments.threshold.run import TrialSettings
 from inhand.experiments.threshold.up import UpOptions, make_node, run_up
 from inhand.runtime.streams import InprocBus
@@ -22,11 +23,16 @@ from inhand.runtime.streams import InprocBus
 SHORT = TrialSettings(lift_m=0.005, forward_m=0.005, twist_deg=4.0, hold_s=0.1)
 SLACK_S = 0.5
 """Detection may take this much longer than its stated limit on a loaded 2-core machine."""
+TOLERANT = UpTimings(joints_stale_s=0.5, pins_stale_s=0.5, command_stale_s=0.5, peer_timeout_s=1.0)
+"""Limits for the full run: threads of one process share the interpreter on a loaded machine."""
 
 
 def test_the_four_nodes_grasp_lift_and_twist_the_paper_box(tmp_path: Path) -> None:
     config = ThresholdRunConfig(object_name="paper-box", settings=SHORT)
-    summary = run_up(config, UpOptions(bus="inproc", duration_s=15.0, out=tmp_path))
+    options = UpOptions(
+        bus="inproc", duration_s=15.0, out=tmp_path, timings=TOLERANT, wall_limit_s=90.0
+    )
+    summary = run_up(config, options)
     assert summary["ended"] == "done"
     assert summary["completed"] and not summary["crushed"] and not summary["dropped"]
     assert summary["hardness"] == "soft" and summary["hardness_correct"]
@@ -40,7 +46,9 @@ def test_a_dead_sensor_controller_stops_the_fingers(
     caplog.set_level(logging.INFO, logger="inhand.runtime")
     timings = UpTimings()
     config = ThresholdRunConfig(object_name="paper-box", settings=SHORT)
-    options = UpOptions(bus="inproc", duration_s=15.0, out=tmp_path, timings=timings)
+    options = UpOptions(
+        bus="inproc", duration_s=15.0, out=tmp_path, timings=timings, wall_limit_s=90.0
+    )
     bus, finished = InprocBus(), threading.Event()
     nodes = {n: make_node(n, config, bus, options, finished) for n in NODE_NAMES}
     running = {n: node.start() for n, node in nodes.items()}

@@ -1,7 +1,7 @@
-"""The four nodes of ``inhand up threshold`` (s4 Fig. 7): the simulated plant, the tactile
-sensor controller, the finger controller and the arm controller, each a runtime
-:class:`~inhand.runtime.node.Node` with its streams (layouts in
-:mod:`~inhand.experiments.threshold.links`).
+"""The controller nodes of ``inhand up threshold`` (s4 Fig. 7): the tactile sensor controller,
+the finger controller and the arm controller, each a runtime :class:`~inhand.runtime.node.Node`
+with its streams (layouts in :mod:`~inhand.experiments.threshold.links`); the simulated plant's
+node is :mod:`~inhand.experiments.threshold.plant_node`.
 
 Safe holds: the finger node STOPs (zero joint rates, the targets held) when the joints or a
 dome's pins go stale or the sensor or arm node is lost; the arm node holds the hand when the
@@ -12,17 +12,13 @@ the operator restarts the run.
 
 from __future__ import annotations
 
-import json
-import math
-import threading
 from collections.abc import Mapping
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
-from inhand.control.interface import Command, Status
+from inhand.control.interface import Status
 from inhand.control.threshold_config import ThresholdConfig, TouchTask
 from inhand.control.threshold_grasp import PHASES, FingerSequencer
 from inhand.control.threshold_nodes import (
@@ -38,17 +34,17 @@ from inhand.runtime.streams import Bus
 from inhand.sensors.dome_layout import DomeLayout
 from inhand.sensors.readings import OpticalDomeReading, Reading
 
-from .config import ThresholdRunConfig
 from .links import STATUS_CODES, StreamSensorLink, pack_pins
-from .world import DOME_KEYS
 
 __all__ = [
+    "FINGERS",
     "NODE_NAMES",
     "ArmNode",
     "FingerNode",
-    "PlantNode",
     "SensorNode",
     "UpTimings",
+    "publish_sample",
+    "stream_values",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -77,7 +73,7 @@ class UpTimings:
     peer_timeout_s: float = 0.3
 
 
-def _sample(
+def publish_sample(
     node: Node,
     key: str,
     t: float,
@@ -90,166 +86,11 @@ def _sample(
     node.publish(key, msg)
 
 
-def _values(inputs: Mapping[str, Message], key: str) -> tuple[float, FloatArray] | None:
+def stream_values(inputs: Mapping[str, Message], key: str) -> tuple[float, FloatArray] | None:
     m = inputs.get(key)
     if not isinstance(m, StreamSample):
         return None
     return float(m.t), np.asarray(m.values, dtype=float)
-
-
-# -- plant ------------------------------------------------------------------------------------
-class PlantNode(Node):
-    """The SimPlant, paced to the wall clock: ramps the commanded targets at their rates,
-    publishes the joints every tick and each new dome frame, lets go of the hand-over once the
-    fingers hold, and ends the run (``finished``) when the fingers are done, the object is
-    crushed or dropped, or ``duration_s`` has passed. Writes ``up_summary.json`` to ``out``."""
-
-    def __init__(
-        self,
-        config: ThresholdRunConfig,
-        bus: Bus,
-        timings: UpTimings,
-        *,
-        finished: threading.Event | None = None,
-        duration_s: float = 30.0,
-        out: Path | None = None,
-        allowed: frozenset[str] | None = None,
-    ) -> None:
-        super().__init__(
-            NodeConfig(
-                name="plant",
-                period_s=timings.plant_period_s,
-                inputs=(
-                    StreamInput(key="cmd/fingers", stale_after_s=timings.command_stale_s),
-                    StreamInput(key="cmd/arm", stale_after_s=timings.command_stale_s),
-                    StreamInput(key="finger/state", stale_after_s=timings.command_stale_s),
-                ),
-                outputs=("joints", *(f"dome/{f}" for f in FINGERS)),
-                peers=(PeerWatch(name="finger", timeout_s=timings.peer_timeout_s),),
-                allowed_senders=allowed,
-                hold_name="hold every joint",
-            ),
-            bus,
-        )
-        self.world = config.world()
-        self.plant = self.world.plant
-        self.finished = finished or threading.Event()
-        self.duration_s = duration_s
-        self.out = out
-        self._n = max(1, round(timings.plant_period_s / self.plant.dt))
-        self._cmd: dict[str, tuple[float, FloatArray, FloatArray]] = {}
-        self._frame_t = dict.fromkeys(FINGERS, -math.inf)
-        self._released = False
-        self._state: FloatArray | None = None
-        self._peak = 0.0
-        self._opened = False
-        self._sent_at = dict.fromkeys(FINGERS, -math.inf)
-        self._repeat_s = timings.controller_period_s
-        self.summary: dict[str, object] = {}
-
-    def tick(self, now: float) -> None:
-        """Publish the joints and new dome frames, then the node's period (the physics steps
-        only once every controller has been heard from; until then the last dome reading is
-        repeated every controller period, so a node that subscribes late still hears it)."""
-        if self._opened:
-            self._publish_state(now)
-        super().tick(now)
-
-    def open(self) -> None:
-        super().open()
-        self._opened = True
-
-    def on_tick(self, now: float, inputs: Mapping[str, Message]) -> None:
-        for key in ("cmd/fingers", "cmd/arm"):
-            got = _values(inputs, key)
-            if got is not None:
-                n = 6 if key == "cmd/fingers" else 3
-                self._cmd[key] = (got[1][0], got[1][1 : 1 + n], got[1][1 + n : 1 + 2 * n])
-        state = _values(inputs, "finger/state")
-        if state is not None:
-            self._state = state[1]
-        self._scenario()
-        t = self.plant.time
-        q = np.array(self.plant.read().q_command, dtype=float)
-        for key, sl in (("cmd/arm", slice(0, 3)), ("cmd/fingers", slice(3, 9))):
-            if key in self._cmd:
-                t_cmd, q_target, rate = self._cmd[key]
-                q[sl] = q_target + rate * min(max(t - t_cmd, 0.0), 0.1)
-        self.plant.write(Command(q_target=q))
-        self.plant.step(self._n)
-
-    def _publish_state(self, now: float) -> None:
-        obs = self.plant.read()
-        _sample(self, "joints", obs.t, np.asarray(obs.joints.q, dtype=float))
-        for f in FINGERS:
-            reading = obs.readings.get(DOME_KEYS[f])
-            if not isinstance(reading, OpticalDomeReading):
-                continue
-            repeat = not self.all_seen and now - self._sent_at[f] >= self._repeat_s
-            if reading.t > self._frame_t[f] or repeat:  # before the first frame: invalid
-                self._frame_t[f] = reading.t
-                self._sent_at[f] = now
-                _sample(self, f"dome/{f}", obs.t, np.zeros(0), {"dome": reading})
-
-    def _scenario(self) -> None:
-        truth = self.plant.truth()
-        forces = [float(np.linalg.norm(v)) for v in truth.finger_force_P.values()]
-        self._peak = max(self._peak, *forces, 0.0)
-        phase = -1 if self._state is None else int(self._state[0])
-        if not self._released and phase >= PHASES.index("move"):
-            self.plant.release_object()
-            self._released = True
-            self.log.info("plant: the fingers hold: hand-over released at t=%.2f s", truth.t)
-        touching = sum(bool(v) for v in truth.finger_in_contact.values())
-        why = ""
-        if truth.object_broken:
-            why = "crushed"
-        elif self._released and touching < 2:
-            why = "dropped"
-        elif phase == PHASES.index("done"):
-            why = "done"
-        elif truth.t > self.duration_s:
-            why = f"time limit {self.duration_s:g} s"
-        if why and not self.finished.is_set():
-            self.log.info("plant: run ends at t=%.2f s: %s", truth.t, why)
-            self._write_summary(why)
-            self.finished.set()
-
-    def on_stop(self) -> None:
-        """A run stopped before its end still leaves its summary."""
-        if not self.finished.is_set():
-            self._write_summary("stopped before the end")
-
-    def safe_hold(self, fault: Fault) -> None:
-        q = np.asarray(self.plant.read().joints.q, dtype=float)
-        self._cmd = {
-            "cmd/arm": (self.plant.time, q[:3], np.zeros(3)),
-            "cmd/fingers": (self.plant.time, q[3:], np.zeros(6)),
-        }
-        self.plant.write(Command(q_target=q))
-
-    def _write_summary(self, why: str) -> None:
-        truth = self.plant.truth()
-        hardness = None
-        if self._state is not None and self._state[2] >= 0:
-            hardness = "hard" if self._state[2] > 0.5 else "soft"
-        summary = {
-            "ended": why,
-            "t_s": truth.t,
-            "crushed": bool(truth.object_broken),
-            "dropped": why == "dropped",
-            "completed": why == "done",
-            "peak_force_n": self._peak,
-            "crush_force_n": self.world.obj.spec.crush_force,
-            "hardness": hardness,
-            "hardness_true": self.world.obj.hardness,
-            "hardness_correct": hardness == self.world.obj.hardness,
-            "object": self.world.obj.describe(),
-        }
-        self.summary = summary
-        if self.out is not None:
-            self.out.mkdir(parents=True, exist_ok=True)
-            (self.out / "up_summary.json").write_text(json.dumps(summary, indent=2) + "\n")
 
 
 # -- sensor controller ---------------------------------------------------------------------------
@@ -295,7 +136,7 @@ class SensorNode(Node):
                 self._touching[f] = pins.in_contact
                 what = "touches" if pins.in_contact else "lets go"
                 self.log.info("sensor: dome %s %s (%.2f N)", f, what, forces.total_normal_n)
-            _sample(self, f"pins/{f}", pins.t or 0.0, pack_pins(pins, forces))
+            publish_sample(self, f"pins/{f}", pins.t or 0.0, pack_pins(pins, forces))
 
 
 # -- finger controller -------------------------------------------------------------------------
@@ -348,13 +189,13 @@ class FingerNode(Node):
         self._phase = ""
 
     def on_tick(self, now: float, inputs: Mapping[str, Message]) -> None:
-        joints = _values(inputs, "joints")
-        arm = _values(inputs, "arm/state")
+        joints = stream_values(inputs, "joints")
+        arm = stream_values(inputs, "arm/state")
         if joints is None:
             return
         t, q_meas = joints
         for f in FINGERS:
-            pins = _values(inputs, f"pins/{f}")
+            pins = stream_values(inputs, f"pins/{f}")
             if pins is not None:
                 self.link.update(f, pins[1])
         if self._q_cmd is None:
@@ -378,8 +219,8 @@ class FingerNode(Node):
             self.log.warning("finger: %s: %s", code.value, reason)
         self._code = code
         self._log_phase()
-        _sample(self, "cmd/fingers", t, np.concatenate([[t], self._q_cmd[3:], self._rates]))
-        _sample(self, "finger/state", t, self._state(code))
+        publish_sample(self, "cmd/fingers", t, np.concatenate([[t], self._q_cmd[3:], self._rates]))
+        publish_sample(self, "finger/state", t, self._state(code))
 
     def _log_phase(self) -> None:
         phase = self.sequencer.phase
@@ -407,7 +248,9 @@ class FingerNode(Node):
         self._rates = np.zeros(6)
         if self._q_cmd is not None:
             t = self._t_last
-            _sample(self, "cmd/fingers", t, np.concatenate([[t], self._q_cmd[3:], self._rates]))
+            publish_sample(
+                self, "cmd/fingers", t, np.concatenate([[t], self._q_cmd[3:], self._rates])
+            )
 
 
 # -- arm controller ----------------------------------------------------------------------------
@@ -451,7 +294,7 @@ class ArmNode(Node):
     def tick(self, now: float) -> None:
         """Until every input is heard, say the arm is idle (the finger node waits for it)."""
         if self._opened and not self.all_seen:
-            _sample(self, "arm/state", 0.0, np.zeros(2))
+            publish_sample(self, "arm/state", 0.0, np.zeros(2))
         super().tick(now)
 
     def open(self) -> None:
@@ -459,8 +302,8 @@ class ArmNode(Node):
         self._opened = True
 
     def on_tick(self, now: float, inputs: Mapping[str, Message]) -> None:
-        joints = _values(inputs, "joints")
-        state = _values(inputs, "finger/state")
+        joints = stream_values(inputs, "joints")
+        state = stream_values(inputs, "finger/state")
         if joints is None:
             return
         t, q_meas = joints
@@ -484,12 +327,14 @@ class ArmNode(Node):
             rate = (q_next - self._q) / self.dt
             if self.arm.done:
                 self.log.info("arm: path done")
-        _sample(self, "cmd/arm", t, np.concatenate([[t], self._q, rate]))
+        publish_sample(self, "cmd/arm", t, np.concatenate([[t], self._q, rate]))
         if self._started:
             self._q = self._q + rate * self.dt
         done = self._started and self.arm.done
-        _sample(self, "arm/state", t, np.array([float(self._started and not done), float(done)]))
+        publish_sample(
+            self, "arm/state", t, np.array([float(self._started and not done), float(done)])
+        )
 
     def safe_hold(self, fault: Fault) -> None:
         if self._q is not None:
-            _sample(self, "cmd/arm", 0.0, np.concatenate([[0.0], self._q, np.zeros(3)]))
+            publish_sample(self, "cmd/arm", 0.0, np.concatenate([[0.0], self._q, np.zeros(3)]))

@@ -31,7 +31,8 @@ from inhand.runtime.streams import Bus, InprocBus, ZenohBus, ZenohBusConfig
 from inhand.runtime.transport import free_loopback_port
 
 from .config import ThresholdRunConfig
-from .nodes import NODE_NAMES, ArmNode, FingerNode, PlantNode, SensorNode, UpTimings
+from .nodes import NODE_NAMES, ArmNode, FingerNode, SensorNode, UpTimings
+from .plant_node import PlantNode
 
 __all__ = ["UpOptions", "run_up"]
 
@@ -50,6 +51,8 @@ class UpOptions:
         network: a network file (docs/runtime.md, "Access control"): its allowed peers are
             every node's allowed senders; None: loopback, any sender.
         timings: the nodes' periods and limits.
+        wall_limit_s: every node is stopped after this much wall time, whatever the plant
+            says, s (None: 60 s + 4 x ``duration_s``).
     """
 
     bus: BusKind = "zenoh"
@@ -57,6 +60,12 @@ class UpOptions:
     out: Path = Path("out/up-threshold")
     network: Path | None = None
     timings: UpTimings = field(default_factory=UpTimings)
+    wall_limit_s: float | None = None
+
+    @property
+    def wall_limit(self) -> float:
+        """The wall-clock limit of the run, s."""
+        return self.wall_limit_s if self.wall_limit_s is not None else 60.0 + 4 * self.duration_s
 
     def __post_init__(self) -> None:
         if self.bus not in ("zenoh", "inproc"):
@@ -149,9 +158,10 @@ def _run_threads(config: ThresholdRunConfig, options: UpOptions) -> None:
     finished = threading.Event()
     nodes = [make_node(n, config, bus, options, finished) for n in NODE_NAMES]
     running = [node.start() for node in nodes]
+    deadline = time.monotonic() + options.wall_limit
     try:
         while not finished.wait(0.1):
-            if not all(t.is_alive() for t, _ in running):
+            if not all(t.is_alive() for t, _ in running) or time.monotonic() > deadline:
                 break
     finally:
         for _, stop in running:
@@ -178,8 +188,12 @@ def _run_processes(config: ThresholdRunConfig, options: UpOptions, log: logging.
     log.info(
         "up: %s", ", ".join(f"{p.name[7:]} pid {p.pid} port {ports[p.name[7:]]}" for p in procs)
     )
+    limit = time.monotonic() + options.wall_limit
     try:
         while not finished.wait(0.2):
+            if time.monotonic() > limit:
+                log.warning("up: wall-time limit %.0f s: stopping every node", options.wall_limit)
+                break
             dead = [p for p in procs if not p.is_alive()]
             if dead:
                 log.warning(
