@@ -47,11 +47,13 @@ class TlsFiles:
 
     Attributes:
         certificate: this node's certificate (its common name is its peer id for zenoh's
-            access control).
+            access control; its subjectAltName must hold the address the peers connect to,
+            e.g. ``IP:127.0.0.1``, or they refuse it).
         private_key: this node's private key.
         root_ca: the CA that signed every allowed peer's certificate.
         mutual: require the peer's certificate too (mutual TLS); the sender ids are
-            trustworthy only then.
+            trustworthy only then, and zenoh's access control learns the peers' common
+            names only then.
     """
 
     certificate: Path
@@ -133,6 +135,11 @@ class RuntimeNetworkConfig:
                 raise ConfigError("zenoh_acl needs allowed_peers (whom to allow)")
             if self.auth is None and self.tls is None:
                 raise ConfigError("zenoh_acl needs auth or tls: zenoh matches peers by them")
+            if self.auth is None and self.tls is not None and not self.tls.mutual:
+                raise ConfigError(
+                    "zenoh_acl with [tls] needs mutual = true: zenoh matches the peers by their "
+                    "certificates' common names, which it sees only with mutual TLS"
+                )
             if self.tls is None and self.auth is not None and self.auth.dictionary_file is None:
                 raise ConfigError(
                     "zenoh_acl with [auth] needs its dictionary_file: only the side that checks "

@@ -1,12 +1,12 @@
 """Request/reply channels between a plant server and its clients, behind one small protocol.
 
 Two implementations: ``inproc`` (queues in one process: tests, ``--transport inproc``) and
-``zenoh`` (eclipse-zenoh queries and a queryable over TCP). The zenoh one is loopback only: the
-server listens and the client connects on ``tcp/127.0.0.1:PORT`` with explicit endpoints,
-multicast scouting and gossip are off, so a session talks to the configured peer and nobody
-else. A :class:`~inhand.runtime.network.RuntimeNetworkConfig` (one TOML file) may add TLS,
-user/password authentication and zenoh access control, and only with it, by saying so, may a
-session bind or connect beyond loopback.
+``zenoh`` (eclipse-zenoh queries and a queryable over TCP). The zenoh one is loopback by
+default: the server listens and the client connects on ``tcp/127.0.0.1:PORT`` with explicit
+endpoints, multicast scouting and gossip are off, so a session talks to the configured peer and
+nobody else. A :class:`~inhand.runtime.network.RuntimeNetworkConfig` (one TOML file) may add TLS
+(``tls/`` links), user/password authentication and zenoh access control, and only with it, by
+saying so, may a session bind or connect beyond loopback.
 """
 
 from __future__ import annotations
@@ -152,7 +152,8 @@ class ZenohEndpoint:
 
     @property
     def locator(self) -> str:
-        """The zenoh locator, ``tcp/127.0.0.1:PORT``."""
+        """The plain zenoh locator, ``tcp/127.0.0.1:PORT`` (a session with a network file uses
+        its protocol and address instead: ``ZenohServer.locator``, ``ZenohClient.locator``)."""
         return f"tcp/{_LOOPBACK}:{self.port}"
 
     @classmethod
@@ -211,16 +212,25 @@ def open_zenoh(config_of: Callable[[Any], Any], what: str) -> Any:
     return _open(zenoh, config_of(zenoh), what)
 
 
-def _open(zenoh: Any, config: Any, what: str) -> Any:
+_TLS_HINT = (
+    " (tls: the listener's certificate must be signed by this side's root_ca and name the "
+    "address in its subjectAltName; with mutual TLS this side's certificate must be signed by "
+    "the listener's root_ca; RUST_LOG=warn shows zenoh's reason)"
+)
+
+
+def _open(zenoh: Any, config: Any, what: str, tls: bool = False) -> Any:
     try:
         return zenoh.open(config)
     except Exception as exc:  # zenoh raises its own ZError
-        raise TransportError(f"could not open the zenoh {what}: {exc}") from None
+        hint = _TLS_HINT if tls else ""
+        raise TransportError(f"could not open the zenoh {what}: {exc}{hint}") from None
 
 
 class ZenohServer:
-    """A zenoh peer listening on loopback with a queryable at ``endpoint.key``; each query is
-    one request, answered by one reply."""
+    """A zenoh peer listening on loopback (or the network file's address) with a queryable at
+    ``endpoint.key``; each query is one request, answered by one reply. ``locator`` is where
+    it listens (``tcp/...`` or ``tls/...``)."""
 
     def __init__(
         self, endpoint: ZenohEndpoint, network: RuntimeNetworkConfig | None = None
@@ -228,9 +238,9 @@ class ZenohServer:
         zenoh = _zenoh()
         self.endpoint = endpoint
         net = network or RuntimeNetworkConfig()
-        listen = [net.listen_locator(endpoint.port)]
-        config = zenoh_config(zenoh, "peer", listen, [], network)
-        self._session = _open(zenoh, config, "server")
+        self.locator = net.listen_locator(endpoint.port)
+        config = zenoh_config(zenoh, "peer", [self.locator], [], network)
+        self._session = _open(zenoh, config, "server", net.tls is not None)
         self._requests: queue.Queue[IncomingRequest] = queue.Queue()
         self._lock = threading.Lock()
         self._closed = False
@@ -267,7 +277,8 @@ class ZenohServer:
 
 
 class ZenohClient:
-    """A zenoh client connected to one server; a request is a query on its key.
+    """A zenoh client connected to one server; a request is a query on its key. ``locator``
+    is where it connects (``tcp/...`` or ``tls/...``).
 
     Args:
         endpoint: the server's port and key.
@@ -284,9 +295,9 @@ class ZenohClient:
         zenoh = _zenoh()
         self.endpoint = endpoint
         net = network or RuntimeNetworkConfig()
-        connect = [net.connect_locator(host, endpoint.port)]
-        config = zenoh_config(zenoh, "client", [], connect, network)
-        self._session = _open(zenoh, config, "client")
+        self.locator = net.connect_locator(host, endpoint.port)
+        config = zenoh_config(zenoh, "client", [], [self.locator], network)
+        self._session = _open(zenoh, config, "client", net.tls is not None)
         self._closed = False
 
     def request(self, payload: bytes, timeout_s: float) -> bytes:
@@ -299,7 +310,7 @@ class ZenohClient:
                 return bytes(reply.ok.payload.to_bytes())
             raise TransportError(f"the server answered with an error: {reply.err}")
         raise TransportError(
-            f"no reply on {self.endpoint.key!r} at {self.endpoint.locator} within {timeout_s:g} s"
+            f"no reply on {self.endpoint.key!r} at {self.locator} within {timeout_s:g} s"
         )
 
     def close(self) -> None:
