@@ -1,0 +1,50 @@
+"""The registered Gymnasium environments pass Gymnasium's checker, repeat an episode for a
+seed, and the s1 controllers turn the object through one (examples/gym_s1.py)."""
+
+from __future__ import annotations
+
+import runpy
+from pathlib import Path
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import inhand.gym
+from inhand.gym import ENV_IDS, PlantEnv
+
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "gym_s1.py"
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_each_environment_passes_gymnasiums_checker(env_id: str) -> None:
+    env = gymnasium.make(env_id, release_at_s=0.2)
+    check_env(env.unwrapped, skip_render_check=True)
+    assert isinstance(env.unwrapped, PlantEnv)
+    obs, _ = env.reset(seed=3)
+    assert env.observation_space.contains(obs)
+    assert set(obs) >= {"q", "q_command"}
+
+
+def test_a_seed_repeats_its_episode() -> None:
+    def rollout() -> list[np.ndarray]:
+        env = gymnasium.make("InHand-S4Threshold-v0")
+        obs, _ = env.reset(seed=5)
+        hold = obs["q_command"]
+        out = []
+        for _ in range(40):
+            obs, reward, *_ = env.step(hold)
+            out.append(np.concatenate([obs["q"], obs["f1_dome/normal_force_n"], [reward]]))
+        return out
+
+    a, b = rollout(), rollout()
+    assert all(x.tobytes() == y.tobytes() for x, y in zip(a, b, strict=True))
+
+
+def test_the_s1_controllers_rotate_the_object_through_the_environment() -> None:
+    example = runpy.run_path(str(EXAMPLE))
+    achieved_deg = example["main"](steps=250, seed=0)
+    assert 3.0 < achieved_deg < 40.0  # about x, toward the 35 deg goal (measured 13.7 in 400)
+    assert inhand.gym.ENV_IDS == ENV_IDS
