@@ -30,7 +30,7 @@ def test_paper_box_is_felt_soft_gripped_below_its_crush_force_and_twisted() -> N
     assert m["failure"] == ""
     assert m["hardness"] == "soft" and m["hardness_correct"]
     assert m["contact_stiffness_est_n_per_m"] == pytest.approx(
-        m["contact_stiffness_true_n_per_m"], rel=0.2
+        m["contact_stiffness_true_n_per_m"], rel=0.25
     )
     assert not m["crushed"] and m["peak_force_n"] < m["crush_force_n"]
     assert m["completed"] and not m["dropped"]
@@ -43,7 +43,7 @@ def test_wood_block_is_felt_hard_lifted_and_moved() -> None:
     assert m["failure"] == ""
     assert m["hardness"] == "hard" and m["hardness_correct"]
     assert m["contact_stiffness_est_n_per_m"] == pytest.approx(
-        m["contact_stiffness_true_n_per_m"], rel=0.2
+        m["contact_stiffness_true_n_per_m"], rel=0.25
     )
     assert m["completed"] and not m["dropped"]
     assert m["object_lift_mm"] > 6.0

@@ -65,7 +65,7 @@ class GripParameters:
 
 
 def _hard() -> GripParameters:
-    return GripParameters(grip_n=0.5, increment_n=0.08, max_grip_n=1.5, repush_speed_m_s=2e-3)
+    return GripParameters(grip_n=1.0, increment_n=0.08, max_grip_n=1.6, repush_speed_m_s=2e-3)
 
 
 def _soft() -> GripParameters:

@@ -22,6 +22,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.stats import theilslopes
 from numpy.typing import NDArray
 
 from inhand.control.interface import Status
@@ -195,7 +196,9 @@ class FingerSequencer:
             slope = math.inf  # the force jumped past F1 within two frames: nothing gave way
         else:
             a = np.asarray(self._fit)
-            slope = float(-np.polyfit(a[:, 1], a[:, 2], 1)[0])
+            # Theil-Sen: the median of the pairwise slopes, robust to the ringing of the grasp
+            # when the fingers stop (a few frames off the line)
+            slope = -float(theilslopes(a[:, 2], a[:, 1])[0])
         hard = slope >= cfg.hard_pair_stiffness_n_per_m
         return HardnessEstimate(
             hardness="hard" if hard else "soft",

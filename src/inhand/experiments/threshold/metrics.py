@@ -7,6 +7,8 @@ from typing import Any
 
 import numpy as np
 
+from inhand.control.threshold_grasp import PHASES
+
 from .objects import S4Object
 from .run import ThresholdTrial
 
@@ -37,6 +39,7 @@ def trial_metrics(trial: ThresholdTrial, obj: S4Object) -> dict[str, Any]:
             grip = rows.column(f"ctl_{f}_grip_n")
             out[f"{f}_final_grip_n"] = float(grip[-1])
             out[f"{f}_max_element_to_total"] = _spread(rows, f)
+        out["object_slip_mm"] = _slip_mm(rows)
         slips = sum(
             float(np.sum(np.diff(rows.column(f"ctl_{f}_slipping")) > 0)) for f in ("f1", "f2")
         )
@@ -54,3 +57,15 @@ def _spread(rows: Any, f: str) -> float:
     top = np.asarray(rows.column(f"ctl_{f}_max_element_n"), dtype=float)
     m = total > 0.2
     return float(np.median(top[m] / total[m])) if np.any(m) else float("nan")
+
+
+def _slip_mm(rows: Any) -> float:
+    """How far the object moved relative to the fingertips' midpoint from the hand-over's
+    release (the first ``move`` sample) to the end, mm (truth against the measured tips)."""
+    phase = np.asarray(rows.column("ctl_phase"))
+    start = np.flatnonzero(phase >= PHASES.index("move"))
+    if start.size == 0:
+        return float("nan")
+    mid = 0.5 * (rows.column("ctl_f1_tip_B") + rows.column("ctl_f2_tip_B"))
+    rel = np.asarray(rows.column("object_p_B")) - mid
+    return float(np.linalg.norm(rel[-1] - rel[start[0]]) * 1e3)

@@ -19,7 +19,7 @@ import numpy as np
 
 from inhand.checks import check_fields
 from inhand.errors import ConfigError
-from inhand.models.objects import ObjectSpec
+from inhand.models.objects import ObjectSpec, get_object
 
 __all__ = [
     "CONTACT_IMPEDANCE",
@@ -81,23 +81,15 @@ class S4Object:
 
 
 def wood_block() -> S4Object:
-    """A 30 mm wooden cube, 16 g (pine, ~600 kg/m^3), friction 0.8 on silicone; unbreakable."""
-    spec = ObjectSpec(
-        name="wood-block", shape="box", size=(0.015, 0.015, 0.015), mass=0.016, friction=0.8,
-        rgba=(0.72, 0.53, 0.3, 1.0),
-    )  # fmt: skip
-    return S4Object(spec=spec, stiffness_n_per_m=1.0e5, hardness="hard")
+    """The catalog's ``wood_block`` (s4's wooden cube: 50 mm, 0.1 kg, friction 0.5, unbreakable)
+    with a wood surface's stiffness, 1e5 N/m."""
+    return S4Object(spec=get_object("wood_block"), stiffness_n_per_m=1.0e5, hardness="hard")
 
 
 def paper_box() -> S4Object:
-    """s4's thin paper cube of about 0.5 g: 40 mm, friction 0.5, surface stiffness 300 N/m, and
-    a crush force of 1.5 N per contact (our figure: where a thin card wall buckles; the
-    prototype's limit, FACTS s4)."""
-    spec = ObjectSpec(
-        name="paper-box", shape="box", size=(0.02, 0.02, 0.02), mass=0.0005, friction=0.5,
-        crush_force=1.5, rgba=(0.95, 0.95, 0.9, 1.0),
-    )  # fmt: skip
-    return S4Object(spec=spec, stiffness_n_per_m=300.0, hardness="soft")
+    """The catalog's ``paper_box`` (s4's thin paper cube of about 0.5 g: 40 mm, friction 0.6, a
+    crush force of 1.5 N per contact) with a thin card wall's stiffness, 300 N/m (ours)."""
+    return S4Object(spec=get_object("paper_box"), stiffness_n_per_m=300.0, hardness="soft")
 
 
 def random_s4_object(rng: np.random.Generator) -> S4Object:
