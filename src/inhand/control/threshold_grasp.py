@@ -22,8 +22,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import theilslopes
 from numpy.typing import NDArray
+from scipy.stats import theilslopes
 
 from inhand.control.interface import Status
 from inhand.control.threshold_config import GripParameters, ThresholdConfig
