@@ -42,6 +42,7 @@ BUILTIN_MODULES: tuple[str, ...] = (
     "inhand.experiments.rigidity.experiment",
     "inhand.experiments.rigidity.bench",
     "inhand.experiments.threshold.experiment",
+    "inhand.experiments.threshold.bench",
     "inhand.experiments.runtime_bench",
     "inhand.experiments.bench",
 )
