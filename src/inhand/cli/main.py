@@ -73,17 +73,34 @@ def _cmd_list(_: argparse.Namespace) -> int:
     return 0
 
 
+def _show_defaults(parser: argparse.ArgumentParser) -> None:
+    """Give every option with a default a help text, so that --help shows the default."""
+    for action in parser._actions:
+        if action.help is None and action.default not in (None, argparse.SUPPRESS, False):
+            action.help = " "
+
+
 def _parse_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[Any, argparse.Namespace]:
     """The entry's config from its options, with the skeleton's ``--seed`` and ``--out``."""
-    sub = _Parser(prog=prog, description=entry.summary)
+    sub = _Parser(
+        prog=prog,
+        description=entry.summary,
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
     sub.add_argument("--seed", type=int, default=0, help="seed of every random draw (>= 0)")
-    sub.add_argument("--out", default=f"out/{entry.name}", help="output folder")
+    sub.add_argument(
+        "--out",
+        default=None,
+        help=f"output folder: new, empty, or an earlier run's (cleared); by default a fresh "
+        f"out/{entry.name}/<YYYYmmdd-HHMMSS>",
+    )
     sub.add_argument(
         "--smoke",
         action="store_true",
         help="a short setting that checks the installation (other options are ignored)",
     )
     entry.add_arguments(sub)
+    _show_defaults(sub)
     opts = sub.parse_args(list(rest))
     if opts.smoke:
         return entry.fast_config(), opts
@@ -94,8 +111,37 @@ def _run_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[int, Any]:
     from inhand.experiments.skeleton import run_experiment
 
     config, opts = _parse_entry(entry, prog, rest)
-    report = run_experiment(entry, config, opts.out, show_progress=sys.stderr.isatty())
+    report = run_experiment(
+        entry,
+        config,
+        opts.out,
+        show_progress=sys.stderr.isatty(),
+        command=["inhand", *prog.split()[1:], *rest],
+    )
+    if report.result.status == "interrupted":
+        print(f"inhand: interrupted; partial results in {report.out_dir}", file=sys.stderr)
     return report.exit_code, report
+
+
+def _entries_help(kind: str) -> int:
+    """``inhand run --help`` / ``inhand bench --help``: usage and the names, exit 0."""
+    from inhand.experiments.registry import BENCHMARKS, EXPERIMENTS, load_builtin
+
+    load_builtin()
+    entries = EXPERIMENTS if kind == "run" else BENCHMARKS
+    what = "experiment" if kind == "run" else "benchmark"
+    print(f"usage: inhand {kind} NAME [options]   (inhand {kind} NAME --help: its options)")
+    print(f"{what}s:")
+    width = max(16, *(len(n) + 1 for n in entries))
+    for name, entry in sorted(entries.items()):
+        print(f"  {name:<{width}} {entry.summary}")
+    return 0
+
+
+def _cmd_runs(args: argparse.Namespace) -> int:
+    from inhand.cli.runs import print_runs
+
+    return print_runs(Path(args.dir))
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -157,6 +203,8 @@ def build_parser() -> argparse.ArgumentParser:
     subs = parser.add_subparsers(dest="command", required=True)
     subs.add_parser("list", help="experiments, benchmarks, robots, sensors and objects")
     subs.add_parser("schema", help="print the JSON schema of results.json")
+    runs = subs.add_parser("runs", help="past runs under a folder: status, start, headline")
+    runs.add_argument("dir", nargs="?", default="out", help="folder to search (default: out)")
     run = subs.add_parser(
         "run", help="run an experiment (inhand run NAME --help for its options)", add_help=False
     )
@@ -194,9 +242,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``inhand`` command."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] in (["run"], ["bench"]) and (len(argv) == 1 or argv[1] in ("-h", "--help")):
+        return _entries_help(argv[0])
     parser = build_parser()
     args = parser.parse_args(argv)
     commands = {
+        "runs": _cmd_runs,
         "list": _cmd_list,
         "run": _cmd_run,
         "bench": _cmd_bench,

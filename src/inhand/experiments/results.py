@@ -8,7 +8,9 @@ import dataclasses
 import enum
 import json
 import math
+import os
 import platform
+import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import metadata
@@ -18,15 +20,21 @@ from typing import Any
 import numpy as np
 
 from inhand.errors import ConfigError
+from inhand.experiments.manifest import RunManifest
 
 __all__ = [
+    "SCHEMA_VERSION",
     "STATUSES",
     "ExperimentResult",
     "ensure_out_dir",
     "to_jsonable",
     "versions",
     "wilson_interval",
+    "write_atomic",
 ]
+
+SCHEMA_VERSION = 2
+"""The version of the results.json layout (2 added ``manifest``)."""
 
 STATUSES: tuple[str, ...] = ("running", "ok", "failed", "error", "interrupted")
 """A run's status: ``running`` (written at the start), ``ok`` (completed, every criterion met),
@@ -84,6 +92,21 @@ def ensure_out_dir(path: str | Path) -> Path:
     return out
 
 
+def write_atomic(path: Path, text: str) -> Path:
+    """Write ``text`` to ``path`` through a temporary file in the same folder and ``os.replace``:
+    a reader (or a crash) never sees half a file, and two writers never share a temporary."""
+    fd, tmp = tempfile.mkstemp(prefix=".inhand-", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
 def wilson_interval(successes: int, trials: int, z: float = 1.959964) -> tuple[float, float]:
     """The Wilson score interval (default 95 %) of a binomial success rate."""
     if trials <= 0:
@@ -111,6 +134,8 @@ class ExperimentResult:
         artifacts: files written beside results.json (relative names).
         kind: "experiment" or "benchmark".
         wall_time_s: wall-clock time of the run, s.
+        manifest: the run's provenance (:class:`RunManifest`: versions, commit, command line,
+            start and end times).
     """
 
     experiment: str
@@ -124,6 +149,7 @@ class ExperimentResult:
     artifacts: list[str] = field(default_factory=list)
     kind: str = "experiment"
     wall_time_s: float = 0.0
+    manifest: RunManifest = field(default_factory=RunManifest.start)
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
@@ -132,7 +158,7 @@ class ExperimentResult:
     def to_dict(self) -> dict[str, Any]:
         """The JSON document."""
         return {
-            "schema_version": 1,
+            "schema_version": SCHEMA_VERSION,
             "experiment": self.experiment,
             "kind": self.kind,
             "status": self.status,
@@ -145,12 +171,10 @@ class ExperimentResult:
             "artifacts": list(self.artifacts),
             "wall_time_s": float(self.wall_time_s),
             "versions": versions(),
+            "manifest": self.manifest.to_dict(),
         }
 
     def write(self, out_dir: Path) -> Path:
         """Write ``out_dir/results.json`` (atomically: a crash never leaves half a file)."""
-        path = out_dir / "results.json"
-        tmp = out_dir / ".results.json.tmp"
-        tmp.write_text(json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n")
-        tmp.replace(path)
-        return path
+        text = json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n"
+        return write_atomic(out_dir / "results.json", text)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 from typing import Any
 
-from inhand.experiments.results import STATUSES
+from inhand.experiments.results import SCHEMA_VERSION, STATUSES
 
 __all__ = ["RESULTS_SCHEMA", "schema_text"]
 
@@ -35,6 +35,25 @@ _CRITERION: dict[str, Any] = {
     },
 }
 
+_MANIFEST: dict[str, Any] = {
+    "type": "object",
+    "description": "Provenance: package version, git commit (null when unknown), command line, "
+    "start and end time (ISO 8601 UTC; end null while running), host and pid, the files the run "
+    "left in its folder (null while running).",
+    "required": ["inhand_version", "git_commit", "command", "started_at", "ended_at"],
+    "additionalProperties": False,
+    "properties": {
+        "inhand_version": {"type": "string"},
+        "git_commit": {"type": ["string", "null"]},
+        "command": {"type": "array", "items": {"type": "string"}},
+        "started_at": {"type": "string", "format": "date-time"},
+        "ended_at": {"type": ["string", "null"], "format": "date-time"},
+        "host": {"type": "string"},
+        "pid": {"type": "integer"},
+        "files": {"type": ["array", "null"], "items": {"type": "string"}},
+    },
+}
+
 RESULTS_SCHEMA: dict[str, Any] = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
     "$id": "https://inhand.invalid/results.schema.json",
@@ -55,10 +74,11 @@ RESULTS_SCHEMA: dict[str, Any] = {
         "artifacts",
         "wall_time_s",
         "versions",
+        "manifest",
     ],
     "additionalProperties": False,
     "properties": {
-        "schema_version": {"const": 1},
+        "schema_version": {"const": SCHEMA_VERSION},
         "experiment": {"type": "string", "minLength": 1},
         "kind": {"enum": ["experiment", "benchmark"]},
         "status": {"enum": list(STATUSES)},
@@ -75,6 +95,7 @@ RESULTS_SCHEMA: dict[str, Any] = {
             "required": ["python", "inhand", "mujoco"],
             "additionalProperties": {"type": "string"},
         },
+        "manifest": _MANIFEST,
     },
     "allOf": [
         {

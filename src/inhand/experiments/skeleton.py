@@ -3,15 +3,19 @@
 An experiment supplies only what is its own: its options and config, its run (which returns an
 :class:`Outcome` with metrics), its criteria and its plots. The skeleton owns the rest:
 
-- the output folder (created; a file or an unwritable path is a clear error) and the seed;
-- ``results.json``: written with status ``running`` before the run starts (config echo), then
-  the final document (metrics, criteria with value / bar / pass, status, failure reason,
-  versions) in the published schema (:mod:`inhand.experiments.schema`);
+- the output folder, fresh for every run (:mod:`inhand.experiments.run_folder`: a timestamped
+  folder by default, a named one new, empty or an earlier run's, cleared), and the seed;
+- the header (headline, output folder), printed and flushed before the run starts;
+- ``results.json``, written atomically: with status ``running`` before the run starts (config
+  echo, manifest), then the final document (metrics, criteria with value / bar / pass, status,
+  failure reason, versions, the manifest with end time and files) in the published schema
+  (:mod:`inhand.experiments.schema`);
 - progress bars on stderr (:meth:`RunContext.progress`), closed however the run ends;
 - failure: an exception writes partial results (whatever the run handed to
   :meth:`RunContext.keep`), its plots when they can be drawn, and ``error.log`` with the
   traceback (status ``error``); Ctrl-C does the same with status ``interrupted``;
-- the printed summary: headline, metrics table, criteria table, status, files written.
+- the printed summary: metrics table (with units and meanings), criteria table, status, files
+  written.
 
 The CLI maps the status to the exit code (:func:`exit_code`).
 """
@@ -23,21 +27,25 @@ import argparse
 import sys
 import time
 import traceback
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar, Generic, TypeVar
 
+import numpy as np
 from tqdm import tqdm
 
 from inhand.errors import ConfigError
 from inhand.experiments.criteria import Criterion
-from inhand.experiments.results import ExperimentResult, ensure_out_dir
-from inhand.experiments.table import format_table
+from inhand.experiments.manifest import RunManifest
+from inhand.experiments.results import ExperimentResult, write_atomic
+from inhand.experiments.run_folder import claim_out_dir
+from inhand.experiments.table import format_cell, format_table, unit_of
 
 __all__ = [
     "Experiment",
     "Outcome",
+    "Progress",
     "RunContext",
     "RunReport",
     "check_seed",
@@ -85,6 +93,25 @@ class Outcome:
     artifacts: list[str] = field(default_factory=list)
 
 
+class Progress:
+    """One progress bar: ``progress(n)`` adds ``n`` done; :meth:`set_total` corrects the total
+    when the run learns what it will take."""
+
+    def __init__(self, bar: tqdm) -> None:
+        self._bar = bar
+
+    def __call__(self, n: float = 1) -> None:
+        bar = self._bar
+        if bar.total is not None and bar.n + n > bar.total:  # past the estimate: grow, not overflow
+            bar.total = bar.n + n
+        bar.update(n)
+
+    def set_total(self, total: float) -> None:
+        """The expected total from now on (not below what is already done)."""
+        self._bar.total = max(total, self._bar.n)
+        self._bar.refresh()
+
+
 class RunContext:
     """What the skeleton gives a run: where to write, progress bars, a place for partials.
 
@@ -99,20 +126,31 @@ class RunContext:
         self.kept: Outcome | None = None
         self._bars: list[tqdm] = []
 
-    def progress(self, total: float, unit: str, desc: str = "") -> Callable[[float], None]:
-        """A progress bar on stderr over ``total`` ``unit``; returns its ``update(n)``."""
+    def progress(
+        self, total: float, unit: str, desc: str = "", *, estimate: float | None = None
+    ) -> Progress:
+        """A progress bar on stderr; call the returned :class:`Progress` with each step done.
+
+        Args:
+            total: the most the run can take (e.g. its time limit), in ``unit``.
+            unit: what is counted ("sim s", "trial").
+            desc: a label before the bar.
+            estimate: what the run is expected to take, when the experiment knows it: the
+                bar's total, so its remaining time is right (grown if the run goes past it).
+        """
         fmt = "{l_bar}{bar}| {n:.1f}/{total:.1f} " + unit + " [{elapsed}<{remaining}]"
+        shown = total if estimate is None else min(estimate, total)
         bar = tqdm(
-            total=total,
+            total=shown,
             unit=unit,
             desc=desc or None,
             disable=not self.show_progress,
             leave=False,
             file=sys.stderr,
-            bar_format=fmt if isinstance(total, float) else None,
+            bar_format=fmt if isinstance(shown, float) else None,
         )
         self._bars.append(bar)
-        return bar.update
+        return Progress(bar)
 
     def keep(self, outcome: Outcome) -> None:
         """Hand over what the run has so far: written as partial results if the run dies."""
@@ -136,6 +174,8 @@ class Experiment(abc.ABC, Generic[ConfigT]):
     name: ClassVar[str]
     summary: ClassVar[str]
     kind: ClassVar[str] = "experiment"
+    metric_descriptions: ClassVar[Mapping[str, str]] = {}
+    """What a metric means, one short line per name, shown beside it in the summary."""
 
     def add_arguments(self, parser: argparse.ArgumentParser) -> None:
         """Add the experiment's own options (``--seed`` and ``--out`` are the skeleton's)."""
@@ -186,48 +226,71 @@ class RunReport:
 def run_experiment(
     experiment: Experiment[Any],
     config: Any,
-    out_dir: str | Path,
+    out_dir: str | Path | None = None,
     *,
     show_progress: bool = False,
     echo: bool = True,
+    command: Sequence[str] | None = None,
+    out_root: str | Path = "out",
 ) -> RunReport:
-    """Run ``experiment`` with ``config`` into ``out_dir`` (see the module docstring).
+    """Run ``experiment`` with ``config`` into a fresh folder (see the module docstring).
 
-    Raises ConfigError for a bad output folder or seed before anything runs; every later
-    failure is reported in the result instead.
+    ``out_dir`` None gives ``out_root/<name>/<YYYYmmdd-HHMMSS>[-n]``; a named folder must be new,
+    empty or an earlier run's (cleared, with a printed line). ``command`` is recorded in the
+    manifest (default ``sys.argv``). Raises ConfigError for a bad output folder or seed before
+    anything runs; every later failure, Ctrl-C included, is reported in the result instead.
     """
-    out = ensure_out_dir(out_dir)
     check_seed(getattr(config, "seed", 0))
-    ctx = RunContext(out, show_progress)
-    (out / "error.log").unlink(missing_ok=True)  # a former run's log would tell of another run
-    _result(experiment, config, "running", "", None, [], 0.0).write(out)
+    out, note = claim_out_dir(out_dir, experiment.name, out_root)
+    manifest = RunManifest.start(command)
+    if echo:  # before the run: piped or logged output says at once what runs and where
+        if note:
+            print(note)
+        print(experiment.headline(config))
+        print(f"output: {out}", flush=True)
+    _result(experiment, config, "running", "", None, [], manifest).write(out)
     t0 = time.perf_counter()
+    ctx = RunContext(out, show_progress)
     outcome: Outcome | None = None
-    status, reason = "ok", ""
-    try:
-        outcome = experiment.run(config, ctx)
-    except KeyboardInterrupt:
-        status, reason = "interrupted", "interrupted by the user (Ctrl-C)"
-        (out / "error.log").write_text("interrupted (Ctrl-C) at:\n" + traceback.format_exc())
-    except Exception as exc:  # an internal error: keep what we know
-        status, reason = "error", f"internal error: {type(exc).__name__}: {exc}"
-        (out / "error.log").write_text(traceback.format_exc())
-    finally:
-        ctx.close()
-    if outcome is None:
-        outcome = ctx.kept
     criteria: list[Criterion] = []
     artifacts: list[str] = []
-    if outcome is not None:
-        status, reason, criteria, artifacts = _judge(experiment, config, outcome, status, reason)
-        artifacts = _plots(experiment, config, outcome, out, artifacts)
-    result = _result(experiment, config, status, reason, outcome, criteria, 0.0)
+    try:
+        outcome, status, reason = _run(experiment, config, ctx)
+        if outcome is not None:
+            status, reason, criteria, artifacts = _judge(
+                experiment, config, outcome, status, reason
+            )
+            artifacts = _plots(experiment, config, outcome, out, artifacts)
+    except KeyboardInterrupt:  # while judging or plotting: what is known is still written
+        status, reason = "interrupted", "interrupted by the user (Ctrl-C) after the run"
+        outcome = outcome or ctx.kept
+        criteria = []
+    result = _result(experiment, config, status, reason, outcome, criteria, manifest)
     result.artifacts = artifacts
     result.wall_time_s = time.perf_counter() - t0
+    manifest.finish(out)
     result.write(out)
     if echo:
-        _print_summary(experiment, config, result, outcome, criteria, out)
+        _print_summary(experiment, result, outcome, criteria, out)
     return RunReport(result=result, out_dir=out, outcome=outcome)
+
+
+def _run(
+    experiment: Experiment[Any], config: Any, ctx: RunContext
+) -> tuple[Outcome | None, str, str]:
+    """The experiment's run: its outcome (or what it kept), status and reason."""
+    out = ctx.out_dir
+    try:
+        return experiment.run(config, ctx), "ok", ""
+    except KeyboardInterrupt:
+        log = "interrupted (Ctrl-C) at:\n" + traceback.format_exc()
+        write_atomic(out / "error.log", log)
+        return ctx.kept, "interrupted", "interrupted by the user (Ctrl-C)"
+    except Exception as exc:  # an internal error: keep what we know
+        write_atomic(out / "error.log", traceback.format_exc())
+        return ctx.kept, "error", f"internal error: {type(exc).__name__}: {exc}"
+    finally:
+        ctx.close()
 
 
 def _judge(
@@ -263,8 +326,9 @@ def _plots(
     try:
         return artifacts + experiment.plots(config, outcome, out)
     except Exception:
-        with (out / "error.log").open("a") as fh:
-            fh.write("while plotting:\n" + traceback.format_exc())
+        log = out / "error.log"
+        before = log.read_text() if log.exists() else ""
+        write_atomic(log, before + "while plotting:\n" + traceback.format_exc())
         return artifacts
 
 
@@ -275,7 +339,7 @@ def _result(
     reason: str,
     outcome: Outcome | None,
     criteria: Sequence[Criterion],
-    wall_s: float,
+    manifest: RunManifest,
 ) -> ExperimentResult:
     return ExperimentResult(
         experiment=experiment.name,
@@ -287,38 +351,58 @@ def _result(
         object=dict(outcome.object) if outcome else {},
         metrics=dict(outcome.metrics) if outcome else {},
         criteria=[c.to_dict() for c in criteria],
-        wall_time_s=wall_s,
+        manifest=manifest,
     )
 
 
-def _scalar_rows(metrics: Mapping[str, Any]) -> list[list[object]]:
-    return [[k, v] for k, v in metrics.items() if isinstance(v, (int, float, str, bool))]
+def _shown(value: Any) -> bool:
+    """Whether a metric is short enough for the summary table (scalars, short number lists)."""
+    if value is None or isinstance(value, (int, float, str, bool, np.generic)):
+        return True
+    if isinstance(value, (list, tuple, np.ndarray)) and 0 < len(value) <= 6:
+        return all(isinstance(v, (int, float, np.number)) for v in value)
+    return False
+
+
+def _metric_rows(
+    metrics: Mapping[str, Any], meanings: Mapping[str, str]
+) -> tuple[list[str], list[list[object]]]:
+    """The metrics table: name, value, unit (from the name's suffix) and, where the experiment
+    describes any, meaning."""
+    shown = [(k, v) for k, v in metrics.items() if _shown(v)]
+    rows: list[list[object]] = [[k, v, unit_of(k)] for k, v in shown]
+    header = ["metric", "value", "unit"]
+    if any(k in meanings for k, _ in shown):
+        header.append("meaning")
+        for row, (k, _) in zip(rows, shown, strict=True):
+            row.append(meanings.get(k, ""))
+    return header, rows
 
 
 def _print_summary(
     experiment: Experiment[Any],
-    config: Any,
     result: ExperimentResult,
     outcome: Outcome | None,
     criteria: Sequence[Criterion],
     out: Path,
 ) -> None:
-    print(experiment.headline(config))
     for title, header, rows in outcome.tables if outcome else []:
         if title:
             print(title)
         print(format_table(header, rows))
-    rows = _scalar_rows(result.metrics)
+    header, rows = _metric_rows(result.metrics, experiment.metric_descriptions)
     if rows:
-        print(format_table(["metric", "value"], rows))
+        print(format_table(header, rows))
     if criteria:
-        crit = [[c.name, c.value, f"{c.comparison} {c.bar}", c.passed] for c in criteria]
+        crit = [
+            [c.name, c.value, f"{c.comparison} {format_cell(c.bar)}", c.passed] for c in criteria
+        ]
         print(format_table(["criterion", "value", "bar", "pass"], crit))
     print(
         f"status: {result.status}"
         + (f" ({result.failure_reason})" if result.failure_reason else "")
     )
     files = ", ".join(result.artifacts)
-    print(f"wrote {out / 'results.json'}" + (f" and {files}" if files else ""))
+    print(f"wrote {out / 'results.json'}" + (f" and {files}" if files else ""), flush=True)
     if result.status == "error":
         print(f"inhand: internal error (traceback in {out / 'error.log'})", file=sys.stderr)
