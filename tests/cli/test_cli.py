@@ -99,3 +99,25 @@ def test_list_shows_every_registered_controller_and_benchmark(capsys):
     assert [line.split()[0] for line in controllers] == sorted(CONTROLLERS)
     benches = lines[lines.index("benchmarks (inhand bench NAME):") + 1 : lines.index("robots:")]
     assert [line.split()[0] for line in benches] == sorted(BENCHMARKS)
+
+
+@pytest.mark.parametrize(("argv", "word"), [(["run", "--help"], "reorient"), (["run"], "grasp")])
+def test_run_help_exits_0_listing_the_experiments(argv, word, capsys):
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("usage: inhand run NAME") and f"\n  {word} " in out
+
+
+def test_bench_help_exits_0_listing_the_benchmarks(capsys):
+    assert main(["bench", "-h"]) == 0
+    assert "\n  reorient " in capsys.readouterr().out
+
+
+def test_an_experiments_help_shows_its_defaults(capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["run", "reorient", "--help"])
+    assert stop.value.code == 0
+    out = " ".join(capsys.readouterr().out.split())
+    for shown in ("(default: 0)", "(default: 35.0)", "(default: cube_50)"):
+        assert shown in out
+    assert "(default: None)" not in out and "(default: False)" not in out

@@ -73,10 +73,25 @@ def _cmd_list(_: argparse.Namespace) -> int:
     return 0
 
 
+def _no_default(action: argparse.Action) -> bool:
+    """An option whose default says nothing (None, a flag's False, suppressed)."""
+    return any(action.default is v for v in (None, False, argparse.SUPPRESS))
+
+
+class _DefaultsFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows ``(default: X)`` where an option has a real default its help does not state."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = action.help or ""
+        if _no_default(action) or "default" in text.lower():
+            return text
+        return super()._get_help_string(action)
+
+
 def _show_defaults(parser: argparse.ArgumentParser) -> None:
     """Give every option with a default a help text, so that --help shows the default."""
     for action in parser._actions:
-        if action.help is None and action.default not in (None, argparse.SUPPRESS, False):
+        if action.help is None and not _no_default(action):
             action.help = " "
 
 
@@ -85,7 +100,7 @@ def _parse_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[Any, argpa
     sub = _Parser(
         prog=prog,
         description=entry.summary,
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=_DefaultsFormatter,
     )
     sub.add_argument("--seed", type=int, default=0, help="seed of every random draw (>= 0)")
     sub.add_argument(

@@ -106,6 +106,11 @@ class Progress:
             bar.total = bar.n + n
         bar.update(n)
 
+    @property
+    def total(self) -> float:
+        """The bar's total, in its unit."""
+        return float(self._bar.total or 0.0)
+
     def set_total(self, total: float) -> None:
         """The expected total from now on (not below what is already done)."""
         self._bar.total = max(total, self._bar.n)
