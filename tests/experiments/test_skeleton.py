@@ -215,3 +215,18 @@ def test_the_schema_refuses_an_ok_run_with_a_failed_criterion(tmp_path: Path) ->
 def test_criteria_compare_as_stated(criterion: Criterion, passed: bool) -> None:
     assert criterion.passed is passed
     assert criterion.to_dict()["passed"] is passed
+
+
+def test_a_progress_bar_takes_an_estimate_and_a_corrected_total(tmp_path: Path) -> None:
+    ctx = RunContext(tmp_path, show_progress=True)
+    bar = ctx.progress(28.0, "sim s", estimate=17.0)
+    assert bar.total == 17.0  # the expected duration, not the 28 s upper bound
+    bar(10.0)
+    bar.set_total(12.0)
+    assert bar.total == 12.0
+    bar(5.0)  # past the estimate: the total grows with it, never below what is done
+    assert bar.total == 15.0
+    bar.set_total(1.0)
+    assert bar.total == 15.0
+    assert ctx.progress(5.0, "step", estimate=9.0).total == 5.0  # never above the bound
+    ctx.close()

@@ -85,7 +85,9 @@ def _running_pid(folder: Path) -> int | None:
 
 
 def _clear(folder: Path, names: set[str]) -> None:
-    for name in names:
+    """Remove ``names`` from ``folder``, results.json last: a clear cut short still leaves a
+    folder the next run recognises as an earlier run's."""
+    for name in sorted(names, key=lambda n: n == "results.json"):
         path = folder / name
         if path.is_dir() and not path.is_symlink():
             shutil.rmtree(path)
@@ -111,7 +113,7 @@ def _named_folder(folder: Path) -> str:
         shown = ", ".join(others[:8]) + (f" and {len(others) - 8} more" if len(others) > 8 else "")
         raise ConfigError(
             f"output folder {str(folder)!r} holds files that are not an earlier run's outputs "
-            f"({shown}); name an empty or new folder, or leave --out out for a fresh one"
+            f"({shown}); name a new or empty folder, or leave out --out for a fresh one"
         )
     _clear(folder, ours)
     ensure_out_dir(folder)

@@ -246,14 +246,19 @@ def run_experiment(
     anything runs; every later failure, Ctrl-C included, is reported in the result instead.
     """
     check_seed(getattr(config, "seed", 0))
-    out, note = claim_out_dir(out_dir, experiment.name, out_root)
     manifest = RunManifest.start(command)
+    out, note = claim_out_dir(out_dir, experiment.name, out_root)
+    try:
+        _result(experiment, config, "running", "", None, [], manifest).write(out)
+    except BaseException:  # never leave an empty folder behind
+        if not any(out.iterdir()):
+            out.rmdir()
+        raise
     if echo:  # before the run: piped or logged output says at once what runs and where
         if note:
             print(note)
         print(experiment.headline(config))
         print(f"output: {out}", flush=True)
-    _result(experiment, config, "running", "", None, [], manifest).write(out)
     t0 = time.perf_counter()
     ctx = RunContext(out, show_progress)
     outcome: Outcome | None = None
