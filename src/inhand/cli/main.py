@@ -170,13 +170,14 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     import json
 
     from inhand.experiments.registry import get_benchmark
+    from inhand.experiments.results import write_atomic
 
     entry = get_benchmark(args.name)
     code, report = _run_entry(entry, f"inhand bench {args.name}", args.rest)
     if args.json:  # the figures alone, as earlier versions wrote them
         path = Path(args.json)
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(report.result.to_dict()["metrics"], indent=2) + "\n")
+        write_atomic(path, json.dumps(report.result.to_dict()["metrics"], indent=2) + "\n")
         print(f"wrote {path}")
     return int(code)
 
@@ -195,8 +196,10 @@ def _cmd_up(args: argparse.Namespace) -> int:
         network=Path(args.network) if args.network else None,
     )
     summary = run_up(config, options)
+    from inhand.experiments.table import format_cell
+
     for key in ("ended", "crushed", "dropped", "completed", "peak_force_n", "hardness"):
-        print(f"{key:>14}: {summary.get(key)}")
+        print(f"{key:>14}: {format_cell(summary.get(key))}")
     path = Path(args.out) / "up_summary.json"
     if path.exists():
         print(f"wrote {path}")
