@@ -23,7 +23,7 @@ from inhand.experiments.results import ensure_out_dir
 
 __all__ = ["SKELETON_FILES", "claim_out_dir", "earlier_run_entries"]
 
-SKELETON_FILES: frozenset[str] = frozenset({"results.json", "error.log"})
+SKELETON_FILES: frozenset[str] = frozenset({"results.json", "error.log", ".results.json.tmp"})
 """Files the skeleton itself writes into every run folder."""
 
 _TMP_PREFIX = ".inhand-"  # temporaries of write_atomic

@@ -254,25 +254,27 @@ def run_experiment(
         if not any(out.iterdir()):
             out.rmdir()
         raise
-    if echo:  # before the run: piped or logged output says at once what runs and where
-        if note:
-            print(note)
-        print(experiment.headline(config))
-        print(f"output: {out}", flush=True)
     t0 = time.perf_counter()
     ctx = RunContext(out, show_progress)
     outcome: Outcome | None = None
     criteria: list[Criterion] = []
     artifacts: list[str] = []
+    status, reason = "interrupted", "interrupted by the user (Ctrl-C) before the run"
     try:
+        if echo:  # before the run: piped or logged output says at once what runs and where
+            if note:
+                print(note)
+            print(experiment.headline(config))
+            print(f"output: {out}", flush=True)
         outcome, status, reason = _run(experiment, config, ctx)
         if outcome is not None:
             status, reason, criteria, artifacts = _judge(
                 experiment, config, outcome, status, reason
             )
             artifacts = _plots(experiment, config, outcome, out, artifacts)
-    except KeyboardInterrupt:  # while judging or plotting: what is known is still written
-        status, reason = "interrupted", "interrupted by the user (Ctrl-C) after the run"
+    except KeyboardInterrupt:  # before the run, or while judging or plotting: still written
+        if status != "interrupted":
+            status, reason = "interrupted", "interrupted by the user (Ctrl-C) after the run"
         outcome = outcome or ctx.kept
         criteria = []
     result = _result(experiment, config, status, reason, outcome, criteria, manifest)
