@@ -231,3 +231,20 @@ def test_runs_lists_past_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     assert any("ok" in row.split() and "turn_deg 35.43 (met)" in row for row in body)
     assert any(row.startswith(str(tmp_path / "stopped")) and " interrupted " in row for row in body)
     assert main(["runs", str(tmp_path / "none")]) == 2
+
+
+def test_a_folder_of_schema_1_is_cleared_by_its_artifacts(tmp_path: Path) -> None:
+    old = {"schema_version": 1, "experiment": "reorient", "status": "ok", "artifacts": ["a.png"]}
+    (tmp_path / "results.json").write_text(json.dumps(old))
+    (tmp_path / "a.png").write_bytes(b"png")
+    (tmp_path / ".results.json.tmp").write_text("{")
+    run_experiment(Mini(), Cfg(plot=False), tmp_path, echo=False)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results.json"]
+
+
+def test_the_schema_requires_the_manifest(tmp_path: Path) -> None:
+    doc = _doc(run_experiment(Mini(), Cfg(), tmp_path, echo=False).out_dir)
+    assert doc["schema_version"] == 2
+    del doc["manifest"]
+    with pytest.raises(jsonschema.ValidationError, match="'manifest' is a required property"):
+        jsonschema.validate(doc, RESULTS_SCHEMA)
