@@ -378,11 +378,14 @@ def test_reach_limit_reason_names_the_finger_that_cannot_follow() -> None:
     assert not ik.reachable, f"the reason names {named.name}, which can follow its circle"
 
 
-@pytest.mark.parametrize("rolling", [False, True])
-def test_touch_feedback_tracks_the_commanded_rotation_and_stops_at_the_goal(rolling: bool) -> None:
+@pytest.mark.parametrize(("rolling", "sign"), [(False, 1.0), (True, 1.0), (False, -1.0)])
+def test_touch_feedback_tracks_the_commanded_rotation_and_stops_at_the_goal(
+    rolling: bool, sign: float
+) -> None:
     """Joints that follow the commands move the contacts as the object would if it turned with
-    them, so touch odometry integrates the commanded rotation and TOUCH stops near gamma."""
-    gamma_deg, step_deg = 5.0, 0.05
+    them, so touch odometry integrates the commanded rotation and TOUCH stops near gamma; the
+    commanded angle in the telemetry carries gamma's sign (a negative gamma reads negative)."""
+    gamma_deg, step_deg = sign * 5.0, 0.05
     cfg = ReorientConfig(
         feedback=FeedbackMode.TOUCH,
         rolling_compensation=rolling,
@@ -414,9 +417,10 @@ def test_touch_feedback_tracks_the_commanded_rotation_and_stops_at_the_goal(roll
     # DONE once the estimate is within done_tolerance of gamma, not before
     tol_deg = cfg.stopping.done_tolerance_deg
     assert gamma_deg - tol_deg <= est_deg <= gamma_deg + tol_deg
-    assert cmd_deg <= gamma_deg + step_deg
+    assert sign * cmd_deg <= abs(gamma_deg) + step_deg
+    assert sign * cmd_deg >= abs(gamma_deg) - tol_deg - step_deg  # same sign as gamma
     prev = math.degrees(float(records[-2][1].telemetry["estimated_angle_rad"]))
-    assert prev < gamma_deg - tol_deg
+    assert sign * prev < abs(gamma_deg) - tol_deg
 
 
 @pytest.mark.parametrize("bound", [1.0, None])

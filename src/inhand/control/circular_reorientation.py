@@ -170,7 +170,7 @@ class CircularReorientation:
         axis_W, theta, goal_code = self._next_step()
         twist, swing = swing_twist(prog.odometry.R_WO, task.axis_W)
         telemetry.update(
-            commanded_angle_rad=prog.commanded_rad,
+            commanded_angle_rad=float(np.sign(task.angle_rad)) * abs(prog.commanded_rad),
             estimated_angle_rad=twist,
             estimated_off_axis_rad=swing,
             odometry_slip_m=prog.odometry.slip_m,
