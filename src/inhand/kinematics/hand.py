@@ -177,6 +177,20 @@ class HandKinematics:
         return tuple(f.name for f in self.fingers)
 
     @property
+    def reach_m(self) -> float:
+        """How far from the palm origin any fingertip dome can be, m (an upper bound).
+
+        Per finger: the lengths of its chain's joint offsets (the links at full stretch) plus
+        the dome centre's offset in the distal link and the dome's radius; the largest finger's.
+        """
+        return max(
+            sum(float(np.linalg.norm(j.X_PJ[:3, 3])) for j in f.chain.joints)
+            + float(np.linalg.norm(f.tip_center_L))
+            + f.tip_radius
+            for f in self.fingers
+        )
+
+    @property
     def chains(self) -> tuple[KinematicChain, ...]:
         """The fingers as the robot's kinematic chains (base frame {W}, tips ``<finger>_tip``)."""
         return self.fingers

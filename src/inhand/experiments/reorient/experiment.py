@@ -22,6 +22,7 @@ from .options import (
     transport,
 )
 from .run import ReorientWorld, TrialOutcome, run_trial, write_outputs
+from .world import hand_reach_m
 
 __all__ = ["ReorientExperiment", "trial_outcome"]
 
@@ -85,7 +86,7 @@ class ReorientExperiment(Experiment[ReorientExperimentConfig]):
         return ReorientExperimentConfig(
             axis_W=parse_axis(args.axis),
             angle_deg=args.angle,
-            point_W=parse_point(args.point),
+            point_W=parse_point(args.point, reach_m=hand_reach_m()),
             object_name=check_object(args.object),
             seed=args.seed,
             video=args.video,

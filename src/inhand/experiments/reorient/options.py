@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 from inhand.errors import ConfigError
 from inhand.experiments.values import parse_triple
@@ -21,9 +22,24 @@ __all__ = [
 ]
 
 
-def parse_point(text: str | None) -> tuple[float, float, float] | None:
-    """``X,Y,Z`` (m, palm frame) as three finite floats; None stays None."""
-    return parse_triple(text, "point (m, palm frame)")
+def parse_point(text: str | None, *, reach_m: float) -> tuple[float, float, float] | None:
+    """``X,Y,Z`` (m, palm frame) as three finite floats within the hand's reach; None stays None.
+
+    Args:
+        text: the option's value.
+        reach_m: how far from the palm origin the fingertips reach, m
+            (:attr:`~inhand.kinematics.hand.HandKinematics.reach_m`): a point on the axis
+            farther than this puts every fingertip's circle out of reach.
+    """
+    point = parse_triple(text, "point (m, palm frame)")
+    if point is not None:
+        distance = math.hypot(*point)
+        if distance > reach_m:
+            raise ConfigError(
+                f"point {text!r} is {distance:.3f} m from the palm; it must lie within the "
+                f"fingertips' reach, at most {reach_m:.3f} m from the palm origin (m, palm frame)"
+            )
+    return point
 
 
 def check_object(name: str, *, random_ok: bool = True) -> str:

@@ -29,6 +29,7 @@ __all__ = [
     "TrialHost",
     "build_world",
     "choose_object",
+    "hand_reach_m",
     "hosted_trial_plant",
     "hosted_world",
     "open_trial_plant",
@@ -65,6 +66,11 @@ def build_world(
         },
         tip_sensor=None if tips is None else _tactile_factory(config, tips),
     )
+
+
+def hand_reach_m() -> float:
+    """How far from the palm the trials' hand reaches, m (its robot description's chains)."""
+    return get_hand(_ROBOT).kinematics().reach_m
 
 
 def trial_world(config: ReorientExperimentConfig) -> ReorientWorld:
