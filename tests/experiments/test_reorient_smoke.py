@@ -11,7 +11,8 @@ import pytest
 
 from inhand.cli.main import main
 from inhand.experiments.reorient.config import ReorientExperimentConfig
-from inhand.experiments.reorient.run import TrialOutcome, run_trial, write_outputs
+from inhand.experiments.reorient.outputs import write_outputs
+from inhand.experiments.reorient.run import TrialOutcome, run_trial
 
 CONFIG = ReorientExperimentConfig(angle_deg=5.0, rotation_time_limit_s=2.0)
 TOP_KEYS = {"experiment", "status", "failure_reason", "seed", "config", "object", "versions"}
@@ -67,7 +68,7 @@ def test_the_grasp_was_acquired_and_the_object_turned_about_the_axis(
     # every finger touches the object (truth) through the rotation
     contacts = rec.column("n_contacts")[phase == "rotate"]
     assert np.all(contacts >= 3) and np.mean(contacts == 4) > 0.95
-    for key in ("estimated_angle_rad", "commanded_angle_rad", "odometry_slip_m"):
+    for key in ("estimated_angle_deg", "commanded_angle_deg", "odometry_slip_m"):
         assert np.all(np.isfinite(rec.column(key)[phase == "rotate"])), key
     m = outcome.result.metrics
     assert m["dropped"] is False
@@ -110,16 +111,18 @@ def test_write_outputs_writes_the_trajectory_and_plots(
     with np.load(tmp_path / "trajectory.npz") as npz:
         n = len(outcome.recorder)
         assert npz["t"].shape == (n,)
-        assert npz["q_command"].shape == (n, 16)
-        assert np.array_equal(npz["achieved_deg"], outcome.recorder.column("achieved_deg"))
+        assert npz["q_command_rad"].shape == (n, 16)
+        achieved = outcome.recorder.column("achieved_deg")
+        assert np.array_equal(npz["achieved_deg"], achieved, equal_nan=True)
         assert set(npz["phase"].tolist()) >= {"grasp", "rotate"}
 
 
 def test_the_same_seed_gives_the_same_trial(outcome: TrialOutcome) -> None:
     again = run_trial(CONFIG)
     assert len(again.recorder) == len(outcome.recorder)
-    for key in ("achieved_deg", "q_command", "q_measured", "force_thumb_n"):
-        assert np.array_equal(again.recorder.column(key), outcome.recorder.column(key)), key
+    for key in ("achieved_deg", "q_command_rad", "q_measured_rad", "force_thumb_n"):
+        a, b = again.recorder.column(key), outcome.recorder.column(key)
+        assert np.array_equal(a, b, equal_nan=True), key
     assert (
         again.result.metrics["achieved_angle_deg"] == outcome.result.metrics["achieved_angle_deg"]
     )

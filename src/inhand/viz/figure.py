@@ -34,7 +34,7 @@ def save_figure(fig: Figure, path: Path, *, title: str = "", tight: bool = True)
             bar spans several panels).
     """
     if title:
-        fig.suptitle(title)
+        fig.suptitle(title, fontsize=10)
     if tight:
         fig.tight_layout()
     fig.savefig(path, dpi=DPI)

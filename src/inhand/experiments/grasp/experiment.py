@@ -86,7 +86,9 @@ class GraspExperiment(Experiment[GraspExperimentConfig]):
         return grasp_criteria(outcome.data.metrics, config.grasp.force_tolerance_n)
 
     def plots(self, config: GraspExperimentConfig, outcome: Outcome, out_dir: Path) -> list[str]:
-        return write_outputs(outcome.data, config.grasp.keeping.f_desired_n, out_dir)
+        name = (outcome.object or {}).get("name", config.object_name)
+        title = f"grasp: {config.robot} hand closes on {name}, seed {config.seed}"
+        return write_outputs(outcome.data, config.grasp.keeping.f_desired_n, out_dir, title=title)
 
     def headline(self, config: GraspExperimentConfig) -> str:
         return f"grasp: {config.robot} closes on {config.object_name}, seed {config.seed}"

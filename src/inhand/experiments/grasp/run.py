@@ -190,9 +190,12 @@ def _metrics(phases: _Phases, settled: bool, t_hold: float, wall_s: float) -> Gr
     )
 
 
-def write_outputs(trial: GraspTrial, f_desired_n: float, out_dir: Path) -> list[str]:
-    """Write the rows (``trajectory.npz``) and the finger forces (``forces.png``); their names."""
-    from inhand.viz.plots import plot_finger_forces
+def write_outputs(
+    trial: GraspTrial, f_desired_n: float, out_dir: Path, *, title: str = "grasp"
+) -> list[str]:
+    """Write the rows (``trajectory.npz``) and the finger forces (``forces.png``, titled
+    ``title``); their names."""
+    from inhand.viz.plots import ForcesFigure, plot_finger_forces
 
     rec = trial.recorder
     written = save_rows(rec, out_dir)
@@ -200,12 +203,13 @@ def write_outputs(trial: GraspTrial, f_desired_n: float, out_dir: Path) -> list[
         return []
     t, starts = phase_starts(rec)
     names = trial.world.hand.finger_names
-    plot_finger_forces(
-        t,
-        {f: rec.column(f"force_{f}_n") for f in names},
-        f_desired_n,
-        out_dir / "forces.png",
-        phases=starts,
+    figure = ForcesFigure(
+        title=title,
+        t_s=t,
+        forces_n={f: rec.column(f"force_{f}_n") for f in names},
+        f_nominal_n=f_desired_n,
         targets_n={f: rec.column(f"target_{f}_n") for f in names if f"target_{f}_n" in rec},
+        phases=starts,
     )
+    plot_finger_forces(figure, out_dir / "forces.png")
     return [*written, "forces.png"]

@@ -21,7 +21,7 @@ from .options import (
     parse_point,
     transport,
 )
-from .run import ReorientWorld, TrialOutcome, run_trial, write_outputs
+from .run import ReorientWorld, TrialOutcome, run_trial
 from .world import hand_reach_m
 
 __all__ = ["ReorientExperiment", "trial_outcome"]
@@ -123,6 +123,8 @@ class ReorientExperiment(Experiment[ReorientExperimentConfig]):
         return trial_criteria(outcome.data.metrics)
 
     def plots(self, config: ReorientExperimentConfig, outcome: Outcome, out_dir: Path) -> list[str]:
+        from .outputs import write_outputs  # matplotlib only when plotting
+
         return write_outputs(outcome.data, out_dir)
 
     def headline(self, config: ReorientExperimentConfig) -> str:

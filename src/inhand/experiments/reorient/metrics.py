@@ -14,6 +14,7 @@ __all__ = [
     "SUCCESS_BAND",
     "SUCCESS_OFF_AXIS_DEG",
     "ReorientMetrics",
+    "goal_missed_reason",
     "rotation_about_axis",
     "success",
     "trial_criteria",
@@ -46,8 +47,14 @@ class ReorientMetrics:
     Attributes:
         commanded_angle_deg: gamma.
         achieved_angle_deg: the object's rotation about u (palm frame) from the start of the
-            rotation phase to its end, the twist of a swing-twist split.
-        off_axis_deg: the swing of that split: rotation about axes other than u.
+            rotation phase to its end (not after the final hold), the twist of a swing-twist
+            split; the success criterion judges this one.
+        achieved_angle_end_of_rotation_deg: the same, named for when it is taken.
+        achieved_angle_after_hold_deg: the same rotation at the end of the final hold (what
+            the hand still holds the object at when the trial ends).
+        off_axis_deg: the swing of that split at the end of the rotation: rotation about axes
+            other than u (judged by the success criterion).
+        off_axis_after_hold_deg: the same at the end of the final hold.
         dropped: fewer than two fingertips touch the object at the end of the final hold, or it
             moved more than 30 mm during that hold.
         broken: one contact's normal force (one hand body's) on the object exceeded its crush
@@ -76,7 +83,10 @@ class ReorientMetrics:
 
     commanded_angle_deg: float
     achieved_angle_deg: float
+    achieved_angle_end_of_rotation_deg: float
+    achieved_angle_after_hold_deg: float
     off_axis_deg: float
+    off_axis_after_hold_deg: float
     dropped: bool
     broken: bool
     force_rms_error_n: float
@@ -118,6 +128,34 @@ def success(
     lo, hi = SUCCESS_BAND
     ok = lo <= frac <= hi and off_axis_deg <= SUCCESS_OFF_AXIS_DEG
     return bool(ok and not dropped and not broken)
+
+
+def goal_missed_reason(metrics: ReorientMetrics) -> str:
+    """Why a trial that ran to its end missed :func:`success`: each broken limit, then the
+    limits it kept in parentheses (e.g. "goal missed: off-axis 13.4 deg > 10 deg (achieved 35.8
+    of 35 deg, within 80-120 %)")."""
+    m = metrics
+    lo, hi = SUCCESS_BAND
+    band = f"{lo * 100:.0f}-{hi * 100:.0f} %"
+    achieved = f"achieved {m.achieved_angle_deg:.1f} of {m.commanded_angle_deg:g} deg"
+    frac = m.achieved_angle_deg / m.commanded_angle_deg
+    broken: list[str] = []
+    kept: list[str] = []
+    if lo <= frac <= hi:
+        kept.append(f"{achieved}, within {band}")
+    else:
+        broken.append(f"{achieved} = {frac * 100:.0f} %, outside {band}")
+    off = f"off-axis {m.off_axis_deg:.1f} deg"
+    if m.off_axis_deg <= SUCCESS_OFF_AXIS_DEG:
+        kept.append(f"{off} <= {SUCCESS_OFF_AXIS_DEG:g} deg")
+    else:
+        broken.append(f"{off} > {SUCCESS_OFF_AXIS_DEG:g} deg")
+    if m.dropped:
+        broken.append("dropped in the final hold: under two fingertips on it or moved > 30 mm")
+    if m.broken:
+        broken.append("crushed: a contact exceeded the object's crush force")
+    reason = f"goal missed: {'; '.join(broken)}"
+    return f"{reason} ({', '.join(kept)})" if kept else reason
 
 
 def trial_criteria(metrics: ReorientMetrics | None) -> list[Criterion]:

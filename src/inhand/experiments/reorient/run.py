@@ -6,7 +6,6 @@ import dataclasses
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -15,19 +14,26 @@ from inhand.control.grasp_acquisition import GraspAcquisition
 from inhand.control.interface import Controller, Status
 from inhand.control.tasks import ReorientTask
 from inhand.experiments.results import ExperimentResult
-from inhand.experiments.values import phase_starts, save_rows
 from inhand.loop.phase import PhaseResult, TickRecord, run_phase
 from inhand.loop.safety import SafetyConfig, SafetyFilter
 from inhand.sim.recorder import Recorder
 from inhand.spatial.rotations import normalize_axis
 
 from .config import ReorientExperimentConfig
-from .metrics import ReorientMetrics, force_rms_error, rotation_about_axis, success
+from .metrics import (
+    ReorientMetrics,
+    force_rms_error,
+    goal_missed_reason,
+    rotation_about_axis,
+    success,
+)
 from .world import ReorientWorld, TrialHost, open_trial_plant, trial_world
 
 __all__ = ["TrialOutcome", "run_trial"]
 
 EXPERIMENT = "reorient"
+_BEFORE_ROTATION = ("grasp", "settle")
+"""Phases recorded before the rotation starts (their rotation angles are NaN)."""
 
 
 @dataclass
@@ -111,7 +117,10 @@ class _Trial:
                 self.on_physics()
             return
         truth = self.host.truth()
-        achieved, off_axis = rotation_about_axis(self.R_PO_0, truth.X_PO[:3, :3], self.axis_W)
+        if self.phase in _BEFORE_ROTATION:  # no rotation yet: nothing to measure it from
+            achieved, off_axis = float("nan"), float("nan")
+        else:
+            achieved, off_axis = rotation_about_axis(self.R_PO_0, truth.X_PO[:3, :3], self.axis_W)
         row: dict[str, object] = {
             "t": truth.t,
             "phase": self.phase,
@@ -121,23 +130,19 @@ class _Trial:
             "object_pos_P": truth.X_PO[:3, 3],
             "n_contacts": sum(truth.finger_in_contact.values()),
             "broken": truth.object_broken,
-            "q_command": tick.command.q_target,
-            "q_measured": tick.observation.joints.q,
+            "q_command_rad": tick.command.q_target,
+            "q_measured_rad": tick.observation.joints.q,
         }
         for name, f in truth.finger_force_P.items():
             row[f"force_{name}_n"] = float(np.linalg.norm(f))
             row[f"slip_speed_{name}_m_s"] = truth.finger_slip_speed[name]
         tel = tick.status.telemetry
-        for key in (
-            "estimated_angle_rad",
-            "commanded_angle_rad",
-            "odometry_slip_m",
-            "odometry_residual_m_s",
-            "estimated_off_axis_rad",
-            "odometry_residual_lp_m_s",
-        ):
+        for key in ("odometry_slip_m", "odometry_residual_m_s", "odometry_residual_lp_m_s"):
             if key in tel:
                 row[key] = float(np.asarray(tel[key]))
+        for key in ("estimated_angle", "commanded_angle", "estimated_off_axis"):
+            if f"{key}_rad" in tel:  # every rotation angle in the rows is in degrees
+                row[f"{key}_deg"] = float(np.degrees(np.asarray(tel[f"{key}_rad"])))
         for name in truth.finger_force_P:
             if f"{name}_target_n" in tel:
                 row[f"target_{name}_n"] = float(np.asarray(tel[f"{name}_target_n"]))
@@ -201,7 +206,7 @@ def _outcome(
     error: Exception | None,
     link_metrics: Mapping[str, object],
 ) -> TrialOutcome:
-    goal = "" if failure or metrics is None or metrics.success else _goal_missed(config, metrics)
+    goal = "" if failure or metrics is None or metrics.success else goal_missed_reason(metrics)
     result = ExperimentResult(
         experiment=EXPERIMENT,
         status="failed" if failure or goal else "ok",
@@ -219,13 +224,6 @@ def _outcome(
         rotate_tick_wall_s=trial.tick_walls,
         error=error,
         procedure_failure=failure,
-    )
-
-
-def _goal_missed(config: ReorientExperimentConfig, metrics: ReorientMetrics) -> str:
-    return (
-        f"goal missed: achieved {metrics.achieved_angle_deg:.1f} of {config.angle_deg:g} deg, "
-        f"off-axis {metrics.off_axis_deg:.1f} deg, dropped {metrics.dropped}"
     )
 
 
@@ -323,17 +321,22 @@ def _metrics(
     dropped = bool(rec.column("n_contacts")[last] < 2 or displacement > 0.03)
     achieved_deg = float(rec.column("achieved_deg")[last_rot])
     off_deg = float(rec.column("off_axis_deg")[last_rot])
+    achieved_after_hold = float(rec.column("achieved_deg")[last])
+    off_after_hold = float(rec.column("off_axis_deg")[last])
     return ReorientMetrics(
         commanded_angle_deg=config.angle_deg,
         achieved_angle_deg=achieved_deg,
+        achieved_angle_end_of_rotation_deg=achieved_deg,
+        achieved_angle_after_hold_deg=achieved_after_hold,
         off_axis_deg=off_deg,
+        off_axis_after_hold_deg=off_after_hold,
         dropped=dropped,
         broken=broken,
         force_rms_error_n=force_rms_error(forces[rot], targets[rot]),
         force_rms_error_nominal_n=force_rms_error(
             forces[rot], config.controller.keeping.f_desired_n
         ),
-        estimated_angle_deg=float(np.degrees(_column_or_nan(rec, "estimated_angle_rad")[last_rot])),
+        estimated_angle_deg=float(_column_or_nan(rec, "estimated_angle_deg")[last_rot]),
         rotation_rate_deg_s=achieved_deg / rotation_time if rotation_time > 0 else 0.0,
         peak_force_n=float(np.nanmax(forces)),
         max_slip_mm=float(np.max(np.sum(slip[rot], axis=0) * config.control_dt) * 1e3),
@@ -345,56 +348,3 @@ def _metrics(
         achieved_fraction=achieved_deg / config.angle_deg,
         success=success(config.angle_deg, achieved_deg, off_deg, dropped, broken),
     )
-
-
-def write_outputs(outcome: TrialOutcome, out_dir: Path) -> list[str]:
-    """Write the recorded rows (``trajectory.npz``) and the plots into ``out_dir``; their names.
-
-    (``results.json`` is the skeleton's: :func:`~inhand.experiments.skeleton.run_experiment`.)
-    """
-    rec = outcome.recorder
-    written = save_rows(rec, out_dir)
-    if not written:
-        return []
-    t, starts = phase_starts(rec)
-    rotation = _plot_rotation(outcome, t, np.array(rec.strings("phase")) == "rotate", out_dir)
-    return [*written, _plot_forces(outcome, t, starts, out_dir), *rotation]
-
-
-def _plot_forces(
-    outcome: TrialOutcome, t: np.ndarray, starts: list[tuple[str, float]], out_dir: Path
-) -> str:
-    from inhand.viz.plots import plot_finger_forces
-
-    rec, cfg = outcome.recorder, outcome.result.config
-    names = outcome.world.hand.finger_names
-    forces = {f: rec.column(f"force_{f}_n") for f in names}
-    targets = {f: rec.column(f"target_{f}_n") for f in names if f"target_{f}_n" in rec}
-    plot_finger_forces(
-        t,
-        forces,
-        cfg.controller.keeping.f_desired_n,
-        out_dir / "forces.png",
-        phases=starts,
-        targets_n=targets,
-    )
-    return "forces.png"
-
-
-def _plot_rotation(
-    outcome: TrialOutcome, t: np.ndarray, rot: np.ndarray, out_dir: Path
-) -> list[str]:
-    from inhand.viz.plots import plot_rotation
-
-    rec, cfg = outcome.recorder, outcome.result.config
-    if not rot.any():
-        return []
-    series = {"achieved (truth)": np.where(rot, rec.column("achieved_deg"), np.nan)}
-    if "estimated_angle_rad" in rec:
-        series["estimated (touch odometry)"] = np.degrees(rec.column("estimated_angle_rad"))
-        series["commanded"] = np.degrees(rec.column("commanded_angle_rad"))
-    off_axis = {"off-axis (truth)": np.where(rot, rec.column("off_axis_deg"), np.nan)}
-    if "estimated_off_axis_rad" in rec:
-        off_axis["off-axis (estimated)"] = np.degrees(rec.column("estimated_off_axis_rad"))
-    plot_rotation(t, series, cfg.angle_deg, out_dir / "rotation.png", off_axis_deg=off_axis)
-    return ["rotation.png"]
