@@ -73,7 +73,7 @@ def plot_dome_forces(
     f_S = np.asarray(element_force_S, dtype=float)
     f_K = layout.to_element_frames(f_S)
     fn = np.maximum(-f_K[:, 2], 0.0)
-    fig = plt.figure(figsize=(11, 5))
+    fig = plt.figure(figsize=(11, 5.6))
     ax = fig.add_subplot(1, 2, 1)
     _top_map(ax, layout, fn, "element normal force [N]", "viridis")
     xy = top_view_xy(layout)
@@ -84,8 +84,10 @@ def plot_dome_forces(
             xy[big, 0], xy[big, 1], shear_xy[big, 0], shear_xy[big, 1],
             color="crimson", angles="xy", scale_units="xy",
             scale=max(float(np.abs(shear_xy).max()), 1e-9) / 25.0, width=0.006,
+            label="shear force on the element (direction; length scaled)",
         )  # fmt: skip
-    ax.set_title("top view: colour = normal force, arrows = shear")
+        ax.legend(loc="lower right", fontsize=7)
+    ax.set_title("top view: colour = normal force, numbers = element index", fontsize=9)
     ax3 = fig.add_subplot(1, 2, 2, projection="3d")
     u, v = np.mgrid[0 : 2 * np.pi : 24j, 0 : np.pi / 2 : 8j]
     r_mm = layout.radius_m * 1e3
@@ -115,7 +117,7 @@ def plot_dome_forces(
     ax3.set_zlabel("z_S [mm]")
     ax3.set_box_aspect((1, 1, 0.5))
     ax3.legend(loc="upper left", fontsize=7)
-    ax3.set_title("element force vectors in S")
+    ax3.set_title("element force vectors in the sensor frame S", fontsize=9)
     return save_figure(fig, path, title=title)
 
 

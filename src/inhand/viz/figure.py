@@ -37,6 +37,6 @@ def save_figure(fig: Figure, path: Path, *, title: str = "", tight: bool = True)
         fig.suptitle(title, fontsize=10)
     if tight:
         fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
+    fig.savefig(path, dpi=DPI, bbox_inches="tight", pad_inches=0.15)  # no label cut off
     plt.close(fig)
     return path

@@ -159,24 +159,27 @@ def plot_campaign(
     show_k, show = max(probes, key=lambda p: (layout.ring_of[p[0]], -abs(p[1].applied_force_S[0])))
     spread_k, spread = campaign.spread
     fn_spread = spread.reading.normal_force_n
+    run = f"{NAME}: s4 optical three-axis dome, {len(config.cases())} presses, seed {config.seed}"
     return [
         plot_dome_forces(
             layout, show.reading.element_force_S, out_dir / "dome_forces.png",
-            title=f"dome reading, probe on element {show_k}: known force "
+            title=f"{run}\nreading of one press, probe on element {show_k}: known force "
             f"{np.array2string(show.applied_force_S, precision=2)} N (S)",
             reference_force_S=show.applied_force_S,
         ).name,
         plot_element_map(
             layout, normal_map, out_dir / "normal_error_map.png",
-            label="normal force RMS error [N]", title="per-element normal force RMS error",
+            label="normal force RMS error [N]",
+            title=f"{run}\nper-element normal force RMS error (grey: not pressed)",
         ).name,
         plot_element_map(
             layout, dir_map, out_dir / "shear_direction_error_map.png",
-            label="shear direction RMS error [deg]", title="per-element shear direction error",
+            label="shear direction RMS error [deg]",
+            title=f"{run}\nper-element shear direction RMS error (grey: not pressed)",
         ).name,
         plot_dome_forces(
             layout, spread.reading.element_force_S, out_dir / "dome_spread.png",
-            title=f"a {LARGE_PROBE_RADIUS_M * 1e3:g} mm probe on element {spread_k}: "
+            title=f"{run}\na {LARGE_PROBE_RADIUS_M * 1e3:g} mm probe on element {spread_k}: "
             f"total normal {fn_spread.sum():.2f} N over {np.count_nonzero(fn_spread)} elements",
             reference_force_S=spread.applied_force_S,
         ).name,

@@ -217,6 +217,20 @@ def sweep_metrics(config: TactileProbeConfig, rec: SweepRecord) -> tuple[dict[st
     return metrics, failure
 
 
+def probe_errors_mm(rec: SweepRecord) -> dict[str, np.ndarray]:
+    """Per variant, the computed contact (cog) minus the true one along x_P at each step, mm
+    (what ``probe_errors.png`` draws: positive when the cog lies ahead of the probe)."""
+    return {k: (v[:, 0] - rec.true_P[:, 0]) * 1e3 for k, v in rec.cog_P.items()}
+
+
+def _run_title(config: TactileProbeConfig) -> str:
+    return (
+        f"{EXPERIMENT}: {2e3 * config.rig.probe_radius_m:g} mm probe at {config.force_n:g} N, "
+        f"{config.steps} steps of {config.step_m * 1e3:.3g} mm, taxel pitch "
+        f"{config.rig.pitch_m * 1e3:g} mm, seed {config.seed}"
+    )
+
+
 def plot_sweep(config: TactileProbeConfig, rec: SweepRecord, out_dir: Path) -> list[str]:
     """Positions, errors and heat maps of a sweep (none when no blob was ever found)."""
     from inhand.viz.tactile import plot_probe_errors, plot_probe_positions, plot_tactile_heatmaps
@@ -226,26 +240,33 @@ def plot_sweep(config: TactileProbeConfig, rec: SweepRecord, out_dir: Path) -> l
         return []
     x0 = config.start_P()[0]
     true_P = rec.true_P
+    title = _run_title(config)
     plot_probe_positions(
         true_P[:, 0] * 1e3,
         {k: v[:, 0] * 1e3 for k, v in rec.cog_P.items()},
         [x0 * 1e3, (x0 + config.rig.pitch_m) * 1e3],
         out_dir / "probe_positions.png",
+        title=title,
     )
-    errors = {k: (v[:, 0] - true_P[:, 0]) * 1e3 for k, v in rec.cog_P.items()}
     plot_probe_errors(
-        np.arange(config.steps + 1, dtype=float), errors, out_dir / "probe_errors.png"
+        np.arange(config.steps + 1, dtype=float),
+        probe_errors_mm(rec),
+        out_dir / "probe_errors.png",
+        step_mm=config.step_m * 1e3,
+        title=title,
     )
     mid = shown[len(shown) // 2]
     imgs = [im.force_n for _, im, _ in shown] + [mid[2].force_n]
-    titles = [f"step {k} (foam)" for k, _, _ in shown] + [f"step {mid[0]} (none)"]
+    titles = [f"step {k}: foam spreading" for k, _, _ in shown] + [f"step {mid[0]}: no spreading"]
     marks = [
         [(true_P[k, 0], true_P[k, 1], "true"), (*rec.cog_P["foam spreading"][k], "cog")]
         for k, _, _ in shown
     ] + [[(true_P[mid[0], 0], true_P[mid[0], 1], "true")]]
     plot_tactile_heatmaps(
-        imgs, titles, config.rig.pitch_m, out_dir / "tactile_heatmaps.png", marks_P=marks
-    )
+        imgs, titles, config.rig.pitch_m, out_dir / "tactile_heatmaps.png", marks_P=marks,
+        title=f"{title}; panels: the pad's taxel forces at a probe step, with the foam layer's "
+        "spreading and without",
+    )  # fmt: skip
     return ["probe_positions.png", "probe_errors.png", "tactile_heatmaps.png"]
 
 
