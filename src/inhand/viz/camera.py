@@ -17,7 +17,10 @@ __all__ = ["AXIS_LABELS", "plot_detection_overlay", "plot_pose_series", "project
 
 FloatArray = NDArray[np.float64]
 
-AXIS_LABELS = ("x (mm)", "y (mm)", "z (mm)", "roll (deg)", "pitch (deg)", "yaw (deg)")
+AXIS_LABELS = (
+    "x error [mm]", "y error [mm]", "z error [mm]",
+    "roll error [deg]", "pitch error [deg]", "yaw error [deg]",
+)  # fmt: skip
 """Labels of the six error components [dp in C, mm; dtheta about C's x, y, z, deg]."""
 
 
@@ -111,12 +114,16 @@ def plot_pose_series(
     fig, axs = plt.subplots(3, 2, figsize=(10, 7), sharex=True)
     for i in range(6):
         ax = axs[i % 3, i // 3]
-        ax.plot(t_raw, err_raw[:, i], ".", ms=3, color="tab:gray", label="raw")
+        ax.plot(t_raw, err_raw[:, i], ".", ms=3, color="tab:gray", label="raw detection - truth")
         if len(t_filtered):
-            ax.plot(t_filtered, err_filtered[:, i], "-", color="tab:blue", lw=1.5, label="filtered")
+            ax.plot(
+                t_filtered, err_filtered[:, i], "-", color="tab:blue", lw=1.5,
+                label="filtered (sliding mean) - truth",
+            )  # fmt: skip
+        ax.axhline(0.0, color="k", lw=0.6, label="no error" if i == 0 else None)
         ax.set_ylabel(AXIS_LABELS[i])
         ax.grid(alpha=0.3)
     axs[0, 0].legend(fontsize=8)
-    axs[2, 0].set_xlabel("t (s)")
-    axs[2, 1].set_xlabel("t (s)")
+    axs[2, 0].set_xlabel("time [s]")
+    axs[2, 1].set_xlabel("time [s]")
     return save_figure(fig, path, title=title or "pose error vs truth, camera optical frame")

@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from inhand.viz.figure import legend_and_grid, save_figure
 
-__all__ = ["plot_dual_errors", "plot_dual_tracking", "plot_rolling_orientation"]
+__all__ = ["ESTIMATE_NAMES", "plot_dual_errors", "plot_dual_tracking", "plot_rolling_orientation"]
 
 FloatArray = NDArray[np.float64]
 _SCALE = (1e3, 1e3, np.degrees(1.0))
@@ -31,12 +31,20 @@ def _shade_false(ax: plt.Axes, t: FloatArray, mask: NDArray[np.bool_], label: st
         first = False
 
 
+ESTIMATE_NAMES = {
+    "hand1": "hand 1 (its wrist F/T, Algorithm 1)",
+    "hand2": "hand 2 (its wrist F/T, Algorithm 1)",
+    "fused": "fused (Gaussian fusion of both)",
+}
+"""Legend names of the estimates, by their key in the rows (others are shown as they are)."""
+
+
 def _finish_panel(ax: plt.Axes, ylabel: str, t0_s: float | None, slip_at_s: float | None) -> None:
     """One x / y / theta panel: the start (dotted) and the injected slip (dashed), label, grid."""
     if t0_s is not None:
-        ax.axvline(t0_s, color="0.5", ls=":", lw=1)
+        ax.axvline(t0_s, color="0.5", ls=":", lw=1, label="tracking starts (t0)")
     if slip_at_s is not None:
-        ax.axvline(slip_at_s, color="C3", ls="--", lw=1)
+        ax.axvline(slip_at_s, color="C3", ls="--", lw=1, label="injected slip")
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
 
@@ -49,8 +57,10 @@ def plot_rolling_orientation(
     path: Path,
     *,
     slip_at_s: float | None = None,
+    title: str = "",
 ) -> Path:
-    """Object orientation, truth vs haptic (Eqs. 4, 6), no-contact phases shaded (Fig. 2d)."""
+    """Object orientation, truth vs haptic (Eqs. 4, 6), no-contact phases shaded (Fig. 2d);
+    ``title`` names the run."""
     fig, ax = plt.subplots(figsize=(8, 4))
     _shade_false(ax, t_s, np.asarray(in_contact, dtype=bool), "no contact")
     ax.plot(t_s, np.degrees(theta_truth_rad), "k-", lw=1.5, label="truth")
@@ -60,7 +70,7 @@ def plot_rolling_orientation(
     ax.set_xlabel("time [s]")
     ax.set_ylabel("object orientation theta [deg]")
     legend_and_grid(ax)
-    return save_figure(fig, path)
+    return save_figure(fig, path, title=title)
 
 
 def plot_dual_tracking(
@@ -71,9 +81,10 @@ def plot_dual_tracking(
     *,
     t0_s: float | None = None,
     slip_at_s: float | None = None,
+    title: str = "",
 ) -> Path:
     """x, y, theta over time: truth, each estimate (pose (n, 3), std (n, 3)) with 3-sigma bands
-    (Fig. 7). NaN rows of an estimate are gaps."""
+    (Fig. 7). NaN rows of an estimate are gaps. ``title`` names the run."""
     fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
     labels = ("x [mm]", "y [mm]", "theta [deg]")
     for j, ax in enumerate(axes):
@@ -82,12 +93,16 @@ def plot_dual_tracking(
             m = pose[:, j] * _SCALE[j]
             s = 3.0 * std[:, j] * _SCALE[j]
             color = f"C{k}"
-            ax.plot(t_s, m, color=color, lw=0.9, label=name)
+            ax.plot(t_s, m, color=color, lw=0.9, label=ESTIMATE_NAMES.get(name, name))
             ax.fill_between(t_s, m - s, m + s, color=color, alpha=0.2, lw=0)
         _finish_panel(ax, labels[j], t0_s, slip_at_s)
-    axes[0].legend(loc="best", fontsize=8, ncol=4, title="bands: 3 sigma", title_fontsize=8)
+    axes[0].set_title("object pose in the plane frame: truth and estimates", fontsize=9)
+    axes[0].legend(
+        loc="best", fontsize=7, ncol=2, title="shaded: +-3 sigma of each estimate",
+        title_fontsize=7,
+    )  # fmt: skip
     axes[-1].set_xlabel("time [s]")
-    return save_figure(fig, path)
+    return save_figure(fig, path, title=title)
 
 
 def plot_dual_errors(
@@ -97,20 +112,25 @@ def plot_dual_errors(
     *,
     t0_s: float | None = None,
     slip_at_s: float | None = None,
+    title: str = "",
 ) -> Path:
     """Estimate minus truth in x, y, theta over time, each with its +-3 sigma band (error
     (n, 3), std (n, 3) per estimate; NaN rows are gaps): where the covariance is honest the
-    error stays inside its band."""
+    error stays inside its band. ``title`` names the run."""
     fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
     labels = ("x error [mm]", "y error [mm]", "theta error [deg]")
     for j, ax in enumerate(axes):
         for k, (name, (err, std)) in enumerate(errors.items()):
             e, s = err[:, j] * _SCALE[j], 3.0 * std[:, j] * _SCALE[j]
             color = f"C{k}"
-            ax.plot(t_s, e, color=color, lw=0.8, label=name)
+            ax.plot(t_s, e, color=color, lw=0.8, label=ESTIMATE_NAMES.get(name, name))
             ax.fill_between(t_s, -s, s, color=color, alpha=0.15, lw=0)
-        ax.axhline(0.0, color="k", lw=0.8)
+        ax.axhline(0.0, color="k", lw=0.8, label="no error")
         _finish_panel(ax, labels[j], t0_s, slip_at_s)
-    axes[0].legend(loc="best", fontsize=8, ncol=3, title="bands: +-3 sigma", title_fontsize=8)
+    axes[0].set_title("estimate minus truth (object pose, plane frame)", fontsize=9)
+    axes[0].legend(
+        loc="best", fontsize=7, ncol=2, title="shaded: +-3 sigma of each estimate",
+        title_fontsize=7,
+    )  # fmt: skip
     axes[-1].set_xlabel("time [s]")
-    return save_figure(fig, path)
+    return save_figure(fig, path, title=title)

@@ -15,10 +15,22 @@ from .metrics import interpolate_poses
 from .run import HapticOutcome
 from .world import HAND_KEYS
 
-__all__ = ["write_outputs"]
+__all__ = ["run_title", "write_outputs"]
 
 FloatArray = NDArray[np.float64]
 Series = dict[str, tuple[FloatArray, FloatArray]]
+
+
+def run_title(cfg: HapticConfig) -> str:
+    """The figures' title: the experiment, robot, object, noise, seed and injected slip."""
+    slip = cfg.disturbance.slip_at_s
+    fusion = ", joint fusion" if cfg.estimator.joint_fusion else ""
+    return (
+        f"{cfg.experiment}: planar dual arm, {cfg.scene.object_width_m * 1e3:g} x "
+        f"{cfg.scene.object_length_m * 1e3:g} mm object, "
+        f"noise {cfg.sensors.noise}{fusion}, seed {cfg.seed}"
+        + (f", slip injected at {slip:g} s" if slip is not None else ", no injected slip")
+    )
 
 
 def _plot_rolling(rec: Recorder, cfg: HapticConfig, out_dir: Path) -> list[str]:
@@ -32,6 +44,7 @@ def _plot_rolling(rec: Recorder, cfg: HapticConfig, out_dir: Path) -> list[str]:
         rec.column(f"{key}_contact_truth") > 0,
         out_dir / "orientation.png",
         slip_at_s=cfg.disturbance.slip_at_s,
+        title=run_title(cfg),
     )
     return ["orientation.png"]
 
@@ -64,9 +77,11 @@ def _plot_dual(rec: Recorder, cfg: HapticConfig, out_dir: Path) -> list[str]:
 
     t = rec.column("t")
     series, errors = _dual_series(rec)
+    title = run_title(cfg)
     plot_dual_errors(
-        t, errors, out_dir / "pose_errors.png", t0_s=cfg.t0_s, slip_at_s=cfg.disturbance.slip_at_s
-    )
+        t, errors, out_dir / "pose_errors.png", t0_s=cfg.t0_s,
+        slip_at_s=cfg.disturbance.slip_at_s, title=title,
+    )  # fmt: skip
     plot_dual_tracking(
         t,
         rec.column("truth_pose"),
@@ -74,6 +89,7 @@ def _plot_dual(rec: Recorder, cfg: HapticConfig, out_dir: Path) -> list[str]:
         out_dir / "pose_tracking.png",
         t0_s=cfg.t0_s,
         slip_at_s=cfg.disturbance.slip_at_s,
+        title=title,
     )
     return ["pose_errors.png", "pose_tracking.png"]
 

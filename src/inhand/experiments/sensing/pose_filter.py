@@ -161,19 +161,29 @@ def pose_metrics(config: PoseFilterConfig, rec: PoseFilterRecord) -> dict[str, A
     return metrics
 
 
+def _table_axis(key: str) -> tuple[str, float]:
+    """An axis key of the metrics (``x_cm``, ``roll_deg``) as the table shows it: its label in
+    mm or deg, like the plot, and the factor from the metric's unit."""
+    name, unit = key.rsplit("_", 1)
+    return (f"{name} [mm]", 10.0) if unit == "cm" else (f"{name} [{unit}]", 1.0)
+
+
 def _axis_table(m: dict[str, Any]) -> tuple[str, Sequence[str], Sequence[Sequence[Any]]]:
+    """The per-axis spread as a table, positions in mm and angles in deg (``pose_series.png``'s
+    units; results.json keeps s2 Table I's cm in its keys)."""
     header = ["axis", "raw std", "filtered std", "reduction", "paper raw", "paper filt"]
     header += ["raw mean err", "fast std"]
     rows = []
     for k in AXES:
-        figures = (m["raw_std"][k], m["filtered_std"][k], m["reduction"][k])
-        paper = (PAPER_RAW_STD[k], PAPER_FILTERED_STD[k])
-        rest = (m["raw_mean_error"][k], m["fast_sensor_std"].get(k, math.nan))
+        label, f = _table_axis(k)
+        figures = (m["raw_std"][k] * f, m["filtered_std"][k] * f, m["reduction"][k])
+        paper = (PAPER_RAW_STD[k] * f, PAPER_FILTERED_STD[k] * f)
+        rest = (m["raw_mean_error"][k] * f, m["fast_sensor_std"].get(k, math.nan) * f)
         rows.append(
-            [k, f"{figures[0]:.3g}", f"{figures[1]:.3g}", f"{figures[2]:.2f}"]
+            [label, f"{figures[0]:.3g}", f"{figures[1]:.3g}", f"{figures[2]:.2f}"]
             + [f"{v:.3g}" for v in (*paper, *rest)]
         )
-    return "", header, rows
+    return "per-axis spread (mm, deg)", header, rows
 
 
 def plot_record(config: PoseFilterConfig, rec: PoseFilterRecord, out_dir: Path) -> list[str]:
@@ -191,8 +201,8 @@ def plot_record(config: PoseFilterConfig, rec: PoseFilterRecord, out_dir: Path) 
             corners_px=None if det is None else det.corners_px,
             X_CT=None if det is None else det.X_CT,
             X_CT_true=rec.X_CT_true,
-            title=f"{config.width}x{config.height}, tag {config.tag_size_m * 100:g} cm at "
-            f"{config.distance_m:g} m",
+            title=f"pose-filter: {config.width}x{config.height} camera, tag "
+            f"{config.tag_size_m * 1e3:g} mm at {config.distance_m:g} m, seed {config.seed}",
         )
         out.append("detection_overlay.png")
     if len(rec.raw_errors):
@@ -203,7 +213,9 @@ def plot_record(config: PoseFilterConfig, rec: PoseFilterRecord, out_dir: Path) 
             rec.t_filtered,
             rec.filtered_errors * scale,
             out_dir / "pose_series.png",
-            title=f"static tag: raw vs {config.window}-sample sliding mean (error vs truth)",
+            title=f"pose-filter: static tag {config.tag_size_m * 1e3:g} mm at "
+            f"{config.distance_m:g} m, {config.width}x{config.height} camera, seed "
+            f"{config.seed}: raw vs {config.window}-sample sliding mean (error vs truth)",
         )
         out.append("pose_series.png")
     return out
