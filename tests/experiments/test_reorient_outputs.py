@@ -122,3 +122,16 @@ def test_goal_missed_names_the_limit_broken_and_the_ones_kept() -> None:
     both = goal_missed_reason(_metrics(20.0, 12.0, dropped=True))
     assert both.startswith("goal missed: achieved 20.0 of 35 deg = 57 %, outside 80-120 %; ")
     assert "off-axis 12.0 deg > 10 deg" in both and "dropped" in both and "(" not in both
+
+
+def test_the_run_reports_the_goal_missed_reason(negative: TrialOutcome) -> None:
+    """The short trial turns less than 80 % of gamma: its outcome (what results.json and the
+    terminal say) names that limit, not just "criteria missed"."""
+    from inhand.experiments.reorient.experiment import trial_outcome
+
+    m = negative.result.metrics
+    assert not m["success"] and m["achieved_fraction"] < 0.8
+    reason = trial_outcome(negative).failure_reason
+    assert reason == goal_missed_reason(negative.metrics)  # type: ignore[arg-type]
+    assert reason.startswith(f"goal missed: achieved {m['achieved_angle_deg']:.1f} of -3 deg")
+    assert "outside 80-120 %" in reason

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -75,14 +76,14 @@ def plot_tactile_heatmaps(
         if k == 0:
             ax.set_ylabel("y_P [mm]")
     fig.colorbar(im, ax=axes[0].tolist(), shrink=0.8, label="taxel force [N]")
-    handles = {}
+    handles: dict[str, Any] = {}
     for ax in axes[0]:
         for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
             handles.setdefault(lab, h)
     if handles:
         fig.legend(
-            list(handles.values()), list(handles), loc="lower center", ncol=len(handles),
-            fontsize=8, bbox_to_anchor=(0.45, -0.06), facecolor="0.6",
+            handles=list(handles.values()), labels=list(handles), loc="lower center",
+            ncol=len(handles), fontsize=8, bbox_to_anchor=(0.45, -0.06), facecolor="0.6",
         )  # fmt: skip
     return save_figure(fig, path, title=title, tight=False)
 

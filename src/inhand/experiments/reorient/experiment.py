@@ -47,7 +47,8 @@ def trial_outcome(outcome: TrialOutcome, artifacts: Sequence[str] = ()) -> Outco
     """A reorientation trial as the skeleton's outcome (the trial itself in ``data``)."""
     return Outcome(
         metrics=outcome.result.metrics,
-        failure_reason=outcome.procedure_failure,
+        # a missed goal too, in the words that name the limit broken (the criteria judge alike)
+        failure_reason=outcome.result.failure_reason,
         object=outcome.result.object,
         data=outcome,
         artifacts=list(artifacts),
