@@ -169,7 +169,7 @@ def plot_commanded_vs_achieved(
     ax.set_xticks(x, labels)
     ax.set_xlabel("case (axis, feedback)")
     ax.set_ylabel("rotation [deg]")
-    ax.set_title(title)
+    ax.set_title(title, fontsize=9)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3, axis="y")
     return save_figure(fig, path)

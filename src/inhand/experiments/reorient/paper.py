@@ -196,6 +196,8 @@ class ReorientPaperExperiment(Experiment[PaperConfig]):
             [float(r.get("achieved_angle_deg", np.nan)) for r in rows],
             [float(r.get("estimated_angle_deg", np.nan)) for r in rows],
             out_dir / "commanded_vs_achieved.png",
+            title=f"reorient-paper: Allegro hand, {config.object_name}, seed {config.seed}: "
+            "commanded vs achieved rotation per s1 case (achieved at the end of the rotation)",
         )
         return ["commanded_vs_achieved.png"]
 
