@@ -34,9 +34,9 @@ def save_figure(fig: Figure, path: Path, *, title: str = "", tight: bool = True)
             bar spans several panels).
     """
     if title:
-        fig.suptitle(title)
+        fig.suptitle(title, fontsize=10)
     if tight:
         fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
+    fig.savefig(path, dpi=DPI, bbox_inches="tight", pad_inches=0.15)  # no label cut off
     plt.close(fig)
     return path

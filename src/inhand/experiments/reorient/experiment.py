@@ -21,7 +21,8 @@ from .options import (
     parse_point,
     transport,
 )
-from .run import ReorientWorld, TrialOutcome, run_trial, write_outputs
+from .run import ReorientWorld, TrialOutcome, run_trial
+from .world import hand_reach_m
 
 __all__ = ["ReorientExperiment", "trial_outcome"]
 
@@ -46,7 +47,8 @@ def trial_outcome(outcome: TrialOutcome, artifacts: Sequence[str] = ()) -> Outco
     """A reorientation trial as the skeleton's outcome (the trial itself in ``data``)."""
     return Outcome(
         metrics=outcome.result.metrics,
-        failure_reason=outcome.procedure_failure,
+        # a missed goal too, in the words that name the limit broken (the criteria judge alike)
+        failure_reason=outcome.result.failure_reason,
         object=outcome.result.object,
         data=outcome,
         artifacts=list(artifacts),
@@ -85,7 +87,7 @@ class ReorientExperiment(Experiment[ReorientExperimentConfig]):
         return ReorientExperimentConfig(
             axis_W=parse_axis(args.axis),
             angle_deg=args.angle,
-            point_W=parse_point(args.point),
+            point_W=parse_point(args.point, reach_m=hand_reach_m()),
             object_name=check_object(args.object),
             seed=args.seed,
             video=args.video,
@@ -122,6 +124,8 @@ class ReorientExperiment(Experiment[ReorientExperimentConfig]):
         return trial_criteria(outcome.data.metrics)
 
     def plots(self, config: ReorientExperimentConfig, outcome: Outcome, out_dir: Path) -> list[str]:
+        from .outputs import write_outputs  # matplotlib only when plotting
+
         return write_outputs(outcome.data, out_dir)
 
     def headline(self, config: ReorientExperimentConfig) -> str:
