@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -14,6 +15,13 @@ import numpy as np
 from inhand.control.circular_reorientation import FeedbackMode
 from inhand.errors import ConfigError
 from inhand.experiments.criteria import Criterion, at_least
+from inhand.experiments.parallel import (
+    ParallelConfig,
+    add_parallel_arguments,
+    default_workers,
+    map_trials,
+    parallel_from_args,
+)
 from inhand.experiments.results import wilson_interval
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext, check_seed
 from inhand.runtime.plant_host import Transport
@@ -22,7 +30,14 @@ from .config import FingertipSensor, ReorientExperimentConfig
 from .options import add_fingertip_sensor, add_transport, fingertip_sensor, transport
 from .run import TrialOutcome, run_trial
 
-__all__ = ["ReorientSuiteExperiment", "SuiteConfig", "mode_counts", "suite_trials"]
+__all__ = [
+    "ReorientSuiteExperiment",
+    "SuiteConfig",
+    "mode_counts",
+    "suite_jobs",
+    "suite_trials",
+    "trial_row",
+]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -38,6 +53,8 @@ class SuiteConfig:
         fingertip_sensor: "force" (default) or "tactile" fingertips
             (:attr:`ReorientExperimentConfig.fingertip_sensor`).
         transport: where each trial's plant runs (:attr:`ReorientExperimentConfig.transport`).
+        parallel: how many trials run at once, and where (a pool here, or Ray); the rows do
+            not depend on it.
     """
 
     trials: int = 30
@@ -46,6 +63,7 @@ class SuiteConfig:
     modes: tuple[FeedbackMode, ...] = (FeedbackMode.TOUCH, FeedbackMode.NONE)
     fingertip_sensor: FingertipSensor = "force"
     transport: Transport = "local"
+    parallel: ParallelConfig = field(default_factory=ParallelConfig)
 
     def __post_init__(self) -> None:
         if not 1 <= self.trials <= 1000:
@@ -77,6 +95,21 @@ def suite_trials(config: SuiteConfig) -> list[ReorientExperimentConfig]:
             )
         )
     return out
+
+
+def suite_jobs(config: SuiteConfig) -> list[tuple[int, ReorientExperimentConfig]]:
+    """(trial index, config) of every run: each trial once per feedback mode, in row order."""
+    return [
+        (i, trial.with_feedback(mode))
+        for i, trial in enumerate(suite_trials(config))
+        for mode in config.modes
+    ]
+
+
+def trial_row(job: tuple[int, ReorientExperimentConfig]) -> dict[str, Any]:
+    """One run's row: a function of its config alone (its seed), so any process gives it."""
+    i, cfg = job
+    return _row(i, cfg, run_trial(cfg))
 
 
 def _row(i: int, cfg: ReorientExperimentConfig, outcome: TrialOutcome) -> dict[str, Any]:
@@ -159,6 +192,7 @@ class ReorientSuiteExperiment(Experiment[SuiteConfig]):
         p.add_argument("--angle", type=float, default=20.0, help="total rotation per trial, deg")
         add_fingertip_sensor(p)
         add_transport(p)
+        add_parallel_arguments(p)
 
     def config_from_args(self, args: argparse.Namespace) -> SuiteConfig:
         return SuiteConfig(
@@ -167,10 +201,11 @@ class ReorientSuiteExperiment(Experiment[SuiteConfig]):
             seed=args.seed,
             fingertip_sensor=fingertip_sensor(args.fingertip_sensor),
             transport=transport(args.transport),
+            parallel=parallel_from_args(args),
         )
 
     def default_config(self) -> SuiteConfig:
-        return SuiteConfig()
+        return SuiteConfig(parallel=ParallelConfig(workers=default_workers()))
 
     def fast_config(self) -> SuiteConfig:
         return SuiteConfig(trials=1, angle_deg=2.0, modes=(FeedbackMode.TOUCH,))
@@ -179,18 +214,34 @@ class ReorientSuiteExperiment(Experiment[SuiteConfig]):
         rows: list[dict[str, Any]] = []
         outcome = Outcome(data=rows, artifacts=["trials.csv", "trials.json"])
         ctx.keep(outcome)
-        update = ctx.progress(config.trials * len(config.modes), "trial")
-        for i, trial in enumerate(suite_trials(config)):
-            for mode in config.modes:
-                cfg = trial.with_feedback(mode)
-                rows.append(_row(i, cfg, run_trial(cfg)))
-                _write_csv(ctx.out_dir / "trials.csv", rows)  # nothing lost if a later trial dies
-                outcome.metrics = self._counts(config, rows)
-                update(1)
-        (ctx.out_dir / "trials.json").write_text(json.dumps(rows, indent=1, default=str) + "\n")
-        table = [_table_row(m, c) for m, c in outcome.metrics.items()]
+        jobs = suite_jobs(config)
+        update = ctx.progress(len(jobs), "trial")
+        t0 = time.perf_counter()
+
+        def keep(_: int, row: dict[str, Any]) -> None:  # rows arrive in order
+            rows.append(row)
+            _write_csv(ctx.out_dir / "trials.csv", rows)  # nothing lost if a later trial dies
+            outcome.metrics = self._metrics(config, rows, time.perf_counter() - t0)
+
+        map_trials(trial_row, jobs, config.parallel, on_result=keep, on_done=lambda: update(1))
+        metrics = self._metrics(config, rows, time.perf_counter() - t0)
+        outcome.metrics = metrics
+        run_info = {k: metrics[k] for k in ("wall_time_s", "workers", "backend")}
+        doc = {"metrics": run_info, "trials": rows}
+        (ctx.out_dir / "trials.json").write_text(json.dumps(doc, indent=1, default=str) + "\n")
+        table = [_table_row(m.value, metrics[m.value]) for m in config.modes]
         outcome.tables.append(("", _HEADER, table))
         return outcome
+
+    @staticmethod
+    def _metrics(config: SuiteConfig, rows: list[dict[str, Any]], wall_s: float) -> dict[str, Any]:
+        """Per-mode counts, and how long the trials took on how many workers."""
+        return {
+            **ReorientSuiteExperiment._counts(config, rows),
+            "wall_time_s": wall_s,
+            "workers": config.parallel.workers,
+            "backend": config.parallel.backend,
+        }
 
     @staticmethod
     def _counts(config: SuiteConfig, rows: list[dict[str, Any]]) -> dict[str, Any]:
