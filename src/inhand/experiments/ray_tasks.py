@@ -1,8 +1,12 @@
 """Trials as Ray tasks (the optional extra ``pip install inhand[ray]``).
 
-With no address, a private Ray starts for the run and stops after it: head and workers on
-127.0.0.1 only, no dashboard, usage statistics off (``RAY_USAGE_STATS_ENABLED=0`` is set
-before Ray is imported, unless the user set it), ``workers`` CPUs. With an address, the run
+With no address, a private Ray starts for the run and stops after it, with ``workers`` CPUs
+and no dashboard. Usage statistics are off (``RAY_USAGE_STATS_ENABLED=0`` is set before Ray is
+imported). Every Ray server binds to 127.0.0.1 only: Ray turns a loopback ``_node_ip_address``
+into the computer's outward address and listens on every interface, unless
+``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` is set before it is imported (its single-computer mode,
+the default on macOS and Windows); the run checks the head's address and refuses to go on when
+it is not loopback. With an address, the run
 joins that cluster as a driver and leaves it running; every node must have the same ``inhand``
 installed (no runtime environment is shipped). Each trial is one task of one CPU, never
 retried; at most ``workers`` are in flight, and results come back in trial order. An
@@ -17,7 +21,7 @@ from collections.abc import Callable, Sequence
 from types import ModuleType
 from typing import Any, TypeVar
 
-from inhand.errors import ConfigError
+from inhand.errors import ConfigError, TransportError
 from inhand.experiments.parallel import InOrder, ParallelConfig
 
 __all__ = ["LOOPBACK", "import_ray", "map_ray"]
@@ -29,9 +33,12 @@ R = TypeVar("R")
 LOOPBACK = "127.0.0.1"
 
 
-def import_ray() -> ModuleType:
-    """Ray, with usage statistics off; ConfigError saying how to install it when missing."""
-    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+def import_ray(*, private: bool) -> ModuleType:
+    """Ray, with usage statistics off (and in single-computer mode when ``private``: its
+    servers bind to loopback); ConfigError saying how to install it when missing."""
+    os.environ["RAY_USAGE_STATS_ENABLED"] = "0"
+    if private:
+        os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
     try:
         return importlib.import_module("ray")
     except ImportError as exc:
@@ -53,6 +60,13 @@ def _connect(ray: ModuleType, config: ParallelConfig) -> None:
         logging_level="WARNING",
         configure_logging=True,
     )
+    gcs = str(ray.get_runtime_context().gcs_address)
+    if not gcs.startswith(LOOPBACK + ":"):
+        ray.shutdown()
+        raise TransportError(
+            f"the private Ray's head listens on {gcs}, not on {LOOPBACK}: Ray was imported "
+            "before RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0 was set; start the run in a new process"
+        )
 
 
 def map_ray(
@@ -63,7 +77,7 @@ def map_ray(
     on_done: Callable[[], None],
 ) -> list[R]:
     """:func:`inhand.experiments.parallel.map_trials` on Ray (same arguments)."""
-    ray = import_ray()
+    ray = import_ray(private=not config.ray_address)
     if ray.is_initialized():
         raise ConfigError("Ray is already initialised in this process; run one suite at a time")
     _connect(ray, config)
