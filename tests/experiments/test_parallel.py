@@ -79,20 +79,35 @@ def test_the_pool_returns_results_in_item_order() -> None:
     assert map_trials(abs, [-3, 2, -1, 0], ParallelConfig(workers=2)) == [3, 2, 1, 0]
 
 
+def _new_children(before: set[int], wait_s: float = 5.0) -> list[object]:
+    """Child processes started since ``before`` (pids) still alive after up to ``wait_s``
+    (other tests' children do not count)."""
+    deadline = time.monotonic() + wait_s
+    while True:
+        left = [p for p in mp.active_children() if p.pid not in before]
+        if not left or time.monotonic() > deadline:
+            return left
+        time.sleep(0.05)
+
+
 def test_an_interrupted_pool_leaves_no_worker_running() -> None:
     def interrupt() -> None:
         raise KeyboardInterrupt
 
+    before = {p.pid for p in mp.active_children()}
     # the first item returns at once and the parent is interrupted while the second sleeps
     with pytest.raises(KeyboardInterrupt):
         map_trials(time.sleep, [0, 60], ParallelConfig(workers=2), on_done=interrupt)
-    assert mp.active_children() == []
+    assert _new_children(before) == []
 
 
 def test_a_failed_trial_stops_the_others_and_is_raised() -> None:
+    before = {p.pid for p in mp.active_children()}
+    t0 = time.monotonic()
     with pytest.raises(ValueError, match="non-negative"):
         map_trials(time.sleep, [60, -1], ParallelConfig(workers=2))
-    assert mp.active_children() == []
+    assert _new_children(before) == []
+    assert time.monotonic() - t0 < 30.0  # the 60 s trial was stopped, not waited for
 
 
 @pytest.mark.parametrize(
