@@ -28,6 +28,7 @@ from scipy.stats import theilslopes
 from inhand.control.interface import Status
 from inhand.control.threshold_config import GripParameters, ThresholdConfig
 from inhand.control.threshold_nodes import FingerController, SensorLink
+from inhand.errors import ConfigError
 from inhand.kinematics.s4_robot import S4Kinematics
 
 __all__ = ["PHASES", "FingerSequencer", "HardnessEstimate"]
@@ -107,7 +108,7 @@ class FingerSequencer:
         """Keep the grip while the arm carries (``move``), then twist by ``twist_rad`` about
         z_B, then hold ``hold_s``; needs a grip (a touch that reached HOLDING)."""
         if self.grip is None:
-            raise ValueError("manipulation needs a grip first: run the touch to HOLDING")
+            raise ConfigError("manipulation needs a grip first: run the touch to HOLDING")
         self.phase = "move"
         self._twist_left = float(twist_rad)
         self._hold_s = float(hold_s)
