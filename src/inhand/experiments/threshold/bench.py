@@ -3,8 +3,8 @@
 One paper-box trial (grasp, hardness, lift, twist) timed as it runs. The composed controller
 ticks every servo period (2.5 ms: the joint targets ramp at the commanded rates) and runs its
 sensor and finger controllers every 25 ms sample (Table 2); a sample's cost is the largest tick
-of each block of ten. Beside them: the bare physics step of the same world times the steps in
-one servo tick. Criteria: a sample's p99 within a tenth of the 25 ms sample period, a servo
+of each block of ten, the other nine are servo ticks. Beside them: the bare physics step of the
+same world times the steps in one servo tick. Criteria: a sample's p99 within a tenth of the 25 ms sample period, a servo
 tick's p99 within half of its 2.5 ms.
 """
 
@@ -39,9 +39,12 @@ def bench_threshold(
     ticks = np.asarray(trial.tick_wall_s, dtype=float)
     out = tick_beside_physics(trial.tick_wall_s, world.plant.model, world.plant.data, c.servo_dt)
     n = ticks.size // _BLOCK * _BLOCK
-    samples = ticks[:n].reshape(-1, _BLOCK).max(axis=1) * 1e6
+    blocks = np.sort(ticks[:n].reshape(-1, _BLOCK), axis=1) * 1e6
+    samples, servo = blocks[:, -1], blocks[:, :-1].ravel()
     out["sample_p50_us"] = float(np.median(samples))
     out["sample_p99_us"] = float(np.percentile(samples, 99))
+    out["servo_tick_p50_us"] = float(np.median(servo))
+    out["servo_tick_p99_us"] = float(np.percentile(servo, 99))
     out["sample_period_s"] = c.dt
     return out
 
@@ -82,8 +85,8 @@ class ThresholdBench(Experiment[ThresholdRunConfig]):
                 "a tenth of the 25 ms sample period (Table 2)",
             ),
             at_most(
-                "controller_tick_p99_us", m.get("controller_tick_p99_us"), 0.5 * c.servo_dt * 1e6,
-                "half the 2.5 ms servo tick",
+                "servo_tick_p99_us", m.get("servo_tick_p99_us"), 0.5 * c.servo_dt * 1e6,
+                "half the 2.5 ms servo tick (the ticks between samples)",
             ),
         ]  # fmt: skip
 
