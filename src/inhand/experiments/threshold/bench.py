@@ -4,8 +4,8 @@ One paper-box trial (grasp, hardness, lift, twist) timed as it runs. The compose
 ticks every servo period (2.5 ms: the joint targets ramp at the commanded rates) and runs its
 sensor and finger controllers every 25 ms sample (Table 2); a sample's cost is the largest tick
 of each block of ten, the other nine are servo ticks. Beside them: the bare physics step of the
-same world times the steps in one servo tick. Criteria: a sample's p99 within a tenth of the 25 ms sample period, a servo
-tick's p99 within half of its 2.5 ms.
+same world times the steps in one servo tick. Criteria: a sample's p99 within a tenth of the
+25 ms sample period, a servo tick's p99 within half of its 2.5 ms.
 """
 
 from __future__ import annotations
