@@ -69,6 +69,9 @@ def test_a_dead_sensor_controller_stops_the_fingers(
         detected = time.monotonic() - killed
         assert finger.held, "the finger node did not STOP"
         assert detected < timings.pins_stale_s + timings.controller_period_s + SLACK_S
+        held_at = time.monotonic()  # safe_hold runs just after the fault is set: let it finish
+        while np.any(finger._rates != 0.0) and time.monotonic() - held_at < SLACK_S:
+            time.sleep(0.005)
         assert np.all(finger._rates == 0.0)
         time.sleep(0.3)  # the plant and the arm hold too once the finger's state goes stale
         assert plant.held and nodes["arm"].held
