@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from types import MappingProxyType
+from typing import ClassVar
 
 from inhand.control.circular_reorientation import FeedbackMode
 from inhand.experiments.criteria import Criterion
@@ -60,6 +62,18 @@ class ReorientExperiment(Experiment[ReorientExperimentConfig]):
 
     name = "reorient"
     summary = "s1: Allegro hand rotates an unknown object about any axis (circular paths)"
+    metric_descriptions: ClassVar[Mapping[str, str]] = MappingProxyType(
+        {
+            "achieved_angle_deg": "rotation about u at the end of the rotation (judged)",
+            "achieved_angle_after_hold_deg": "the same after the final hold",
+            "off_axis_deg": "rotation about other axes at the end of the rotation (judged)",
+            "force_rms_error_n": "fingertip force RMS about each finger's own target",
+            "force_rms_error_nominal_n": "the same about the nominal 5 N of s1",
+            "estimated_angle_deg": "what touch odometry believed at the end",
+            "max_slip_mm": "largest fingertip sliding integrated over the rotation",
+            "achieved_fraction": "achieved / commanded (success: 0.8 to 1.2)",
+        }
+    )
 
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
         p.add_argument("--axis", default="x", help="rotation axis, palm frame: x, y, z or X,Y,Z")
