@@ -22,7 +22,9 @@ SHORT = {"trials": 2, "angle_deg": 2.0, "seed": 3}
 def _suite(parallel: ParallelConfig, out) -> dict:  # type: ignore[no-untyped-def]
     config = SuiteConfig(**SHORT, parallel=parallel)  # type: ignore[arg-type]
     report = run_experiment(ReorientSuiteExperiment(), config, out, echo=False)
-    assert report.result.status in ("ok", "failed"), report.result.failure_reason
+    # completed (no error): "ok" exactly when every criterion passed (2 deg trials miss some)
+    met = all(c["passed"] for c in report.result.criteria)
+    assert report.result.status == ("ok" if met else "failed"), report.result.failure_reason
     doc = json.loads((out / "trials.json").read_text())
     results = json.loads((out / "results.json").read_text())
     assert doc["metrics"]["workers"] == results["metrics"]["workers"] == parallel.workers

@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-import inhand.gym
 from inhand.gym import ENV_IDS, PlantEnv
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "gym_s1.py"
@@ -47,4 +46,3 @@ def test_the_s1_controllers_rotate_the_object_through_the_environment() -> None:
     example = runpy.run_path(str(EXAMPLE))
     achieved_deg = example["main"](steps=250, seed=0)
     assert 3.0 < achieved_deg < 40.0  # about x, toward the 35 deg goal (measured 13.7 in 400)
-    assert inhand.gym.ENV_IDS == ENV_IDS

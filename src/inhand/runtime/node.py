@@ -87,6 +87,11 @@ class Node:
         """The node's work for one period (``inputs``: the latest message per input key).
         Override it."""
 
+    def every_period(self, now: float) -> None:
+        """Called at the start of every period, held or not, before the inputs are all seen:
+        for what a node says regardless (a plant's own sensor streams, an idle state its peers
+        wait for). Override it; the default does nothing."""
+
     def on_release(self) -> None:
         """Called when a hold is released, before the next ``on_tick``."""
 
@@ -174,8 +179,9 @@ class Node:
                     pub.close()
 
     def tick(self, now: float) -> None:
-        """One period: drain, heartbeat, check, work."""
+        """One period: every_period, drain, heartbeat, check, work."""
         self.counters.ticks += 1
+        self.every_period(now)
         for sub, key in self._subs:
             for payload in sub.drain():
                 self._accept(key, payload, now)

@@ -289,17 +289,11 @@ class ArmNode(Node):
         self.lift_m, self.forward_m = lift_m, forward_m
         self._q: FloatArray | None = None
         self._started = False
-        self._opened = False
 
-    def tick(self, now: float) -> None:
+    def every_period(self, now: float) -> None:
         """Until every input is heard, say the arm is idle (the finger node waits for it)."""
-        if self._opened and not self.all_seen:
+        if not self.all_seen:
             publish_sample(self, "arm/state", 0.0, np.zeros(2))
-        super().tick(now)
-
-    def open(self) -> None:
-        super().open()
-        self._opened = True
 
     def on_tick(self, now: float, inputs: Mapping[str, Message]) -> None:
         joints = stream_values(inputs, "joints")

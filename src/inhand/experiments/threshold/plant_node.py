@@ -79,30 +79,23 @@ class PlantNode(Node):
         self._released = False
         self._state: FloatArray | None = None
         self._peak = 0.0
-        self._opened = False
         self._hold_ends_run_s = hold_ends_run_s
         self._held_since: float | None = None
         self._sent_at = dict.fromkeys(FINGERS, -math.inf)
         self._repeat_s = timings.controller_period_s
         self.summary: dict[str, object] = {}
 
-    def tick(self, now: float) -> None:
-        """Publish the joints and new dome frames, then the node's period (the physics steps
-        only once every controller has been heard from; until then the last dome reading is
-        repeated every controller period, so a node that subscribes late still hears it)."""
-        if self._opened:
-            self._publish_state(now)
-        super().tick(now)
+    def every_period(self, now: float) -> None:
+        """Publish the joints and new dome frames (the physics steps only once every controller
+        has been heard from; until then the last dome reading is repeated every controller
+        period, so a node that subscribes late still hears it), and end a run held too long."""
+        self._publish_state(now)
         if not self.held:
             self._held_since = None
         elif self._held_since is None:
             self._held_since = now
         elif now - self._held_since > self._hold_ends_run_s and self.fault is not None:
             self._end(f"safe hold: {self.fault.describe()}")
-
-    def open(self) -> None:
-        super().open()
-        self._opened = True
 
     def on_tick(self, now: float, inputs: Mapping[str, Message]) -> None:
         for key in ("cmd/fingers", "cmd/arm"):
