@@ -63,7 +63,7 @@ def test_joint_frames_end_in_the_forward_kinematics() -> None:
     q = np.array([0.5, 0.2, 0.3, 0.4])
     frames = joint_frames(f.chain, q)
     assert len(frames) == 4
-    np.testing.assert_array_equal(frames[-1], forward_kinematics(f.chain, q))
+    np.testing.assert_allclose(frames[-1], forward_kinematics(f.chain, q), rtol=0, atol=1e-15)
     for X in frames:
         np.testing.assert_allclose(X[:3, :3].T @ X[:3, :3], np.eye(3), atol=1e-12)
 

@@ -246,3 +246,30 @@ def test_defaults_are_omd20_like() -> None:
     assert 0.01 <= cfg.noise_std_n <= 0.05
     assert cfg.rate_hz == 1000.0
     assert math.isclose(cfg.resolution_n, 0.0025)
+
+
+def test_a_reading_is_made_once_per_sample_and_cannot_be_changed() -> None:
+    """Between two samples every physics step gets the same (read-only) reading; the next
+    sample brings a new one with the sensor's new value (issue 13: sensors at their rate)."""
+    spec = _spec(CONES["elliptic"])
+    tip = spec.worldbody.add_body(name="finger", pos=[0.0, 0.0, 0.1])
+    tip.add_geom(name="index_tip", type=_G.mjGEOM_SPHERE, size=[R_TIP, 0, 0])
+    tip.add_site(name="index_tip")
+    obj = spec.worldbody.add_body(name="obj", pos=[0.0, 0.0, 0.1 + R_TIP + 0.001])
+    obj.add_joint(name="z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1])
+    obj.add_geom(type=_G.mjGEOM_BOX, size=[0.02, 0.02, 0.02], mass=0.1)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    sensor = FingertipForceSensor(_ideal(rate_hz=250.0, delay_s=0.0), model)  # every 4th step
+    rng = np.random.default_rng(0)
+    readings = []
+    for _ in range(12):
+        mujoco.mj_step(model, data)
+        readings.append(sensor.read(data, rng))
+    distinct = {id(r) for r in readings}
+    assert len(distinct) == 3  # samples at steps 1, 5, 9
+    assert readings[1] is readings[0] and readings[4] is not readings[3]
+    assert readings[8].t > readings[4].t > readings[0].t
+    assert not np.array_equal(readings[0].force_S, readings[4].force_S)  # the box settles
+    with pytest.raises(ValueError):
+        readings[0].force_S[0] = 1.0

@@ -324,7 +324,6 @@ class CircularReorientation:
         for f in self.hand.fingers:
             plan = self._plans[f.name]
             q_f = finger_q(f, self._q_cmd)
-            X_WL_target = T @ plan.X_WL
             kappa = self.config.orientation_weight
             wants_orientation = kappa > 0 and f.kind is FingerKind.FINGER
             z_W = None
@@ -333,14 +332,16 @@ class CircularReorientation:
             if not self.config.rolling_compensation:
                 p_f_L = plan.X_LF[:3, 3]
                 out[f.name] = solve_finger_ik(
-                    f, apply(X_WL_target, p_f_L), p_f_L, q_f, z_W_target=z_W, tol_m=_IK_TOL_M
+                    f, apply(T @ plan.X_WL, p_f_L), p_f_L, q_f, z_W_target=z_W, tol_m=_IK_TOL_M
                 )
                 continue
             r_n = f.tip_radius * normals_W[f.name]
             p_o = apply(plan.X_WL, f.tip_center_L)
             p_c = p_o + r_n
             dphi = theta * plan.tip_turn_W  # the dome's turn, predicted from the last step
-            target = p_o + apply(T, p_c) - p_c - np.cross(dphi, r_n)
+            (dx, dy, dz), (rx, ry, rz) = dphi.tolist(), r_n.tolist()
+            roll = np.array([dy * rz - dz * ry, dz * rx - dx * rz, dx * ry - dy * rx])
+            target = p_o + apply(T, p_c) - p_c - roll  # dphi x r_n in floats
             out[f.name] = solve_finger_ik(
                 f, target, f.tip_center_L, q_f, z_W_target=z_W, tol_m=_IK_TOL_M
             )

@@ -12,6 +12,7 @@ Shared by the hand controllers (they do not import each other).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,6 +21,7 @@ from numpy.typing import NDArray
 from inhand.control.interface import Observation
 from inhand.estimation.fingertip_contact import (
     FingertipContact,
+    contact_from_force_L,
     estimate_fingertip_contact,
     estimate_fingertip_contact_tactile,
 )
@@ -53,9 +55,18 @@ class FingertipState:
     normal_W: FloatArray
 
 
+def _finite3(a: FloatArray) -> bool:
+    x = np.asarray(a, dtype=float).reshape(-1)
+    return x.shape == (3,) and math.isfinite(float(x @ x))
+
+
 def finger_q(finger: FingerKinematics, q: FloatArray) -> FloatArray:
     """The finger's joints out of the hand's joint vector."""
-    return np.asarray(q, dtype=float)[list(finger.joint_indices)]
+    idx = finger.joint_indices
+    first = idx[0] if idx else 0
+    if idx and idx == tuple(range(first, first + len(idx))):  # contiguous: a slice, no index array
+        return np.array(q[first : first + len(idx)], dtype=float)
+    return np.asarray(q, dtype=float)[list(idx)]
 
 
 def read_fingertips(
@@ -89,11 +100,16 @@ def read_fingertips(
                 threshold_n=tactile_threshold_n,
                 min_force_n=min_force_n,
             )
-        else:
-            if not isinstance(reading, Force3):
-                reading = Force3(t=observation.t, valid=False, force_S=np.zeros(3))
+        elif isinstance(reading, Force3) and _finite3(reading.force_S):
+            # the sensor frame is L moved to the dome centre: f_L = f_S (the checked
+            # estimate_fingertip_contact with X_LS, without re-validating the hand every tick)
+            f_L = np.array(reading.force_S, dtype=float)
+            contact = contact_from_force_L(
+                f_L, reading.valid, finger.tip_center_L, finger.tip_radius, min_force_n
+            )
+        else:  # no reading, another kind, or a non-finite force: no contact
             contact = estimate_fingertip_contact(
-                reading,
+                Force3(t=observation.t, valid=False, force_S=np.zeros(3)),
                 center_L=finger.tip_center_L,
                 radius=finger.tip_radius,
                 X_LS=X_LS,

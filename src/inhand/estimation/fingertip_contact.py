@@ -27,7 +27,12 @@ from inhand.estimation.contact_blob import estimate_contact_blob
 from inhand.sensors.readings import Force3, TactileImage
 from inhand.spatial.transforms import apply
 
-__all__ = ["FingertipContact", "estimate_fingertip_contact", "estimate_fingertip_contact_tactile"]
+__all__ = [
+    "FingertipContact",
+    "contact_from_force_L",
+    "estimate_fingertip_contact",
+    "estimate_fingertip_contact_tactile",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -80,12 +85,22 @@ def estimate_fingertip_contact(
     f_S = np.asarray(reading.force_S, dtype=float).reshape(-1)
     if f_S.shape != (3,) or not np.all(np.isfinite(f_S)):
         return FingertipContact(False, 0.0, c_L.copy(), np.zeros(3), np.zeros(3))
-    f_L = X[:3, :3] @ f_S
+    return contact_from_force_L(X[:3, :3] @ f_S, reading.valid, c_L, radius, min_force_n)
+
+
+def contact_from_force_L(
+    f_L: FloatArray, valid: bool, center_L: FloatArray, radius: float, min_force_n: float
+) -> FingertipContact:
+    """:func:`estimate_fingertip_contact`'s estimate from a finite force already in L, N.
+
+    The per-tick kernel: it checks neither the geometry nor the force (callers with a
+    validated hand model and a finite reading use it; everyone else the checked function).
+    """
     magnitude = float(np.linalg.norm(f_L))
-    if not reading.valid or magnitude < max(min_force_n, 1e-12):
-        return FingertipContact(False, magnitude, c_L.copy(), np.zeros(3), f_L)
+    if not valid or magnitude < max(min_force_n, 1e-12):
+        return FingertipContact(False, magnitude, center_L.copy(), np.zeros(3), f_L)
     n_L = -f_L / magnitude
-    return FingertipContact(True, magnitude, c_L + radius * n_L, n_L, f_L)
+    return FingertipContact(True, magnitude, center_L + radius * n_L, n_L, f_L)
 
 
 def estimate_fingertip_contact_tactile(

@@ -8,11 +8,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from inhand.errors import ConfigError
+from inhand.kinematics.float_chain import (
+    FloatChain,
+    float_chain,
+    jacobian_columns,
+    transform_point,
+)
 from inhand.spatial.rotations import normalize_axis, skew
 
 __all__ = [
@@ -123,11 +130,46 @@ def joint_frames(chain: SerialChain, q: NDArray[np.float64]) -> list[FloatArray]
     return frames
 
 
+def _float_chain(chain: SerialChain) -> FloatChain:
+    """The chain's constants as floats, made once per chain (the FK and Jacobian hot path)."""
+    fc = getattr(chain, "_float_chain", None)
+    if fc is None:
+        fc = float_chain(chain, (0.0, 0.0, 0.0))
+        object.__setattr__(chain, "_float_chain", fc)
+    return fc
+
+
+def _link_frame(chain: SerialChain, q: NDArray[np.float64]) -> Any:
+    """:meth:`FloatChain.link_frame` at q, remembering the chain's last two answers (a tick
+    asks for the same finger at its encoders and at its command several times)."""
+    q = _check_q(chain, q)
+    key = q.tobytes()
+    recent = getattr(chain, "_recent_links", ())
+    for k, frame in recent:
+        if k == key:
+            return frame
+    frame = _float_chain(chain).link_frame(q.tolist())
+    object.__setattr__(chain, "_recent_links", ((key, frame), *recent[:1]))
+    return frame
+
+
 def forward_kinematics(chain: SerialChain, q: NDArray[np.float64]) -> FloatArray:
-    """X_BL: pose (4x4) of the last link frame L in the base frame B."""
+    """X_BL: pose (4x4) of the last link frame L in the base frame B.
+
+    Computed in plain floats (:meth:`FloatChain.link_frame`): equal to the product of the
+    4x4 frames of :func:`joint_frames` to rounding (a test holds it), at a third of the cost.
+    """
     if chain.dof == 0:
         return np.eye(4)
-    return joint_frames(chain, q)[-1]
+    R, o, _, _ = _link_frame(chain, q)
+    return np.array(
+        [
+            [R[0], R[1], R[2], o[0]],
+            [R[3], R[4], R[5], o[1]],
+            [R[6], R[7], R[8], o[2]],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
 
 
 def point_jacobian(
@@ -135,19 +177,13 @@ def point_jacobian(
 ) -> FloatArray:
     """Translational Jacobian (3, dof) of the point p_L fixed in the last link, expressed in B.
 
-    v_B = J qdot, with column i = a_i x (p - o_i) for joint axis a_i through origin o_i.
+    v_B = J qdot, with column i = a_i x (p - o_i) for joint axis a_i through origin o_i (in
+    plain floats, as :func:`forward_kinematics`).
     """
-    frames = joint_frames(chain, q)
-    X_BL = frames[-1]
-    p_B = X_BL[:3, :3] @ np.asarray(p_L, dtype=float) + X_BL[:3, 3]
-    J = np.empty((3, chain.dof))
-    for i, (joint, X) in enumerate(zip(chain.joints, frames, strict=True)):
-        ax, ay, az = (X[:3, :3] @ joint.axis_J).tolist()
-        rx, ry, rz = (p_B - X[:3, 3]).tolist()
-        J[0, i] = ay * rz - az * ry
-        J[1, i] = az * rx - ax * rz
-        J[2, i] = ax * ry - ay * rx
-    return J
+    R, o, axes, origins = _link_frame(chain, q)
+    x, y, z = np.asarray(p_L, dtype=float).reshape(3).tolist()
+    cols = jacobian_columns(axes, origins, transform_point(R, o, (x, y, z)))
+    return np.array([[c[0] for c in cols], [c[1] for c in cols], [c[2] for c in cols]])
 
 
 def holding_torques(

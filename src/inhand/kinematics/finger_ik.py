@@ -22,6 +22,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from functools import reduce
 from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any
 
@@ -40,6 +41,7 @@ if TYPE_CHECKING:
 __all__ = ["ClosedFormFingerIk", "IkResult", "solve_finger_ik"]
 
 FloatArray = NDArray[np.float64]
+Vec = tuple[float, float, float]
 _TOL = 1e-9  # rad a closed-form angle may pass a limit (it is then clipped onto it)
 _COARSE = 128  # search candidates spread over the parameter's range
 _NEAR = np.outer(0.004 * 2.0 ** np.arange(10), [-1.0, 1.0]).ravel()  # rad from the centre
@@ -69,6 +71,8 @@ class _Structure:
     table: FloatArray  # (n, dof)
     table_R: FloatArray  # (n, 3, 3)
     table_p: FloatArray  # (n, 3)
+    Mf: tuple[tuple[float, ...], ...]  # M as three row-major 9-tuples (the float hot path)
+    vf: tuple[tuple[float, ...], ...]  # v as three 3-tuples
 
 
 _CACHE: dict[tuple[int, FingerKind], tuple[SerialChain, _Structure]] = {}
@@ -98,13 +102,14 @@ def _structure(chain: SerialChain, kind: FingerKind) -> _Structure:
     grid = np.linspace(lower, upper, _TABLE).T
     table = np.stack(np.meshgrid(*grid, indexing="ij"), axis=-1).reshape(-1, 4)
     X = np.stack([forward_kinematics(chain, q) for q in table])
+    M = np.stack([Ak @ X_0P[:3, :3] for Ak in A])
+    v = np.stack([Ak @ X_0P[:3, 3] for Ak in A]) + np.outer([1.0, 0.0, 0.0], X_W0[:3, 3])
     st = _Structure(
         lead=lead, d0=offsets[0], links=tuple(offsets[1:]), lower=lower, upper=upper,
-        lo=lower.tolist(), hi=upper.tolist(),
-        M=np.stack([Ak @ X_0P[:3, :3] for Ak in A]),
-        v=np.stack([Ak @ X_0P[:3, 3] for Ak in A]) + np.outer([1.0, 0.0, 0.0], X_W0[:3, 3]),
+        lo=lower.tolist(), hi=upper.tolist(), M=M, v=v,
         a_W0=X_W0[:3, :3] @ u, p_W0=X_W0[:3, 3].copy(),
         table=table, table_R=X[:, :3, :3], table_p=X[:, :3, 3],
+        Mf=tuple(tuple(Mk.ravel().tolist()) for Mk in M), vf=tuple(tuple(vk.tolist()) for vk in v),
     )  # fmt: skip
     _CACHE[(id(chain), kind)] = (chain, st)
     return st
@@ -133,8 +138,29 @@ def _plane_frame(st: _Structure, q0: Any) -> tuple[FloatArray, FloatArray]:
     return np.einsum("nk,kij->nij", w, st.M), w @ st.v
 
 
+def _plane_f(st: _Structure, q0: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """:func:`_plane_frame` in floats: R_WP row-major (9,), p_WP (3,), at the float q0."""
+    (M0, M1, M2), (v0, v1, v2) = st.Mf, st.vf
+    if not st.lead:
+        return M0, v0
+    s, c1 = math.sin(q0), 1.0 - math.cos(q0)
+    R = tuple([a + s * b + c1 * c for a, b, c in zip(M0, M1, M2, strict=True)])
+    return R, tuple([a + s * b + c1 * c for a, b, c in zip(v0, v1, v2, strict=True)])
+
+
+def _in_plane(st: _Structure, q0: float, t_W: Vec) -> Vec:
+    """The point t_W ({W}, floats) in the plane frame P at the leading angle q0: R^T (t - p)."""
+    R, p = _plane_f(st, q0)
+    dx, dy, dz = t_W[0] - p[0], t_W[1] - p[1], t_W[2] - p[2]
+    return (
+        R[0] * dx + R[3] * dy + R[6] * dz,
+        R[1] * dx + R[4] * dy + R[7] * dz,
+        R[2] * dx + R[5] * dy + R[8] * dz,
+    )
+
+
 def _branches(
-    xp: Any, st: _Structure, t_W: FloatArray, p_L: Any, s: Any, only: int | None = None
+    xp: Any, st: _Structure, t_W: Any, p_L: Any, s: Any, only: int | None = None
 ) -> list[Any]:
     """Branches k = 2 side + elbow of the closed form at parameter s (all four, or ``only``).
 
@@ -143,10 +169,12 @@ def _branches(
     the branch exists where excess <= 0 (out-of-range cos of the elbow, or the plane offset);
     the limits are not checked.
     """
-    R, p = _plane_frame(st, s if st.lead else 0.0)
-    t_P = np.einsum("...ji,...j->i...", R, t_W - p)  # the target in P: (3,) or (3, N)
+    if xp is _SCALAR:  # t_W a float 3-tuple
+        tx, ty, tz = _in_plane(st, s if st.lead else 0.0, t_W)
+    else:
+        R, p = _plane_frame(st, s if st.lead else 0.0)
+        tx, ty, tz = np.einsum("...ji,...j->i...", R, t_W - p)  # the target in P: (3, N)
     px, py, pz = p_L
-    tx, ty, tz = t_P.tolist() if xp is _SCALAR else t_P
     tz, disc = tz - st.d0, tx * tx + ty * ty - py * py
     x_abs, l1 = xp.sqrt(xp.maximum(disc, 0.0)), st.links[0]
     # THUMB: p_L rides on the last link: a 2R chain (l1, |p_L in x-z|) with an angle offset
@@ -179,21 +207,22 @@ def _violation(xp: Any, st: _Structure, angles: Any, excess: Any) -> list[Any]:
     return [1e3 * excess, *over]
 
 
-def _branch(st: _Structure, t_W: FloatArray, p_L: Any, s: float, k: int) -> Any:
+def _branch(st: _Structure, t_W: Vec, p_L: Any, s: float, k: int) -> Any:
     """Branch k at the float parameter s: (its constraints, its angles)."""
     ((_, a, excess),) = _branches(_SCALAR, st, t_W, p_L, s if st.lead else (s, s), k)
     return _violation(_SCALAR, st, a, excess), a
 
 
-def _in_limits(st: _Structure, t_W: FloatArray, p_L: Any, s: Any) -> list[FloatArray]:
-    """The in-limit solutions (dof,) of all branches at the float parameter s (the hot path:
-    :func:`_violation`'s test, short-circuited)."""
+def _in_limits(st: _Structure, t_W: Vec, p_L: Any, s: Any) -> list[list[float]]:
+    """The in-limit solutions (dof,) of all branches at the float parameter s, clipped onto the
+    limits (the hot path: :func:`_violation`'s test, short-circuited)."""
     out = []
+    lo_hi = list(zip(st.lo, st.hi, strict=True))
     for _, a, excess in _branches(_SCALAR, st, t_W, p_L, s):
         if 1e3 * excess <= _TOL and all(
-            lo - _TOL <= x <= hi + _TOL for x, lo, hi in zip(a, st.lo, st.hi, strict=True)
+            lo - _TOL <= x <= hi + _TOL for x, (lo, hi) in zip(a, lo_hi, strict=True)
         ):
-            out.append(np.clip(a, st.lower, st.upper))
+            out.append([min(max(x, lo), hi) for x, (lo, hi) in zip(a, lo_hi, strict=True)])
     return out
 
 
@@ -206,32 +235,42 @@ def _search(st: _Structure, t_W: FloatArray, p_L: Any, centre: Any, window: floa
     """
     lo, hi = (st.lo[0], st.hi[0]) if st.lead else (sum(st.lo[1:]), sum(st.hi[1:]))
     grids = [np.concatenate([np.linspace(lo, hi, _COARSE), c + _NEAR]) for c in centre]
-    n, near_miss, miss, best, score = len(grids[0]), None, np.inf, None, np.inf
-    for k, angles, excess in _branches(np, st, t_W, p_L, grids[0] if st.lead else grids):
-        to_c = _wrap(centre[k // 2] - grids[k // 2])  # branch k is on side k // 2
-        viol = np.broadcast_to(
-            np.max(np.broadcast_arrays(*_violation(np, st, angles, excess)), 0), n
-        )
-        if float(np.min(viol)) < miss:
-            i = int(np.argmin(viol))
-            miss, near_miss = float(viol[i]), [float(np.broadcast_to(x, n)[i]) for x in angles]
-        ok = (viol <= _TOL) & (np.abs(to_c) <= window)
-        if ok.any():
-            i = int(np.argmin(np.where(ok, np.abs(to_c), np.inf)))
-            a = float(grids[k // 2][i])
-            q = [float(np.broadcast_to(x, n)[i]) for x in angles]
-            x, q = _to_boundary(st, t_W, p_L, k, a, a + float(to_c[i]), q)
-            if abs(_wrap(centre[k // 2] - x)) < score:
-                best, score = q, abs(_wrap(centre[k // 2] - x))
-    clip = None if near_miss is None else np.clip(near_miss, st.lower, st.upper)
+    n, t_f = len(grids[0]), _vec3(t_W)
+    branches = _branches(np, st, t_W, p_L, grids[0] if st.lead else grids)
+    # every branch's candidates at once, (4, n): branch k is on side k // 2
+    side = [k // 2 for k, _, _ in branches]
+    params = np.stack([grids[i] for i in side])
+    to_c = _wrap(np.array([centre[i] for i in side])[:, None] - params)
+    viol = np.stack(
+        [np.broadcast_to(reduce(np.maximum, _violation(np, st, a, e)), n) for _, a, e in branches]
+    )
+    near = int(np.argmin(viol))  # the first least violation, branch by branch
+    near_miss = _angles_at(branches[near // n][1], near % n)
+    ok = (viol <= _TOL) & (np.abs(to_c) <= window)
+    pick = np.argmin(np.where(ok, np.abs(to_c), np.inf), axis=1).tolist()
+    best, score = None, np.inf
+    for row in np.flatnonzero(ok.any(axis=1)).tolist():
+        k, angles, _ = branches[row]
+        i = pick[row]
+        a = float(params[row, i])
+        q = _angles_at(angles, i)
+        x, q = _to_boundary(st, t_f, p_L, k, a, a + float(to_c[row, i]), q)
+        if abs(_wrap(centre[side[row]] - x)) < score:
+            best, score = q, abs(_wrap(centre[side[row]] - x))
+    clip = np.clip(near_miss, st.lower, st.upper)
     return (None if best is None else np.clip(best, st.lower, st.upper)), clip
+
+
+def _angles_at(angles: list[Any], i: int) -> list[float]:
+    """A branch's joint angles at candidate i (each angle an array of candidates or a float)."""
+    return [float(x[i]) if np.ndim(x) else float(x) for x in angles]
 
 
 def _to_boundary(st: _Structure, t_W: Any, p_L: Any, k: int, a: float, b: float, q: Any) -> Any:
     """Regula falsi (Illinois) on branch k from a feasible a toward an infeasible b: the
     feasible parameter nearest b found and its angles."""
     va, vb = _branch(st, t_W, p_L, a, k)[0], _branch(st, t_W, p_L, b, k)[0]
-    j = int(np.argmax(vb))  # the binding constraint
+    j = _argmax(vb)  # the binding constraint
     fa, fb, last = va[j], vb[j], 0
     for _ in range(30):
         x = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)
@@ -243,14 +282,19 @@ def _to_boundary(st: _Structure, t_W: Any, p_L: Any, k: int, a: float, b: float,
                 break
             fa, fb, last = vx[j], (fb * 0.5 if last == -1 else fb), -1
         else:
-            b, j = x, int(np.argmax(vx))
+            b, j = x, _argmax(vx)
             fa, fb, last = (va[j] * 0.5 if last == 1 else va[j]), vx[j], 1
         if abs(b - a) < 1e-12:
             break
     return a, q
 
 
-def _slide(st: _Structure, t_W: FloatArray, p_L: Any, q: FloatArray, centre: Any) -> Any:
+def _argmax(values: list[float]) -> int:
+    """Index of the first largest value (``np.argmax`` on a short list, without numpy)."""
+    return max(range(len(values)), key=values.__getitem__)
+
+
+def _slide(st: _Structure, t_W: Vec, p_L: Any, q: FloatArray, centre: Any) -> Any:
     """From an in-limit solution q on a closed-form branch, its branch's solution nearest the
     centre (by regula falsi toward it); q itself if q is no exact solution."""
     x = float(q[0]) if st.lead else float(np.sum(q[1:]))
@@ -287,6 +331,27 @@ def _point_jacobian(st: _Structure, q: FloatArray, p_L: Any) -> tuple[FloatArray
     if st.lead:
         J[:, 0] = np.cross(st.a_W0, p_W - st.p_W0)
     return p_W, J
+
+
+def _point_f(st: _Structure, q: list[float], p_L: Any) -> Vec:
+    """p_W of p_L at q (floats): :func:`_point_jacobian`'s point without its Jacobian."""
+    (px, py, pz), x, z, c = p_L, 0.0, st.d0, 0.0
+    flex = q[st.lead + 1 :]
+    for k, a in enumerate(flex):
+        c += a
+        cc, sc = math.cos(c), math.sin(c)
+        if k < len(flex) - 1:
+            x, z = x + st.links[k] * sc, z + st.links[k] * cc
+        else:
+            x, z = x + px * cc + pz * sc, z + pz * cc - px * sc
+    ct, stt = math.cos(q[st.lead]), math.sin(q[st.lead])
+    x_P, y_P = ct * x - stt * py, stt * x + ct * py
+    R, o = _plane_f(st, q[0] if st.lead else 0.0)
+    return (
+        R[0] * x_P + R[1] * y_P + R[2] * z + o[0],
+        R[3] * x_P + R[4] * y_P + R[5] * z + o[1],
+        R[6] * x_P + R[7] * y_P + R[8] * z + o[2],
+    )
 
 
 def _lm(st: _Structure, q: FloatArray, t_W: FloatArray, p_L: Any) -> tuple[FloatArray, float]:
@@ -327,11 +392,22 @@ def _least_error(st: _Structure, starts: list[Any], t_W: FloatArray, p_L: FloatA
     return q
 
 
-def _phi_of(st: _Structure, z_W: FloatArray, lead: float, theta: float, default: float) -> float:
+def _phi_of(st: _Structure, z_W: Vec, lead: float, theta: float, default: float) -> float:
     """In-plane angle of the direction z_W in the working plane (default if normal to it)."""
-    z_P = _plane_frame(st, lead)[0].T @ z_W
+    R = _plane_f(st, lead)[0]
+    zx, zy, zz = z_W
+    z_P = (
+        R[0] * zx + R[3] * zy + R[6] * zz,
+        R[1] * zx + R[4] * zy + R[7] * zz,
+        R[2] * zx + R[5] * zy + R[8] * zz,
+    )
     x = math.cos(theta) * z_P[0] + math.sin(theta) * z_P[1]
     return math.atan2(x, z_P[2]) if math.hypot(x, z_P[2]) > 1e-9 else default
+
+
+def _vec3(a: FloatArray) -> Vec:
+    x, y, z = a.tolist()
+    return (x, y, z)
 
 
 def _vector(value: Any, shape: tuple[int, ...], name: str) -> FloatArray:
@@ -427,31 +503,34 @@ def _closed_form(
     if not (tol_m > 0 and orientation_window_rad >= 0):
         raise ConfigError(f"need tol_m > 0 and orientation_window_rad >= 0, got {tol_m!r}, "
                           f"{orientation_window_rad!r}")  # fmt: skip
-    ql, pl = q_cur.tolist(), p.tolist()
+    ql, pl, t_f = q_cur.tolist(), p.tolist(), _vec3(t_W)
+    z_f = None if z_W is None else _vec3(z_W)
     phi_cur = sum(ql[st.lead + 1 :])
     centre = (ql[0], ql[0]) if st.lead else (phi_cur, phi_cur)
-    if z_W is not None and not st.lead:  # the wanted phi depends on the branch's plane side
-        tx, ty, _ = (st.M[0].T @ (t_W - st.v[0])).tolist()
+    if z_f is not None and not st.lead:  # the wanted phi depends on the branch's plane side
+        tx, ty, _ = _in_plane(st, 0.0, t_f)
         x_abs = math.sqrt(max(tx * tx + ty * ty - pl[1] * pl[1], 0.0))
         plane = [math.atan2(ty, tx) - math.atan2(pl[1], sd * x_abs) for sd in (1.0, -1.0)]
         centre = (
-            _phi_of(st, z_W, 0.0, plane[0], phi_cur),
-            _phi_of(st, z_W, 0.0, plane[1], phi_cur),
+            _phi_of(st, z_f, 0.0, plane[0], phi_cur),
+            _phi_of(st, z_f, 0.0, plane[1], phi_cur),
         )
-    found = _in_limits(st, t_W, pl, centre[0] if st.lead else centre)
+    found = _in_limits(st, t_f, pl, centre[0] if st.lead else centre)
     if found:
-        q = min(found, key=lambda x: float((x - q_cur) @ (x - q_cur)))
+        best = min(found, key=lambda x: sum((a - b) * (a - b) for a, b in zip(x, ql, strict=True)))
+        q = np.array(best)
     else:
         hit, miss = _search(st, t_W, pl, centre, orientation_window_rad)
         if hit is None:  # least error; if exact, slide to the phi / q0 the candidates missed
-            hit = _slide(st, t_W, pl, _least_error(st, [q_cur, miss], t_W, p), centre)
+            hit = _slide(st, t_f, pl, _least_error(st, [q_cur, miss], t_W, p), centre)
         q = hit
-    err = math.dist(_point_jacobian(st, q, pl)[0].tolist(), t_W.tolist())
+    qf = q.tolist()
+    err = math.dist(_point_f(st, qf, pl), t_f)
     ori = 0.0
-    if z_W is not None:
-        lead, theta = (float(q[0]) if st.lead else 0.0), float(q[st.lead])
-        phi = sum(q.tolist()[st.lead + 1 :])
-        ori = abs(_wrap(phi - _phi_of(st, z_W, lead, theta, phi)))
+    if z_f is not None:
+        lead, theta = (qf[0] if st.lead else 0.0), qf[st.lead]
+        phi = sum(qf[st.lead + 1 :])
+        ori = abs(_wrap(phi - _phi_of(st, z_f, lead, theta, phi)))
     return IkResult(q=q, reachable=err < tol_m, position_error_m=err, orientation_error_rad=ori)
 
 

@@ -10,16 +10,39 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from inhand.kinematics.chain import SerialChain
+if TYPE_CHECKING:
+    from inhand.kinematics.chain import SerialChain
 
-__all__ = ["FloatChain", "float_chain"]
+__all__ = ["FloatChain", "float_chain", "jacobian_columns", "transform_point"]
 
 Vec = tuple[float, float, float]
 Mat = tuple[Vec, Vec, Vec]
+Mat9 = tuple[float, float, float, float, float, float, float, float, float]
+
+
+def transform_point(R: Mat9, o: Vec, p: Vec) -> Vec:
+    """R p + o for a row-major rotation R (9 floats), m."""
+    x, y, z = p
+    return (
+        R[0] * x + R[1] * y + R[2] * z + o[0],
+        R[3] * x + R[4] * y + R[5] * z + o[1],
+        R[6] * x + R[7] * y + R[8] * z + o[2],
+    )
+
+
+def jacobian_columns(axes: list[Vec], origins: list[Vec], p: Vec) -> list[Vec]:
+    """Columns a_i x (p - o_i) of the translational Jacobian of the point p (all in B)."""
+    px, py, pz = p
+    cols = []
+    for (x, y, z), (jx, jy, jz) in zip(axes, origins, strict=True):
+        dx, dy, dz = px - jx, py - jy, pz - jz
+        cols.append((y * dz - z * dy, z * dx - x * dz, x * dy - y * dx))
+    return cols
 
 
 @dataclass(frozen=True)
@@ -40,16 +63,16 @@ class FloatChain:
         """Number of joints."""
         return len(self.joints)
 
-    def point_and_jacobian(self, q: list[float]) -> tuple[Vec, list[Vec]]:
-        """(p_B, columns of J): the point in the base frame (m) and, per joint i, the column
-        a_i x (p - o_i) of its translational Jacobian (m/rad), at joints q (rad)."""
+    def link_frame(self, q: list[float]) -> tuple[Mat9, Vec, list[Vec], list[Vec]]:
+        """(R_BL row-major, o_BL (m), per joint its axis a_i and origin o_i in B): the last
+        link's frame and the joints' axes at joints q (rad)."""
         r00, r01, r02 = 1.0, 0.0, 0.0
         r10, r11, r12 = 0.0, 1.0, 0.0
         r20, r21, r22 = 0.0, 0.0, 1.0
         ox = oy = oz = 0.0
         axes: list[Vec] = []
         origins: list[Vec] = []
-        for R_PJ, t_PJ, axis_J in self.joints:
+        for (R_PJ, t_PJ, axis_J), qi in zip(self.joints, q, strict=True):
             (p00, p01, p02), (p10, p11, p12), (p20, p21, p22) = R_PJ
             (tx, ty, tz), (ax, ay, az) = t_PJ, axis_J
             ox, oy, oz = (
@@ -78,7 +101,6 @@ class FloatChain:
             z = m20 * ax + m21 * ay + m22 * az
             axes.append((x, y, z))
             origins.append((ox, oy, oz))
-            qi = q[len(axes) - 1]
             s, c1 = math.sin(qi), 1.0 - math.cos(qi)
             # Rodrigues about the axis in B, applied on the left of M
             g00, g01, g02 = 1.0 - c1 * (y * y + z * z), c1 * x * y - s * z, c1 * x * z + s * y
@@ -99,15 +121,15 @@ class FloatChain:
                 g20 * m01 + g21 * m11 + g22 * m21,
                 g20 * m02 + g21 * m12 + g22 * m22,
             )
-        lx, ly, lz = self.p_L
-        px = r00 * lx + r01 * ly + r02 * lz + ox
-        py = r10 * lx + r11 * ly + r12 * lz + oy
-        pz = r20 * lx + r21 * ly + r22 * lz + oz
-        cols = []
-        for (x, y, z), (jx, jy, jz) in zip(axes, origins, strict=True):
-            dx, dy, dz = px - jx, py - jy, pz - jz
-            cols.append((y * dz - z * dy, z * dx - x * dz, x * dy - y * dx))
-        return (px, py, pz), cols
+        R = (r00, r01, r02, r10, r11, r12, r20, r21, r22)
+        return R, (ox, oy, oz), axes, origins
+
+    def point_and_jacobian(self, q: list[float]) -> tuple[Vec, list[Vec]]:
+        """(p_B, columns of J): the point in the base frame (m) and, per joint i, the column
+        a_i x (p - o_i) of its translational Jacobian (m/rad), at joints q (rad)."""
+        R, o, axes, origins = self.link_frame(q)
+        p = transform_point(R, o, self.p_L)
+        return p, jacobian_columns(axes, origins, p)
 
     def point(self, q: list[float]) -> Vec:
         """The point in the base frame at joints q, m."""

@@ -42,7 +42,7 @@ from inhand.errors import ConfigError, ModelError
 from inhand.models.fiducials import R_CAMERA_OPTICAL, TAG36H11_COUNT, PinholeCamera, tag_detector
 from inhand.sensors.readings import PoseMeasurement
 from inhand.sensors.sampled import SampledSensor
-from inhand.sensors.stages import GaussianNoise
+from inhand.sensors.stages import GaussianNoise, Sample
 
 __all__ = [
     "FiducialCameraConfig",
@@ -322,6 +322,10 @@ class FiducialCameraSensor(SampledSensor[FiducialCameraConfig, "TagDetection | N
         sample = self.poll(t, self._take, data, rng, t)
         if sample is None:
             return _invalid(t, cfg.frame, cfg.reference)
+        return self.reading(sample, self._pose)
+
+    def _pose(self, sample: Sample[TagDetection | None]) -> PoseMeasurement:
+        cfg = self.config
         if sample.value is None:
             return _invalid(sample.t, cfg.frame, cfg.reference)
         X = sample.value.X_CT
@@ -517,6 +521,10 @@ class NoisyPoseSensor(SampledSensor[NoisyPoseConfig, "FloatArray | None"]):
         sample = self.poll(t, self._take, data, rng)
         if sample is None:
             return _invalid(t, frame, reference)
+        return self.reading(sample, self._pose)
+
+    def _pose(self, sample: Sample[FloatArray | None]) -> PoseMeasurement:
+        frame, reference = self.config.frame, self.config.reference
         if sample.value is None:
             return _invalid(sample.t, frame, reference)
         v = sample.value

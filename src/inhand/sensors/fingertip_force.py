@@ -27,7 +27,7 @@ from inhand.checks import check_fields
 from inhand.errors import ConfigError
 from inhand.sensors.readings import Force3
 from inhand.sensors.sampled import SampledSensor, element_id
-from inhand.sensors.stages import GaussianNoise, Quantize, Saturate
+from inhand.sensors.stages import GaussianNoise, Quantize, Sample, Saturate, read_only
 
 __all__ = ["FingertipForceConfig", "FingertipForceSensor", "contact_force_on_geom_W"]
 
@@ -147,5 +147,10 @@ class FingertipForceSensor(SampledSensor[FingertipForceConfig, tuple[FloatArray,
         sample = self.poll(t, self._take, data, rng)
         if sample is None:
             return Force3(t=t, valid=False, force_S=np.zeros(3), frame=self.config.site)
+        return self.reading(sample, self._force3)
+
+    def _force3(self, sample: Sample[tuple[FloatArray, bool]]) -> Force3:
         f_S, saturated = sample.value
-        return Force3(t=sample.t, force_S=f_S.copy(), frame=self.config.site, saturated=saturated)
+        return Force3(
+            t=sample.t, force_S=read_only(f_S), frame=self.config.site, saturated=saturated
+        )

@@ -17,7 +17,7 @@ from inhand.checks import check_fields
 from inhand.errors import ConfigError, SensorError
 from inhand.sensors.readings import JointState
 from inhand.sensors.sampled import SampledSensor, element_id
-from inhand.sensors.stages import GaussianNoise, Quantize
+from inhand.sensors.stages import GaussianNoise, Quantize, Sample, read_only
 
 __all__ = ["ALLEGRO_ENCODER_RESOLUTION_RAD", "JointEncoder", "JointEncoderConfig"]
 
@@ -101,4 +101,7 @@ class JointEncoder(SampledSensor[JointEncoderConfig, FloatArray]):
         names = self.config.joint_names
         if sample is None:
             return JointState(t=t, valid=False, q=np.zeros(len(names)), names=names)
-        return JointState(t=sample.t, q=sample.value.copy(), names=names)
+        return self.reading(sample, self._joint_state)
+
+    def _joint_state(self, sample: Sample[FloatArray]) -> JointState:
+        return JointState(t=sample.t, q=read_only(sample.value), names=self.config.joint_names)

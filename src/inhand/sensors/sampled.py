@@ -4,7 +4,10 @@ A sensor resolves its model elements by name once (:func:`element_id`, whose err
 matches and what exists), checks that the physics rate can reach its own (:func:`check_rate`),
 and keeps one :class:`~inhand.sensors.stages.SampleAndDelay` queue. :class:`SampledSensor` holds
 the config and that queue, gives the sensor its ``name`` and ``reset`` and takes a sample only
-when one is due (:meth:`SampledSensor.poll`), so noise is drawn only then.
+when one is due (:meth:`SampledSensor.poll`), so noise is drawn only then. Its reading is made
+once per delivered sample (:meth:`SampledSensor.reading`): on the physics steps between samples
+the same reading object comes back, so a sensor costs its model's work at its own rate, not at
+the physics rate (only the due and delivery checks run every step).
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ _ELEMENTS: dict[str, tuple[mujoco.mjtObj, str]] = {
 
 C = TypeVar("C", bound="_Named")
 T = TypeVar("T")
+R = TypeVar("R")
 
 
 class _Named(Protocol):
@@ -72,6 +76,7 @@ class SampledSensor(Generic[C, T]):
         check_rate(rate_hz, float(model.opt.timestep), sensor=config.name)
         self.config = config
         self._timing: SampleAndDelay[T] = SampleAndDelay(rate_hz, delay_s)
+        self._made: tuple[Sample[T], Any] | None = None
 
     @property
     def name(self) -> str:
@@ -81,6 +86,7 @@ class SampledSensor(Generic[C, T]):
     def reset(self) -> None:
         """Drop every queued sample (call at the start of an episode)."""
         self._timing.reset()
+        self._made = None
 
     def poll(self, t: float, take: Callable[..., T], *args: Any) -> Sample[T] | None:
         """Record ``take(*args)`` if a sample is due at ``t`` (s), then the sample delivered by
@@ -93,3 +99,15 @@ class SampledSensor(Generic[C, T]):
         if timing.due(t):
             timing.record(t, take(*args))
         return timing.output(t)
+
+    def reading(self, sample: Sample[T], make: Callable[[Sample[T]], R]) -> R:
+        """``make(sample)``, made once per delivered sample and returned again until the next.
+
+        Readings are frozen and their arrays copies of the sample's, so handing the same
+        object to every physics step between two deliveries is what the device does: it
+        reports one value per sample.
+        """
+        made = self._made
+        if made is None or made[0] is not sample:
+            made = self._made = (sample, make(sample))
+        return made[1]

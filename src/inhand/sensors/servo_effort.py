@@ -27,7 +27,7 @@ from inhand.checks import check_fields
 from inhand.errors import ConfigError, SensorError
 from inhand.sensors.readings import JointEffort
 from inhand.sensors.sampled import SampledSensor, element_id
-from inhand.sensors.stages import GaussianNoise, Quantize
+from inhand.sensors.stages import GaussianNoise, Quantize, Sample, read_only
 
 __all__ = [
     "DEFAULT_CURRENT_NOISE_STD_A",
@@ -197,5 +197,10 @@ class ServoEffortSensor(SampledSensor[ServoEffortConfig, tuple[FloatArray, bool]
         names = self.joint_names
         if sample is None:
             return JointEffort(t=t, valid=False, tau=np.zeros(len(names)), names=names)
+        return self.reading(sample, self._effort)
+
+    def _effort(self, sample: Sample[tuple[FloatArray, bool]]) -> JointEffort:
         tau, saturated = sample.value
-        return JointEffort(t=sample.t, tau=tau.copy(), names=names, saturated=saturated)
+        return JointEffort(
+            t=sample.t, tau=read_only(tau), names=self.joint_names, saturated=saturated
+        )

@@ -29,11 +29,22 @@ __all__ = [
     "SampleAndDelay",
     "Saturate",
     "check_rate",
+    "read_only",
     "unknown_name_error",
 ]
 
 FloatArray = NDArray[np.float64]
 T = TypeVar("T")
+
+
+def read_only(a: ArrayLike) -> FloatArray:
+    """A read-only copy of ``a``: a reading handed out again between samples cannot be
+    changed by one of its consumers under the others."""
+    out = np.array(a, dtype=float)
+    out.setflags(write=False)
+    return out
+
+
 TIME_EPS_S = 1e-9
 """Tolerance on time comparisons, s: physics time is a sum of steps and carries rounding."""
 

@@ -52,7 +52,7 @@ from inhand.models.sensor_mounts import tactile_element_names
 from inhand.sensors.readings import TactileImage
 from inhand.sensors.sampled import SampledSensor, element_id
 from inhand.sensors.skin_area import grid_vertex_areas_m2
-from inhand.sensors.stages import GaussianNoise, Quantize, Saturate
+from inhand.sensors.stages import GaussianNoise, Quantize, Sample, Saturate, read_only
 
 __all__ = [
     "DEFAULT_SPREADING_WIDTH_TAXELS",
@@ -335,8 +335,11 @@ class TactileArraySensor(SampledSensor[TactileArrayConfig, tuple[FloatArray, boo
         shape = (self.config.rows, self.config.cols)
         if sample is None:
             return self._image(t, np.zeros(shape), False, valid=False)
+        return self.reading(sample, self._delivered)
+
+    def _delivered(self, sample: Sample[tuple[FloatArray, bool]]) -> TactileImage:
         img, saturated = sample.value
-        return self._image(sample.t, img.copy(), saturated, valid=True)
+        return self._image(sample.t, read_only(img), saturated, valid=True)
 
     def _take(self, data: mujoco.MjData, rng: np.random.Generator) -> tuple[FloatArray, bool]:
         f, saturated = self._saturate(self._threshold(self._noise(self.ideal_force_n(data), rng)))

@@ -39,7 +39,7 @@ from inhand.checks import check_fields
 from inhand.errors import ConfigError, SensorError
 from inhand.sensors.readings import Wrench
 from inhand.sensors.sampled import SampledSensor, element_id
-from inhand.sensors.stages import CorrelatedGaussianNoise, Quantize, Saturate
+from inhand.sensors.stages import CorrelatedGaussianNoise, Quantize, Sample, Saturate, read_only
 
 __all__ = [
     "DATASHEET_RESOLUTION_N",
@@ -339,11 +339,14 @@ class WristFTSensor(SampledSensor[WristFTConfig, tuple[FloatArray, bool]]):
             return Wrench(
                 t=t, valid=False, force_S=zeros, torque_S=zeros.copy(), frame=self.config.site
             )
+        return self.reading(sample, self._wrench)
+
+    def _wrench(self, sample: Sample[tuple[FloatArray, bool]]) -> Wrench:
         w, saturated = sample.value
         return Wrench(
             t=sample.t,
-            force_S=w[:3].copy(),
-            torque_S=w[3:].copy(),
+            force_S=read_only(w[:3]),
+            torque_S=read_only(w[3:]),
             frame=self.config.site,
             saturated=saturated,
         )

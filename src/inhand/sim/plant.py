@@ -6,6 +6,7 @@ receive :class:`~inhand.control.interface.Observation` objects holding plain rea
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -140,6 +141,8 @@ class SimPlant:
         root = int(model.body_rootid[self._palm])
         self._hand_bodies = {b for b in range(model.nbody) if int(model.body_rootid[b]) == root}
         self._broken = False
+        # views into data.warning, fetched once: indexing it anew costs ~1 us per warning
+        self._warnings = [(w, self.data.warning[int(w)]) for w in _BAD_WARNINGS]
         self._peak_contact_n = 0.0
         self._latest: dict[str, Reading] = {}
         self._joints: JointState | None = None
@@ -309,11 +312,12 @@ class SimPlant:
 
     def _check_health(self) -> None:
         d = self.data
-        for w in _BAD_WARNINGS:
-            if d.warning[int(w)].number > 0:
+        for w, stat in self._warnings:
+            if stat.number > 0:
                 raise SimulationFailure(
                     f"MuJoCo warning {w.name} at t={d.time:.4f} s "
-                    f"(info {d.warning[int(w)].lastinfo}); autoreset is disabled"
+                    f"(info {stat.lastinfo}); autoreset is disabled"
                 )
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+        # a NaN or inf anywhere makes the sum non-finite (one reduction instead of four)
+        if not math.isfinite(float(d.qpos.sum()) + float(d.qvel.sum())):
             raise SimulationFailure(f"the state became non-finite at t={d.time:.4f} s")

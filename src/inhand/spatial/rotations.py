@@ -59,12 +59,21 @@ def skew(v: ArrayLike) -> FloatArray:
 
 def so3_exp(omega: ArrayLike) -> FloatArray:
     """Rotation matrix exp([omega]x) of a rotation vector omega (rad), by Rodrigues' formula."""
-    w = np.asarray(omega, dtype=float)
-    theta = float(np.linalg.norm(w))
-    K = skew(w)
+    x, y, z = np.asarray(omega, dtype=float).reshape(3).tolist()  # floats: a per-tick call
+    xx, yy, zz, xy, xz, yz = x * x, y * y, z * z, x * y, x * z, y * z
+    theta = math.sqrt(xx + yy + zz)
     if theta < 1e-8:
-        return np.eye(3) + K + 0.5 * K @ K
-    return np.eye(3) + np.sin(theta) / theta * K + (1.0 - np.cos(theta)) / theta**2 * K @ K
+        a, b = 1.0, 0.5
+    else:
+        a, b = math.sin(theta) / theta, (1.0 - math.cos(theta)) / (theta * theta)
+    # I + a K + b K^2, K = [omega]x and K^2 = omega omega^T - |omega|^2 I
+    return np.array(
+        [
+            [1.0 - b * (yy + zz), b * xy - a * z, b * xz + a * y],
+            [b * xy + a * z, 1.0 - b * (xx + zz), b * yz - a * x],
+            [b * xz - a * y, b * yz + a * x, 1.0 - b * (xx + yy)],
+        ]
+    )
 
 
 def so3_log(R: ArrayLike) -> FloatArray:
@@ -86,6 +95,12 @@ def so3_log(R: ArrayLike) -> FloatArray:
 
 def axis_angle_to_matrix(axis: ArrayLike, angle: float) -> FloatArray:
     """Rotation matrix R(u, angle) about the unit axis u by ``angle`` rad (right-hand rule)."""
+    if isinstance(axis, np.ndarray) and axis.shape == (3,):  # the per-tick case, in floats
+        x, y, z = axis.tolist()
+        n = math.sqrt(x * x + y * y + z * z)
+        if math.isfinite(n) and n >= 1e-9:
+            a = float(angle)
+            return so3_exp((x / n * a, y / n * a, z / n * a))
     return so3_exp(normalize_axis(axis) * float(angle))
 
 

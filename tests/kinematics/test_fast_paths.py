@@ -1,0 +1,127 @@
+"""The kinematics fast paths (plain floats, batched candidates) against their reference forms.
+
+Issue 13: every fast path keeps its reference and a test holds them equal. The references here
+are the numpy forms the fast paths replaced: the 4x4 frame products of ``joint_frames``, numpy's
+Rodrigues formula, and the closed-form IK's candidate search branch by branch.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from inhand.kinematics import finger_ik as fik
+from inhand.kinematics.chain import forward_kinematics, joint_frames, point_jacobian
+from inhand.models.hands.allegro import allegro_kinematics
+from inhand.models.hands.leap import leap_kinematics
+from inhand.spatial.rotations import axis_angle_to_matrix, normalize_axis, skew, so3_exp
+
+HANDS = [allegro_kinematics(), leap_kinematics()]
+FINGERS = [f for hand in HANDS for f in hand.fingers]
+
+
+def _reference_jacobian(chain, q, p_L):
+    frames = joint_frames(chain, q)
+    p_B = frames[-1][:3, :3] @ p_L + frames[-1][:3, 3]
+    pairs = zip(chain.joints, frames, strict=True)
+    cols = [np.cross(X[:3, :3] @ j.axis_J, p_B - X[:3, 3]) for j, X in pairs]
+    return np.column_stack(cols)
+
+
+@pytest.mark.parametrize("finger", FINGERS, ids=lambda f: f.name)
+def test_float_fk_and_jacobian_equal_the_frame_products(finger) -> None:
+    rng = np.random.default_rng(3)
+    chain = finger.chain
+    for _ in range(50):
+        q = rng.uniform(chain.lower, chain.upper)
+        p_L = rng.normal(scale=0.02, size=3)
+        # equal to rounding: a few ulp of entries of size 1 (rotations) and 0.1 m (positions)
+        np.testing.assert_allclose(
+            forward_kinematics(chain, q), joint_frames(chain, q)[-1], rtol=0, atol=4e-15
+        )
+        np.testing.assert_allclose(
+            point_jacobian(chain, q, p_L), _reference_jacobian(chain, q, p_L), rtol=0, atol=4e-15
+        )
+
+
+def test_the_fk_cache_answers_for_the_q_it_is_asked() -> None:
+    chain = FINGERS[0].chain
+    q1, q2, q3 = (np.full(4, v) for v in (0.1, 0.2, 0.3))
+    for q in (q1, q2, q1, q3, q2, q1):  # two remembered, the third evicts the oldest
+        np.testing.assert_allclose(
+            forward_kinematics(chain, q), joint_frames(chain, q)[-1], rtol=0, atol=1e-15
+        )
+
+
+def _reference_so3_exp(w):
+    theta = float(np.linalg.norm(w))
+    K = skew(w)
+    if theta < 1e-8:
+        return np.eye(3) + K + 0.5 * K @ K
+    return np.eye(3) + np.sin(theta) / theta * K + (1.0 - np.cos(theta)) / theta**2 * K @ K
+
+
+@pytest.mark.parametrize("scale", [1e-10, 1e-6, 0.3, 3.0])
+def test_float_so3_exp_equals_numpy_rodrigues(scale: float) -> None:
+    rng = np.random.default_rng(4)
+    for _ in range(50):
+        w = rng.normal(size=3) * scale
+        np.testing.assert_allclose(so3_exp(w), _reference_so3_exp(w), rtol=0, atol=4e-15)
+        u, a = rng.normal(size=3), float(rng.uniform(-3, 3))
+        np.testing.assert_allclose(
+            axis_angle_to_matrix(u, a), so3_exp(normalize_axis(u) * a), rtol=0, atol=4e-15
+        )
+
+
+def _reference_search(st, t_W, p_L, centre, window):
+    """The candidate search as it was, branch by branch (before the candidates were batched)."""
+    lo, hi = (st.lo[0], st.hi[0]) if st.lead else (sum(st.lo[1:]), sum(st.hi[1:]))
+    grids = [np.concatenate([np.linspace(lo, hi, fik._COARSE), c + fik._NEAR]) for c in centre]
+    n, near_miss, miss, best, score = len(grids[0]), None, np.inf, None, np.inf
+    t_f = tuple(t_W.tolist())
+    for k, angles, excess in fik._branches(np, st, t_W, p_L, grids[0] if st.lead else grids):
+        to_c = fik._wrap(centre[k // 2] - grids[k // 2])
+        viol = np.broadcast_to(
+            np.max(np.broadcast_arrays(*fik._violation(np, st, angles, excess)), 0), n
+        )
+        if float(np.min(viol)) < miss:
+            i = int(np.argmin(viol))
+            miss, near_miss = float(viol[i]), [float(np.broadcast_to(x, n)[i]) for x in angles]
+        ok = (viol <= fik._TOL) & (np.abs(to_c) <= window)
+        if ok.any():
+            i = int(np.argmin(np.where(ok, np.abs(to_c), np.inf)))
+            a = float(grids[k // 2][i])
+            q = [float(np.broadcast_to(x, n)[i]) for x in angles]
+            x, q = fik._to_boundary(st, t_f, p_L, k, a, a + float(to_c[i]), q)
+            if abs(fik._wrap(centre[k // 2] - x)) < score:
+                best, score = q, abs(fik._wrap(centre[k // 2] - x))
+    clip = None if near_miss is None else np.clip(near_miss, st.lower, st.upper)
+    return (None if best is None else np.clip(best, st.lower, st.upper)), clip
+
+
+@pytest.mark.parametrize("name", ["index", "thumb"])
+def test_the_batched_search_equals_the_branch_by_branch_one(name: str) -> None:
+    finger = allegro_kinematics().finger(name)
+    st = fik._structure(finger.chain, finger.kind)
+    rng = np.random.default_rng(5)
+    p_L = finger.tip_center_L.tolist()
+    found = 0
+    for _ in range(60):
+        q = rng.uniform(finger.chain.lower, finger.chain.upper)
+        t_W = forward_kinematics(finger.chain, q)[:3, :3] @ finger.tip_center_L + (
+            forward_kinematics(finger.chain, q)[:3, 3] + rng.normal(scale=0.01, size=3)
+        )
+        centre = tuple(rng.uniform(-math.pi, math.pi, size=2).tolist())
+        window = float(rng.choice([0.3, math.pi]))
+        got, ref = (
+            fik._search(st, t_W, p_L, centre, window),
+            _reference_search(st, t_W, p_L, centre, window),
+        )
+        for a, b in zip(got, ref, strict=True):
+            assert (a is None) == (b is None)
+            if a is not None:
+                np.testing.assert_array_equal(a, b)
+        found += got[0] is not None
+    assert found > 10  # the comparison covered solutions, not only misses
