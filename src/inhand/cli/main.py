@@ -114,6 +114,8 @@ def _parse_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[Any, argpa
         action="store_true",
         help="a short setting that checks the installation (other options are ignored)",
     )
+    if entry.kind == "benchmark":
+        sub.add_argument("--json", default=None, help="also write the figures to this JSON file")
     entry.add_arguments(sub)
     _show_defaults(sub)
     opts = sub.parse_args(list(rest))
@@ -122,7 +124,7 @@ def _parse_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[Any, argpa
     return entry.config_from_args(opts), opts
 
 
-def _run_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[int, Any]:
+def _run_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[int, Any, argparse.Namespace]:
     from inhand.experiments.skeleton import run_experiment
 
     config, opts = _parse_entry(entry, prog, rest)
@@ -135,7 +137,7 @@ def _run_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[int, Any]:
     )
     if report.result.status == "interrupted":
         print(f"inhand: interrupted; partial results in {report.out_dir}", file=sys.stderr)
-    return report.exit_code, report
+    return report.exit_code, report, opts
 
 
 def _entries_help(kind: str) -> int:
@@ -173,9 +175,10 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from inhand.experiments.results import write_atomic
 
     entry = get_benchmark(args.name)
-    code, report = _run_entry(entry, f"inhand bench {args.name}", args.rest)
-    if args.json:  # the figures alone, as earlier versions wrote them
-        path = Path(args.json)
+    code, report, opts = _run_entry(entry, f"inhand bench {args.name}", args.rest)
+    json_path = opts.json or args.json  # before or after the name
+    if json_path:  # the figures alone, as earlier versions wrote them
+        path = Path(json_path)
         path.parent.mkdir(parents=True, exist_ok=True)
         write_atomic(path, json.dumps(report.result.to_dict()["metrics"], indent=2) + "\n")
         print(f"wrote {path}")

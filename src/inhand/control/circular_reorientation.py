@@ -47,7 +47,7 @@ from inhand.estimation.touch_odometry import (
     update_touch_odometry,
 )
 from inhand.kinematics.chain import forward_kinematics, point_jacobian
-from inhand.kinematics.finger_ik import IkResult, solve_finger_ik
+from inhand.kinematics.finger_ik import IkResult, prepare_finger_ik, solve_finger_ik
 from inhand.kinematics.hand import FingerKind, HandKinematics
 from inhand.spatial.rotations import axis_angle_to_matrix, so3_log, swing_twist
 from inhand.spatial.transforms import apply, make, rotation_about_line
@@ -125,6 +125,8 @@ class CircularReorientation:
                 f"CircularReorientation needs a ReorientTask, got {type(task).__name__}"
             )
         self._task = task
+        for f in self.hand.fingers:  # the IK's tables now, not in the first tick
+            prepare_finger_ik(f)
         self._q_cmd = np.asarray(observation.q_command, dtype=float).copy()
         tips = read_fingertips(self.hand, observation, min_force_n=self.config.min_contact_force_n)
         touching = [t for t in tips.values() if t.contact.valid]

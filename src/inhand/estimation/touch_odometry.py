@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from inhand.errors import ConfigError
-from inhand.spatial.rotations import skew, so3_exp
+from inhand.spatial.rotations import so3_exp
 
 __all__ = [
     "TouchOdometryState",
@@ -62,6 +62,18 @@ def _points(name: str, a: ArrayLike) -> FloatArray:
     return arr
 
 
+def _twist_matrix(r: FloatArray) -> FloatArray:
+    """A (3k, 6) with rows [I, -[r_i]x] per contact: v_i = v_O + omega x r_i = A [v_O, omega]."""
+    k = r.shape[0]
+    A = np.zeros((k, 3, 6))
+    A[:, 0, 0] = A[:, 1, 1] = A[:, 2, 2] = 1.0
+    rx, ry, rz = r[:, 0], r[:, 1], r[:, 2]
+    A[:, 0, 4], A[:, 0, 5] = rz, -ry  # -[r]x = [[0, rz, -ry], [-rz, 0, rx], [ry, -rx, 0]]
+    A[:, 1, 3], A[:, 1, 5] = -rz, rx
+    A[:, 2, 3], A[:, 2, 4] = ry, -rx
+    return A.reshape(3 * k, 6)
+
+
 def solve_object_twist(
     p_W: ArrayLike, v_W: ArrayLike, p_ref_W: ArrayLike, *, weights: ArrayLike | None = None
 ) -> TwistEstimate:
@@ -90,10 +102,7 @@ def solve_object_twist(
         raise ConfigError(f"weights must be k={k} values >= 0, not all zero, got {weights!r}")
     if not (np.all(np.isfinite(P)) and np.all(np.isfinite(V)) and np.all(np.isfinite(p_ref))):
         raise ConfigError("p_W, v_W and p_ref_W must be finite")
-    A = np.zeros((3 * k, 6))  # (3k, 6)
-    for i, r in enumerate(P - p_ref):
-        A[3 * i : 3 * i + 3, :3] = np.eye(3)
-        A[3 * i : 3 * i + 3, 3:] = -skew(r)  # omega x r = -[r]x omega
+    A = _twist_matrix(P - p_ref)
     b = V.reshape(-1)
     sw = np.repeat(np.sqrt(w), 3)
     x, _, rank, _ = np.linalg.lstsq(A * sw[:, None], b * sw, rcond=RCOND)

@@ -10,7 +10,8 @@ import mujoco
 import numpy as np
 
 from inhand.errors import ConfigError
-from inhand.experiments.criteria import Criterion, at_most
+from inhand.experiments.budgets import budget_criterion
+from inhand.experiments.criteria import Criterion
 from inhand.experiments.haptic.bench import HapticBench
 from inhand.experiments.registry import register
 from inhand.experiments.reorient.config import ReorientExperimentConfig
@@ -56,6 +57,9 @@ def bench_reorient(config: ReorientExperimentConfig | None = None) -> dict[str, 
         "bare_step_us": float(np.median(bare)),
         "closed_loop_step_us": float(closed),
         "overhead_ratio": float(closed / np.median(bare)),
+        "tick_over_physics_ratio": float(
+            np.median(ticks) / (np.median(bare) * config.control_dt / world.plant.physics_dt)
+        ),
         "controller_tick_p50_us": float(np.percentile(ticks, 50)),
         "controller_tick_p99_us": float(np.percentile(ticks, 99)),
         "real_time_factor": float(rot_sim / rot_wall),
@@ -71,10 +75,6 @@ class ReorientBenchConfig:
 
     seed: int = 0
     trial: ReorientExperimentConfig = field(default_factory=ReorientExperimentConfig)
-
-
-#: The s1 tick budget at 100 Hz (a tick within a tenth of the period): p99 of one tick, us.
-S1_TICK_P99_BUDGET_US = 1000.0
 
 
 class ReorientBench(Experiment[ReorientBenchConfig]):
@@ -99,14 +99,7 @@ class ReorientBench(Experiment[ReorientBenchConfig]):
         return Outcome(metrics=bench_reorient(config.trial))
 
     def criteria(self, config: ReorientBenchConfig, outcome: Outcome) -> list[Criterion]:
-        return [
-            at_most(
-                "controller_tick_p99_us",
-                outcome.metrics.get("controller_tick_p99_us"),
-                S1_TICK_P99_BUDGET_US,
-                "s1 at 100 Hz: a tick within 1 ms",
-            ),
-        ]
+        return [budget_criterion("reorient", "controller_tick_p99_us", outcome.metrics)]
 
 
 register(ReorientBench())

@@ -45,6 +45,7 @@ BUILTIN_MODULES: tuple[str, ...] = (
     "inhand.experiments.threshold.bench",
     "inhand.experiments.runtime_bench",
     "inhand.experiments.bench",
+    "inhand.experiments.bench_all",
 )
 """Modules that register the built-in experiments and benchmarks when imported."""
 

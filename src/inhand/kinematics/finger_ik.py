@@ -38,7 +38,7 @@ from inhand.kinematics.tip_chain import IkResult
 if TYPE_CHECKING:
     from inhand.kinematics.hand import FingerKinematics
 
-__all__ = ["ClosedFormFingerIk", "IkResult", "solve_finger_ik"]
+__all__ = ["ClosedFormFingerIk", "IkResult", "prepare_finger_ik", "solve_finger_ik"]
 
 FloatArray = NDArray[np.float64]
 Vec = tuple[float, float, float]
@@ -415,6 +415,13 @@ def _vector(value: Any, shape: tuple[int, ...], name: str) -> FloatArray:
     if a.shape != shape or not math.isfinite(float(a @ a)):
         raise ConfigError(f"{name} must be a finite array of shape {shape}, got {value!r}")
     return a
+
+
+def prepare_finger_ik(finger: FingerKinematics) -> None:
+    """Build the finger's reduced form now (its joint-grid table takes milliseconds), so the
+    first control tick does not pay for it; nothing to do for a GENERIC finger."""
+    if finger.kind is not FingerKind.GENERIC:
+        _structure(finger.chain, finger.kind)
 
 
 def solve_finger_ik(

@@ -18,7 +18,8 @@ import numpy as np
 
 from inhand.checks import check_int
 from inhand.errors import ConfigError
-from inhand.experiments.criteria import Criterion, at_most, is_true
+from inhand.experiments.budgets import budget_criterion
+from inhand.experiments.criteria import Criterion, is_true
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext
 from inhand.sim.timing import bare_step_times_us
 
@@ -114,13 +115,7 @@ class HapticBench(Experiment[HapticBenchConfig]):
                 ok,
                 "docs/haptic.md states no time budget: every figure measured, finite, > 0",
             ),
-            at_most(
-                "tracker_update_p50_us",
-                m.get("tracker_update_p50_us"),
-                config.trial.control_dt * 1e6,
-                "s5 states no control period (only 1000 Hz F/T recording, App. A.2): the "
-                "median update fits in the trial's control_dt, the period it runs at",
-            ),
+            budget_criterion("haptic", "tracker_update_p50_us", m),
         ]
 
     def headline(self, config: HapticBenchConfig) -> str:

@@ -17,7 +17,8 @@ from dataclasses import dataclass, field
 
 from inhand.checks import check_int
 from inhand.errors import ConfigError
-from inhand.experiments.criteria import Criterion, at_most, is_true
+from inhand.experiments.budgets import budget_criterion
+from inhand.experiments.criteria import Criterion, is_true
 from inhand.experiments.registry import register
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext
 from inhand.sim.timing import tick_beside_physics
@@ -86,15 +87,9 @@ class RigidityBench(Experiment[RigidityBenchConfig]):
     def criteria(self, config: RigidityBenchConfig, outcome: Outcome) -> list[Criterion]:
         m = outcome.metrics
         ok = all(isinstance(v, float) and math.isfinite(v) and v > 0 for v in m.values())
-        budget = 0.5 * config.trial.controller.dt * 1e6
         return [
             is_true("figures_finite_positive", ok, "every figure measured"),
-            at_most(
-                "controller_tick_p99_us",
-                m.get("controller_tick_p99_us"),
-                budget,
-                "half the 20 ms period of the 50 Hz loop",
-            ),
+            budget_criterion("rigidity", "controller_tick_p99_us", m),
         ]
 
     def headline(self, config: RigidityBenchConfig) -> str:

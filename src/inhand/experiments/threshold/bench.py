@@ -16,7 +16,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from inhand.experiments.criteria import Criterion, at_most, is_true
+from inhand.experiments.budgets import budget_criterion
+from inhand.experiments.criteria import Criterion, is_true
 from inhand.experiments.registry import register
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext
 from inhand.sim.timing import tick_beside_physics
@@ -77,18 +78,11 @@ class ThresholdBench(Experiment[ThresholdRunConfig]):
     def criteria(self, config: ThresholdRunConfig, outcome: Outcome) -> list[Criterion]:
         m = outcome.metrics
         ok = all(isinstance(v, float) and math.isfinite(v) and v > 0 for v in m.values())
-        c = config.controller_config()
         return [
             is_true("figures_finite_positive", ok, "every figure measured"),
-            at_most(
-                "sample_p99_us", m.get("sample_p99_us"), 0.1 * c.dt * 1e6,
-                "a tenth of the 25 ms sample period (Table 2)",
-            ),
-            at_most(
-                "servo_tick_p99_us", m.get("servo_tick_p99_us"), 0.5 * c.servo_dt * 1e6,
-                "half the 2.5 ms servo tick (the ticks between samples)",
-            ),
-        ]  # fmt: skip
+            budget_criterion("threshold", "sample_p99_us", m),
+            budget_criterion("threshold", "servo_tick_p99_us", m),
+        ]
 
     def headline(self, config: ThresholdRunConfig) -> str:
         return f"bench threshold: one paper-box trial, seed {config.seed}"

@@ -17,7 +17,8 @@ from dataclasses import dataclass, field
 
 from inhand.checks import check_int
 from inhand.errors import ConfigError
-from inhand.experiments.criteria import Criterion, at_most, is_true
+from inhand.experiments.budgets import budget_criterion
+from inhand.experiments.criteria import Criterion, is_true
 from inhand.experiments.registry import register
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext
 from inhand.sim.timing import tick_beside_physics
@@ -84,15 +85,9 @@ class VisuotactileBench(Experiment[VisuotactileBenchConfig]):
     def criteria(self, config: VisuotactileBenchConfig, outcome: Outcome) -> list[Criterion]:
         m = outcome.metrics
         ok = all(isinstance(v, float) and math.isfinite(v) and v > 0 for v in m.values())
-        budget = 0.5 * config.trial.controller.dt * 1e6
         return [
             is_true("figures_finite_positive", ok, "every figure measured"),
-            at_most(
-                "controller_tick_p99_us",
-                m.get("controller_tick_p99_us"),
-                budget,
-                "half the 8 ms period of s2's 125 Hz loop (KUKA FRI)",
-            ),
+            budget_criterion("visuotactile", "controller_tick_p99_us", m),
         ]
 
     def headline(self, config: VisuotactileBenchConfig) -> str:
