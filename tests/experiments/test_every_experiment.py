@@ -1,5 +1,6 @@
-"""Every registered experiment and benchmark, through the CLI on its short setting (``--smoke``):
-it completes, its results.json validates against the published schema and carries criteria."""
+"""Every registered experiment, benchmark and sweep, through the CLI on its short setting
+(``--smoke``): it completes, its results.json validates against the published schema and
+carries criteria."""
 
 from __future__ import annotations
 
@@ -10,12 +11,16 @@ import jsonschema
 import pytest
 
 from inhand.cli.main import main
-from inhand.experiments.registry import BENCHMARKS, EXPERIMENTS, load_builtin
+from inhand.experiments.registry import BENCHMARKS, EXPERIMENTS, SWEEPS, load_builtin
 from inhand.experiments.schema import RESULTS_SCHEMA
 
 load_builtin()
 
-ENTRIES = [("run", n) for n in sorted(EXPERIMENTS)] + [("bench", n) for n in sorted(BENCHMARKS)]
+ENTRIES = (
+    [("run", n) for n in sorted(EXPERIMENTS)]
+    + [("bench", n) for n in sorted(BENCHMARKS)]
+    + [("sweep", n) for n in sorted(SWEEPS)]
+)
 
 
 @pytest.mark.parametrize(("command", "name"), ENTRIES, ids=[f"{c}:{n}" for c, n in ENTRIES])
@@ -23,7 +28,7 @@ def test_runs_short_and_writes_valid_results(command: str, name: str, tmp_path: 
     assert main([command, name, "--smoke", "--out", str(tmp_path)]) == 0
     doc = json.loads((tmp_path / "results.json").read_text())
     jsonschema.validate(doc, RESULTS_SCHEMA)
-    assert doc["experiment"] == name
+    assert doc["experiment"] == (SWEEPS[name].name if command == "sweep" else name)
     assert doc["kind"] == ("benchmark" if command == "bench" else "experiment")
     assert doc["metrics"], "no figures written"
     assert doc["criteria"], "every experiment states its criteria"

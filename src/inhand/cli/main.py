@@ -42,13 +42,16 @@ class _Parser(argparse.ArgumentParser):
 
 def _cmd_list(_: argparse.Namespace) -> int:
     from inhand.control.registry import CONTROLLERS
-    from inhand.experiments.registry import BENCHMARKS, EXPERIMENTS, load_builtin
+    from inhand.experiments.registry import BENCHMARKS, EXPERIMENTS, SWEEPS, load_builtin
     from inhand.models.objects import CATALOG
     from inhand.models.registry import ROBOTS
 
     load_builtin()
     sections = {
         "experiments (inhand run NAME):": {n: e.summary for n, e in EXPERIMENTS.items()},
+        "sweeps (inhand sweep NAME --param SETTING=V1,V2,...):": {
+            n: e.summary for n, e in SWEEPS.items()
+        },
         "benchmarks (inhand bench NAME):": {n: e.summary for n, e in BENCHMARKS.items()},
         "robots:": {n: f"{r.dof:>2} DOF  {r.summary}" for n, r in ROBOTS.items()},
         "controllers:": {
@@ -139,12 +142,12 @@ def _run_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[int, Any]:
 
 
 def _entries_help(kind: str) -> int:
-    """``inhand run --help`` / ``inhand bench --help``: usage and the names, exit 0."""
-    from inhand.experiments.registry import BENCHMARKS, EXPERIMENTS, load_builtin
+    """``inhand run --help`` / ``bench --help`` / ``sweep --help``: usage and the names, exit 0."""
+    from inhand.experiments.registry import BENCHMARKS, EXPERIMENTS, SWEEPS, load_builtin
 
     load_builtin()
-    entries = EXPERIMENTS if kind == "run" else BENCHMARKS
-    what = "experiment" if kind == "run" else "benchmark"
+    entries = {"run": EXPERIMENTS, "bench": BENCHMARKS, "sweep": SWEEPS}[kind]
+    what = {"run": "experiment", "bench": "benchmark", "sweep": "sweep"}[kind]
     print(f"usage: inhand {kind} NAME [options]   (inhand {kind} NAME --help: its options)")
     print(f"{what}s:")
     width = max(16, *(len(n) + 1 for n in entries))
@@ -164,6 +167,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     entry = get_experiment(args.name)
     return _run_entry(entry, f"inhand run {args.name}", args.rest)[0]
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from inhand.experiments.registry import get_sweep
+
+    entry = get_sweep(args.name)
+    return _run_entry(entry, f"inhand sweep {args.name}", args.rest)[0]
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
@@ -236,6 +246,13 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("name", help="benchmark name (see inhand list)")
     bench.add_argument("--json", default=None, help="also write the figures to this JSON file")
     bench.add_argument("rest", nargs=argparse.REMAINDER)
+    sweep = subs.add_parser(
+        "sweep",
+        help="trials over a grid of settings (inhand sweep NAME --help for its options)",
+        add_help=False,
+    )
+    sweep.add_argument("name", help="what to sweep (see inhand list)")
+    sweep.add_argument("rest", nargs=argparse.REMAINDER)
     up = subs.add_parser(
         "up",
         help="start a method's controllers as separate processes beside the simulated plant",
@@ -261,7 +278,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``inhand`` command."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    if argv[:1] in (["run"], ["bench"]) and (len(argv) == 1 or argv[1] in ("-h", "--help")):
+    if argv[:1] in (["run"], ["bench"], ["sweep"]) and (
+        len(argv) == 1 or argv[1] in ("-h", "--help")
+    ):
         return _entries_help(argv[0])
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -270,6 +289,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "list": _cmd_list,
         "run": _cmd_run,
         "bench": _cmd_bench,
+        "sweep": _cmd_sweep,
         "schema": _cmd_schema,
         "up": _cmd_up,
     }

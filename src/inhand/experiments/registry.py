@@ -2,7 +2,8 @@
 
 Built-in experiments register themselves when their module is imported; the modules are listed in
 :data:`BUILTIN_MODULES` and imported on first look-up, so ``import inhand`` stays light. A user's
-own experiment is one :func:`register` call.
+own experiment is one :func:`register` call. A sweep (``inhand sweep NAME``) is an experiment
+registered under the name of what it sweeps (:func:`register_sweep`).
 """
 
 from __future__ import annotations
@@ -17,10 +18,13 @@ __all__ = [
     "BENCHMARKS",
     "BUILTIN_MODULES",
     "EXPERIMENTS",
+    "SWEEPS",
     "get_benchmark",
     "get_experiment",
+    "get_sweep",
     "load_builtin",
     "register",
+    "register_sweep",
     "unregister",
 ]
 
@@ -28,6 +32,8 @@ EXPERIMENTS: dict[str, Experiment[Any]] = {}
 """Registered experiments (``inhand run NAME``)."""
 BENCHMARKS: dict[str, Experiment[Any]] = {}
 """Registered benchmarks (``inhand bench NAME``); their ``kind`` is "benchmark"."""
+SWEEPS: dict[str, Experiment[Any]] = {}
+"""Registered sweeps (``inhand sweep NAME``), by the name of what they sweep (``reorient``)."""
 
 BUILTIN_MODULES: tuple[str, ...] = (
     "inhand.experiments.reorient.cli",
@@ -66,6 +72,14 @@ def register(experiment: Experiment[Any]) -> Experiment[Any]:
     return experiment
 
 
+def register_sweep(target: str, experiment: Experiment[Any]) -> Experiment[Any]:
+    """Add the sweep of ``target`` (``inhand sweep TARGET``); a target may be registered once."""
+    if target in SWEEPS:
+        raise ConfigError(f"sweep {target!r} is registered twice")
+    SWEEPS[target] = experiment
+    return experiment
+
+
 def unregister(name: str, kind: str = "experiment") -> None:
     """Remove a registered entry (tests and notebooks that register their own)."""
     (BENCHMARKS if kind == "benchmark" else EXPERIMENTS).pop(name, None)
@@ -87,6 +101,11 @@ def _get(table: dict[str, Experiment[Any]], name: str, what: str) -> Experiment[
 def get_experiment(name: str) -> Experiment[Any]:
     """The experiment called ``name``; ConfigError listing the ones that exist."""
     return _get(EXPERIMENTS, name, "experiment")
+
+
+def get_sweep(name: str) -> Experiment[Any]:
+    """The sweep of ``name``; ConfigError listing the ones that exist."""
+    return _get(SWEEPS, name, "sweep")
 
 
 def get_benchmark(name: str) -> Experiment[Any]:

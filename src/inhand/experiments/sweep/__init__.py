@@ -1,0 +1,1 @@
+"""inhand.experiments.sweep: grids of settings, their tables and figures."""
