@@ -81,7 +81,7 @@ def _panel(ax: Axes, panel: SweepPanel) -> None:
     pos = np.asarray(panel.positions, dtype=float)
     rates = np.asarray(panel.rates, dtype=float)
     err = np.stack([rates - np.asarray(panel.low), np.asarray(panel.high) - rates])  # (2, n)
-    ax.errorbar(pos, rates, yerr=err, fmt="o-", capsize=4)
+    ax.errorbar(pos, rates, yerr=err, fmt="o-" if panel.x is not None else "o", capsize=4)
     for x, r, n in zip(pos, panel.rates, panel.trials, strict=True):
         ax.annotate(f"n={n}", (x, r), textcoords="offset points", xytext=(6, 4), fontsize=7)
     if panel.x is None:

@@ -258,9 +258,10 @@ class ReorientSweepExperiment(Experiment[ReorientSweepConfig]):
     def title(config: ReorientSweepConfig) -> str:
         """The figure's title: the sweep, its parameters, trials per point and seed."""
         names = " x ".join(p.name for p in config.params)
+        pooled = ", each panel pooling the other parameters" if len(config.params) > 1 else ""
         return (
-            f"reorient sweep over {names}: success rate, {config.trials} trials per point "
-            f"(seed {config.seed}), other parameters pooled"
+            f"reorient sweep over {names}\nsuccess rate, {config.trials} trials per point "
+            f"(seed {config.seed}){pooled}"
         )
 
     def headline(self, config: ReorientSweepConfig) -> str:
