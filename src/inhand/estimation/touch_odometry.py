@@ -102,6 +102,12 @@ def solve_object_twist(
         raise ConfigError(f"weights must be k={k} values >= 0, not all zero, got {weights!r}")
     if not (np.all(np.isfinite(P)) and np.all(np.isfinite(V)) and np.all(np.isfinite(p_ref))):
         raise ConfigError("p_W, v_W and p_ref_W must be finite")
+    return _twist(P, V, p_ref, w)
+
+
+def _twist(P: FloatArray, V: FloatArray, p_ref: FloatArray, w: FloatArray) -> TwistEstimate:
+    """:func:`solve_object_twist` on checked input (finite, shapes alike, weights >= 0)."""
+    k = P.shape[0]
     A = _twist_matrix(P - p_ref)
     b = V.reshape(-1)
     sw = np.repeat(np.sqrt(w), 3)
@@ -182,7 +188,10 @@ def update_touch_odometry(
     t = state.t + dt
     if n < 2:
         return TouchOdometryState(R_WO=state.R_WO.copy(), slip_m=state.slip_m, n_contacts=n, t=t)
-    tw = solve_object_twist(P[ok], V[ok], p_ref_W, weights=None if w is None else w[ok])
+    p_ref = np.asarray(p_ref_W, dtype=float).reshape(-1)
+    if p_ref.shape != (3,) or not np.all(np.isfinite(p_ref)):
+        raise ConfigError(f"p_ref_W must be a finite 3-vector, got {p_ref_W!r}")
+    tw = _twist(P[ok], V[ok], p_ref, np.ones(n) if w is None else w[ok])  # checked above
     R = so3_exp(tw.omega_W * dt) @ state.R_WO
     U, _, Vt = np.linalg.svd(R)  # re-orthonormalise against drift over many steps
     return TouchOdometryState(
