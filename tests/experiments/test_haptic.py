@@ -3,6 +3,7 @@
 import argparse
 import dataclasses
 import json
+import re
 
 import numpy as np
 import pytest
@@ -20,12 +21,14 @@ from inhand.experiments.haptic.config import (
     SensorsConfig,
 )
 from inhand.experiments.haptic.experiment import HapticDualExperiment
+from inhand.experiments.haptic.hold import HoldCheck, HoldWatch
 from inhand.experiments.haptic.metrics import interpolate_poses
 from inhand.experiments.haptic.outputs import write_outputs
 from inhand.experiments.haptic.residuals import contact_model_residuals
 from inhand.experiments.haptic.run import run_trial, tracker_config
 from inhand.experiments.haptic.scoring import trial_criteria
 from inhand.experiments.haptic.task import build_task
+from inhand.experiments.haptic.world import HAND_KEYS
 from inhand.experiments.skeleton import run_experiment
 from inhand.models.arms.planar_dual_arm import FT_FORCE_SENSORS, FT_TORQUE_SENSORS
 from inhand.sensors.wrist_ft import WristFTSensor
@@ -137,21 +140,70 @@ def test_rolling_orientation_from_one_hand_follows_truth(tmp_path):
     assert (tmp_path / "orientation.png").stat().st_size > 10_000
 
 
-def test_an_injected_slip_breaks_the_tracking_and_is_reported_apart():
-    """The 15 N shove (the world's, not the tracker's) knocks the object out of the grasp: the
-    hands slip, then lose it, and the tracker stops claiming a pose; before the shove the metrics
-    are those of an undisturbed trial."""
+def _hand_object_distances(out):
+    """Each hand's centre to the object's centre per recorded row, m (truth, encoders' FK)."""
+    rec = out.recorder
+    p = rec.column("truth_pose")[:, :2]
+    return np.array([np.linalg.norm(rec.column(f"{k}_pose")[:, :2] - p, axis=1) for k in HAND_KEYS])
+
+
+def test_an_object_shoved_out_of_the_hands_ends_the_run_as_failed_with_the_reason(tmp_path):
+    """A 15 N shove (4-6 times what the grasp holds along the object's sides) throws it out of
+    the hands: the run stops there, status failed with a reason a person reads, and the rows up
+    to then are written (metrics, trajectory, plots)."""
     cfg = HapticConfig(
         mode="dual",
         seed=3,
         motion=SHORT,
         disturbance=DisturbanceConfig(slip_at_s=1.2, shove_n=15.0),
     )
-    m = run_trial(cfg).metrics
-    fused = m["fused"]
-    assert m["max_slip_speed_mm_s"] > 10
-    assert fused["valid_fraction"] == 1.0 and fused["position_rms_error_mm"] < 1.0
-    assert fused["valid_fraction_after_slip"] < 0.1
+    report = run_experiment(HapticDualExperiment(), cfg, tmp_path, echo=False)
+    doc = json.loads((tmp_path / "results.json").read_text())
+    assert doc["status"] == "failed" and report.exit_code == 0
+    reason = doc["failure_reason"]
+    assert re.fullmatch(r"the object left the hands at t = 1\.\d{3} s: .+", reason), reason
+    t_left = float(reason.split("t = ")[1].split(" s")[0])
+    assert 1.2 < t_left < 1.4  # soon after the shove, long before the script's end (2.5 s)
+    assert doc["metrics"]["sim_time_s"] == pytest.approx(t_left, abs=0.006)
+    assert doc["metrics"]["fused"]["n_samples"] > 50  # the tracked rows before the shove
+    traj = np.load(tmp_path / "trajectory.npz")
+    assert traj["t"][-1] == pytest.approx(t_left)
+    p = traj["truth_pose"][-1, :2]
+    reach = cfg.scene.robot.hand_radius_m + report.outcome.data.world.obj.bounding_radius
+    far = max(np.linalg.norm(traj[f"{k}_pose"][-1, :2] - p) for k in HAND_KEYS)
+    assert far > reach  # the truth at the last row: out of a hand's reach
+    assert {"pose_errors.png", "pose_tracking.png"} <= set(doc["artifacts"])
+
+
+@pytest.mark.parametrize(
+    ("contacts", "positions", "needle"),
+    [
+        # neither hand touches for 0.1 s (20 ticks): lost
+        ([(True, True)] * 5 + [(False, False)] * 25, None, "neither hand has touched it since"),
+        # chatter: touches every few ticks, never 0.1 s without: held
+        ([(True, False), (False, False), (False, False), (False, True)] * 10, None, ""),
+        # out of reach of hand 2: lost at once, contacts or not
+        ([(True, True)] * 30, 0.15, "from hand 2's, beyond the 141 mm"),
+    ],
+)
+def test_the_hold_watch_judges_contact_time_and_reach(contacts, positions, needle):
+    check = HoldCheck(start_s=1.0, end_s=2.0, reach_m=0.141)
+    watch = HoldWatch(check)
+    reason = ""
+    for k, c in enumerate(contacts):
+        t = 1.0 + 0.005 * k
+        p2 = np.array([positions if positions is not None and k >= 10 else 0.09, 0.0])
+        reason = watch.update(t, np.zeros(3), (np.array([-0.09, 0.0]), p2), c)
+    assert (needle in reason) if needle else reason == ""
+    if needle:
+        assert reason.startswith("the object left the hands at t = ")
+
+
+def test_the_hold_watch_ignores_the_open_hands_before_t0_and_after_the_release():
+    watch = HoldWatch(HoldCheck(start_s=1.0, end_s=2.0, reach_m=0.141))
+    far = (np.array([1.0, 0.0]), np.array([-1.0, 0.0]))
+    for t in (*np.arange(0.0, 1.0, 0.005), *np.arange(2.005, 3.0, 0.005)):
+        assert watch.update(float(t), np.zeros(3), far, (False, False)) == ""
 
 
 def test_script_starts_open_and_squeezes_at_t0():

@@ -144,6 +144,13 @@ class MotionConfig:
             return self.t0_s + 3 * self.roll_s + self.close_s + 0.3
         return self.t0_s + 5 * self.leg_s + 0.3
 
+    def release_s(self, mode: Mode) -> float:
+        """Time the script stops holding the object, s: rolling opens the hands after its rolls;
+        dual holds it to the end."""
+        if mode == "rolling":
+            return self.t0_s + 3 * self.roll_s
+        return self.duration_s(mode)
+
 
 @dataclass(frozen=True, kw_only=True)
 class EstimatorConfig:

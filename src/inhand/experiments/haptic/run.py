@@ -10,6 +10,9 @@ the ``--slip-at`` shove is the world's (:class:`~inhand.sim.disturbance.ShovedPl
 - rolling (s5 Sec. 2.2): the object's orientation from hand 1's wrench alone, Eqs. 4-6.
 - dual (s5 Sec. 4-5): per hand Algorithm 1 from t0 with its covariance, fused by Eq. 14.
 
+The trial ends early, as a failure, when the object leaves the hands (:mod:`.hold`, judged on
+Truth): what was recorded up to then is scored as usual.
+
 **Time alignment.** MuJoCo computes positions of bodies (``xpos``), sensors and contact forces
 in the physics step's forward pass, before it integrates: after a step, everything read from them
 describes the state one physics step *before* ``data.time``, while ``qpos`` (what the encoders
@@ -42,12 +45,21 @@ from inhand.sim.plant import SimPlant
 from inhand.sim.recorder import Recorder
 
 from .config import HapticConfig
+from .hold import HoldCheck, HoldWatch
 from .rows import estimate_row, truth_row
 from .scoring import compute_metrics
 from .task import build_task
-from .world import HAND_KEYS, MOCAP_KEY, HapticWorld, build_world, planar_covariance
+from .world import (
+    HAND_KEYS,
+    MOCAP_KEY,
+    HapticWorld,
+    build_world,
+    hand_poses,
+    planar_covariance,
+    truth_object_pose,
+)
 
-__all__ = ["HapticOutcome", "run_trial", "tracker_config"]
+__all__ = ["HapticOutcome", "hold_check", "run_trial", "tracker_config"]
 
 
 @dataclass
@@ -57,7 +69,8 @@ class HapticOutcome:
     Attributes:
         metrics: the trial's metrics (:func:`~.scoring.compute_metrics`), wall and sim time.
         failure_reason: why the procedure failed ("" when it ran to the end, or stopped on
-            ``error``); the criteria are judged apart (:func:`~.scoring.trial_criteria`).
+            ``error``), e.g. the object left the hands (:mod:`.hold`); the criteria are judged
+            apart (:func:`~.scoring.trial_criteria`).
         object: the object's ground truth, for the record.
         recorder: the recorded rows (estimates beside Truth).
         world: the trial's world.
@@ -109,12 +122,24 @@ def tracker_config(config: HapticConfig, world: HapticWorld) -> HapticTrackerCon
     )
 
 
-class _TickRecorder:
-    """Per tick: observation -> tracker update -> its estimate row, with the Truth row beside."""
+def hold_check(config: HapticConfig, world: HapticWorld) -> HoldCheck:
+    """When this trial's object counts as having left the hands: from t0 to the script's
+    release, beyond a hand's reach (its radius plus the object's bounding radius)."""
+    return HoldCheck(
+        start_s=config.t0_s,
+        end_s=config.motion.release_s(config.mode),
+        reach_m=config.scene.robot.hand_radius_m + world.obj.bounding_radius,
+    )
 
-    def __init__(self, plant: SimPlant, tracker: HapticTrackerState) -> None:
+
+class _TickRecorder:
+    """Per tick: observation -> tracker update -> its estimate row, with the Truth row beside;
+    and whether the hands still hold the object (``watch``, on Truth)."""
+
+    def __init__(self, plant: SimPlant, tracker: HapticTrackerState, watch: HoldWatch) -> None:
         self.plant = plant
         self.state = tracker
+        self.watch = watch
         self.recorder = Recorder()
         self.walls: list[float] = []
 
@@ -134,11 +159,21 @@ class _TickRecorder:
         if self.state.estimate is not None and self.state.estimate.fused is not None:
             self.walls.append(wall)
         row = estimate_row(self.state, readings)
-        row.update(truth_row(self.plant.truth(), self.state.config.state_lag_s))
+        truth = self.plant.truth()
+        row.update(truth_row(truth, self.state.config.state_lag_s))
         row["status"] = tick.status.code.value
         sep = tick.status.telemetry.get("separation_measured_m", np.nan)
         row["separation_m"] = float(np.asarray(sep))
         self.recorder.record(row)
+        self.watch.update(
+            obs.t,
+            truth_object_pose(truth),
+            hand_poses(self.state.config.arms, np.asarray(obs.joints.q, dtype=float)),
+            (
+                bool(truth.finger_in_contact[HAND_KEYS[0]]),
+                bool(truth.finger_in_contact[HAND_KEYS[1]]),
+            ),
+        )
 
 
 def _start(config: HapticConfig, world: HapticWorld) -> tuple[DualArmRolling, SafetyFilter]:
@@ -177,8 +212,11 @@ def _loop(
         control_dt=config.control_dt,
         duration_s=config.duration_s + 2 * config.control_dt,
         on_tick=ticks,
+        until=lambda _: bool(ticks.watch.reason),
         progress=progress,
     )
+    if ticks.watch.reason:
+        return ticks.watch.reason
     if r.failure:
         return f"simulation failed: {r.failure}"
     if r.status.code.value not in ("done", "ok"):
@@ -196,7 +234,11 @@ def run_trial(
     far, for the caller to re-raise)."""
     wall0 = time.perf_counter()
     world = build_world(config, np.random.default_rng(np.random.SeedSequence(config.seed)))
-    ticks = _TickRecorder(world.plant, initial_haptic_tracker(tracker_config(config, world)))
+    ticks = _TickRecorder(
+        world.plant,
+        initial_haptic_tracker(tracker_config(config, world)),
+        HoldWatch(hold_check(config, world)),
+    )
     error: BaseException | None = None
     failure = ""
     try:
