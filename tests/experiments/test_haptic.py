@@ -147,6 +147,32 @@ def _hand_object_distances(out):
     return np.array([np.linalg.norm(rec.column(f"{k}_pose")[:, :2] - p, axis=1) for k in HAND_KEYS])
 
 
+def test_the_default_shove_slips_the_object_along_the_hands_and_they_keep_it():
+    """The --slip-at shove (4 N for 50 ms, the world's): the object slips on the hands (fast,
+    for the rolling tracker) and the grasp holds it: from t0 to the end both hand centres stay
+    within the contact distance of the object's (w/2 + r0 = 90 mm across, plus the contact's
+    offset along the side), and the tracked pose degrades after the slip, over hundreds of valid
+    samples; before it the metrics are those of an undisturbed trial."""
+    cfg = HapticConfig(
+        mode="dual", seed=3, motion=SHORT, disturbance=DisturbanceConfig(slip_at_s=1.2)
+    )
+    out = run_trial(cfg)
+    assert out.failure_reason == "" and out.error is None
+    t = out.recorder.column("t")
+    assert t[-1] >= cfg.duration_s - 0.01  # ran to the end of the script
+    held = t >= cfg.t0_s
+    dist = _hand_object_distances(out)[:, held]
+    assert dist.max() < 0.1  # the hands' reach (r0 + bounding radius) is 141 mm
+    for k in HAND_KEYS:  # held again at the end
+        assert out.recorder.column(f"{k}_contact_truth")[-1] > 0
+    m, fused = out.metrics, out.metrics["fused"]
+    assert m["max_slip_speed_mm_s"] > 50
+    assert fused["valid_fraction"] == 1.0 and fused["position_rms_error_mm"] < 1.0
+    assert fused["n_samples_after_slip"] > 200 and fused["valid_fraction_after_slip"] > 0.9
+    assert fused["position_rms_error_mm_after_slip"] > 2.0  # it slipped, the tracker rolled
+    assert fused["nees_median_after_slip"] > 20
+
+
 def test_an_object_shoved_out_of_the_hands_ends_the_run_as_failed_with_the_reason(tmp_path):
     """A 15 N shove (4-6 times what the grasp holds along the object's sides) throws it out of
     the hands: the run stops there, status failed with a reason a person reads, and the rows up

@@ -196,6 +196,14 @@ class EstimatorConfig:
 class DisturbanceConfig:
     """The world's ``--slip-at`` shove on the object (not part of the method).
 
+    The default shove is sized on the grasp it disturbs: 4 N for 50 ms (0.2 N s) along the
+    object's sides. The default grasp (3 N squeeze per hand, friction 1.0) holds 2.3-3.7 N along
+    them (a force ramped at 20 N/s from 1.5-4.0 s of the script), less than 2 x 3 N because part
+    of each hand's friction already balances the couple of the two squeeze forces, which are
+    offset along the sides once the object has rolled. 4 N exceeds that at every time of the
+    script, so the object slips along the hands (3-30 mm) and is held again; 12 N (3-5 times
+    it) threw the object out of the hands (docs/haptic.md).
+
     Attributes:
         slip_at_s: time of an injected slip (a tangential shove on the object), s since the
             trial's start; None: no slip.
@@ -204,7 +212,7 @@ class DisturbanceConfig:
     """
 
     slip_at_s: float | None = None
-    shove_n: float = 12.0
+    shove_n: float = 4.0
     shove_duration_s: float = 0.05
 
     def __post_init__(self) -> None:
