@@ -357,9 +357,11 @@ class CircularReorientation:
 
     def _largest_joint_step(self, solutions: dict[str, IkResult]) -> float:
         """Largest change of any joint target the solutions ask for, rad."""
+        q_cmd = self._q_cmd.tolist()
         return max(
-            float(np.max(np.abs(solutions[f.name].q - finger_q(f, self._q_cmd))))
+            abs(a - q_cmd[i])
             for f in self.hand.fingers
+            for a, i in zip(solutions[f.name].q.tolist(), f.joint_indices, strict=True)
         )
 
     def _commit(self, solutions: dict[str, IkResult], axis_W: FloatArray, theta: float) -> None:

@@ -90,13 +90,12 @@ def read_fingertips(
     for finger in hand.fingers:
         reading = observation.readings.get(finger.sensor)
         X_WL = forward_kinematics(finger.chain, finger_q(finger, q))
-        X_LS = make(p=finger.tip_center_L)
         if isinstance(reading, TactileImage):
             contact = estimate_fingertip_contact_tactile(
                 reading,
                 center_L=finger.tip_center_L,
                 radius=finger.tip_radius,
-                X_LP=X_LS,
+                X_LP=make(p=finger.tip_center_L),
                 threshold_n=tactile_threshold_n,
                 min_force_n=min_force_n,
             )
@@ -112,7 +111,7 @@ def read_fingertips(
                 Force3(t=observation.t, valid=False, force_S=np.zeros(3)),
                 center_L=finger.tip_center_L,
                 radius=finger.tip_radius,
-                X_LS=X_LS,
+                X_LS=make(p=finger.tip_center_L),
                 min_force_n=min_force_n,
             )
         R = X_WL[:3, :3]

@@ -69,15 +69,18 @@ class GaussianNoise:
     std: FloatArray | float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "std", _nonneg_array("GaussianNoise.std", self.std, strict=False))
+        std = _nonneg_array("GaussianNoise.std", self.std, strict=False)
+        object.__setattr__(self, "std", std)
+        object.__setattr__(self, "_silent", not bool(std.any()))
 
     def __call__(self, x: ArrayLike, rng: np.random.Generator) -> FloatArray:
         """x + n with n ~ N(0, diag(std^2)); no draw is made when every std is zero."""
         x = np.asarray(x, dtype=float)
-        std = np.broadcast_to(self.std, x.shape)
-        if not np.any(std):
+        if x.shape[-1:] != self.std.shape and self.std.size != 1:  # type: ignore[union-attr]
+            raise ConfigError(f"GaussianNoise: std of shape {np.shape(self.std)} for x {x.shape}")
+        if self._silent:  # type: ignore[attr-defined]
             return x.copy()
-        return np.asarray(x + std * rng.standard_normal(x.shape), dtype=float)
+        return x + self.std * rng.standard_normal(x.shape)
 
 
 @dataclass(frozen=True)
@@ -96,8 +99,8 @@ class Quantize:
 
     def __call__(self, x: ArrayLike) -> FloatArray:
         """resolution * round(x / resolution), elementwise."""
-        res = np.asarray(self.resolution)
-        return np.asarray(res * np.round(np.asarray(x, dtype=float) / res), dtype=float)
+        res = self.resolution
+        return res * np.round(np.asarray(x, dtype=float) / res)
 
 
 @dataclass(frozen=True)
@@ -123,8 +126,9 @@ class Saturate:
     def __call__(self, x: ArrayLike) -> tuple[FloatArray, bool]:
         """(clip(x, low, high), True when any element was outside the range)."""
         x = np.asarray(x, dtype=float)
-        saturated = bool(np.any(x < self.low) or np.any(x > self.high))
-        return np.asarray(np.clip(x, self.low, self.high), dtype=float), saturated
+        low, high = self.low, self.high
+        saturated = bool((x < low).any() or (x > high).any())
+        return np.clip(x, low, high), saturated
 
 
 @dataclass(frozen=True)
