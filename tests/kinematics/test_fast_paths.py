@@ -75,13 +75,43 @@ def test_float_so3_exp_equals_numpy_rodrigues(scale: float) -> None:
         )
 
 
+def _reference_branches(st, t_W, p_L, s):
+    """The closed form's branches on numpy arrays as they were written before the float and
+    batched forms (s: the parameter arrays, per side for a FINGER)."""
+    R, p = fik._plane_frame(st, s if st.lead else 0.0)
+    tx, ty, tz = np.einsum("...ji,...j->i...", R, t_W - p)
+    px, py, pz = p_L
+    tz, disc = tz - st.d0, tx * tx + ty * ty - py * py
+    x_abs, l1 = np.sqrt(np.maximum(disc, 0.0)), st.links[0]
+    l2, offset = (math.hypot(px, pz), math.atan2(px, pz)) if st.lead else (st.links[1], 0.0)
+    out = []
+    for i in (0, 1):
+        xP = (1.0 - 2.0 * i) * x_abs
+        theta = fik._wrap(np.arctan2(ty, tx) - np.arctan2(py, xP))
+        wx, wz = xP, tz
+        if not st.lead:
+            c, sn = np.cos(s[i]), np.sin(s[i])
+            wx, wz = xP - (px * c + pz * sn), tz - (pz * c - px * sn)
+        cos2 = (wx * wx + wz * wz - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+        excess = np.maximum(np.abs(cos2) - 1.0, -disc)
+        b_abs = np.arccos(np.clip(cos2, -1.0, 1.0))
+        for e in (0, 1):
+            b = (1.0 - 2.0 * e) * b_abs
+            a1 = fik._wrap(np.arctan2(wx, wz) - np.arctan2(l2 * np.sin(b), l1 + l2 * np.cos(b)))
+            angles = [s, theta, a1, fik._wrap(b - offset)] if st.lead else [theta, a1, b]
+            if not st.lead:
+                angles.append(fik._wrap(s[i] - a1 - b))
+            out.append((2 * i + e, angles, excess))
+    return out
+
+
 def _reference_search(st, t_W, p_L, centre, window):
     """The candidate search as it was, branch by branch (before the candidates were batched)."""
     lo, hi = (st.lo[0], st.hi[0]) if st.lead else (sum(st.lo[1:]), sum(st.hi[1:]))
     grids = [np.concatenate([np.linspace(lo, hi, fik._COARSE), c + fik._NEAR]) for c in centre]
     n, near_miss, miss, best, score = len(grids[0]), None, np.inf, None, np.inf
     t_f = tuple(t_W.tolist())
-    for k, angles, excess in fik._branches(np, st, t_W, p_L, grids[0] if st.lead else grids):
+    for k, angles, excess in _reference_branches(st, t_W, p_L, grids[0] if st.lead else grids):
         to_c = fik._wrap(centre[k // 2] - grids[k // 2])
         viol = np.broadcast_to(
             np.max(np.broadcast_arrays(*fik._violation(np, st, angles, excess)), 0), n
@@ -125,3 +155,35 @@ def test_the_batched_search_equals_the_branch_by_branch_one(name: str) -> None:
                 np.testing.assert_array_equal(a, b)
         found += got[0] is not None
     assert found > 10  # the comparison covered solutions, not only misses
+
+
+@pytest.mark.parametrize("name", ["index", "thumb"])
+def test_float_and_batched_branches_equal_the_array_form(name: str) -> None:
+    """The per-tick float branches and the search's batched ones against the array form."""
+    finger = allegro_kinematics().finger(name)
+    st = fik._structure(finger.chain, finger.kind)
+    rng = np.random.default_rng(6)
+    p_L = finger.tip_center_L.tolist()
+    for _ in range(40):
+        t_W = (
+            rng.normal(scale=0.05, size=3)
+            + forward_kinematics(finger.chain, rng.uniform(finger.chain.lower, finger.chain.upper))[
+                :3, 3
+            ]
+        )
+        s = rng.uniform(-2.0, 2.0, size=(2, 5))
+        grids = [s[0], s[0]] if st.lead else [s[0], s[1]]
+        ref = _reference_branches(st, t_W, p_L, s[0] if st.lead else grids)
+        batched, excess = fik._branches_batched(st, t_W, p_L, grids)
+        for k, angles, e in ref:
+            np.testing.assert_allclose(excess[k], np.broadcast_to(e, 5), rtol=0, atol=1e-12)
+            for got, want in zip(batched, angles, strict=True):
+                np.testing.assert_allclose(got[k], np.broadcast_to(want, 5), rtol=0, atol=1e-12)
+        for j in range(5):  # the float form, one candidate at a time
+            par = float(s[0, j]) if st.lead else (float(s[0, j]), float(s[1, j]))
+            for (_, a, e), (_, a_ref, e_ref) in zip(
+                fik._branches_f(st, tuple(t_W.tolist()), p_L, par), ref, strict=True
+            ):
+                assert e == pytest.approx(float(np.broadcast_to(e_ref, 5)[j]), abs=1e-12)
+                want = [float(np.broadcast_to(x, 5)[j]) for x in a_ref]
+                np.testing.assert_allclose(a, want, rtol=0, atol=1e-12)

@@ -24,6 +24,7 @@ The parameters are in :mod:`inhand.control.reorient_config`, re-exported here.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -46,7 +47,7 @@ from inhand.estimation.touch_odometry import (
     initial_touch_odometry,
     update_touch_odometry,
 )
-from inhand.kinematics.chain import forward_kinematics, point_jacobian
+from inhand.kinematics.chain import forward_kinematics, point_jacobian_floats
 from inhand.kinematics.finger_ik import IkResult, prepare_finger_ik, solve_finger_ik
 from inhand.kinematics.hand import FingerKind, HandKinematics
 from inhand.spatial.rotations import axis_angle_to_matrix, so3_log, swing_twist
@@ -322,28 +323,26 @@ class CircularReorientation:
         (FACTS: round fingertips roll), it keeps the contact from sliding.
         """
         T = _rotation_about(axis_W, self._c_W, theta)
+        T_rows = T.tolist()
+        kappa = self.config.orientation_weight
+        tip_turn = axis_angle_to_matrix(axis_W, kappa * theta) if kappa > 0 else None
         out = {}
         for f in self.hand.fingers:
             plan = self._plans[f.name]
             q_f = finger_q(f, self._q_cmd)
-            kappa = self.config.orientation_weight
-            wants_orientation = kappa > 0 and f.kind is FingerKind.FINGER
             z_W = None
-            if wants_orientation:  # turn the tip by kappa * theta about the step's axis
-                z_W = axis_angle_to_matrix(axis_W, kappa * theta) @ plan.X_WL[:3, 2]
+            if tip_turn is not None and f.kind is FingerKind.FINGER:
+                z_W = tip_turn @ plan.X_WL[:3, 2]  # turn the tip by kappa theta about the axis
             if not self.config.rolling_compensation:
                 p_f_L = plan.X_LF[:3, 3]
                 out[f.name] = solve_finger_ik(
                     f, apply(T @ plan.X_WL, p_f_L), p_f_L, q_f, z_W_target=z_W, tol_m=_IK_TOL_M
                 )
                 continue
-            r_n = f.tip_radius * normals_W[f.name]
-            p_o = apply(plan.X_WL, f.tip_center_L)
-            p_c = p_o + r_n
-            dphi = theta * plan.tip_turn_W  # the dome's turn, predicted from the last step
-            (dx, dy, dz), (rx, ry, rz) = dphi.tolist(), r_n.tolist()
-            roll = np.array([dy * rz - dz * ry, dz * rx - dx * rz, dx * ry - dy * rx])
-            target = p_o + apply(T, p_c) - p_c - roll  # dphi x r_n in floats
+            target = _rolling_target(
+                T_rows, plan.X_WL, f.tip_center_L, f.tip_radius * normals_W[f.name],
+                theta * plan.tip_turn_W,  # the dome's turn, predicted from the last step
+            )  # fmt: skip
             out[f.name] = solve_finger_ik(
                 f, target, f.tip_center_L, q_f, z_W_target=z_W, tol_m=_IK_TOL_M
             )
@@ -371,14 +370,15 @@ class CircularReorientation:
         ``axis_W``), which predicts the dome's rolling in the next step: learnt from steps of at
         least a quarter of the full step only, and bounded to 2 rad/rad.
         """
+        learn = abs(theta) >= _TIP_TURN_MIN_STEP_SHARE * math.radians(self.config.speed.step_deg)
         for f in self.hand.fingers:
             q_f = solutions[f.name].q
             self._q_cmd[list(f.joint_indices)] = q_f
             plan = self._plans[f.name]
             X_new = forward_kinematics(f.chain, q_f)
-            if abs(theta) >= _TIP_TURN_MIN_STEP_SHARE * np.radians(self.config.speed.step_deg):
-                turn = so3_log(X_new[:3, :3] @ plan.X_WL[:3, :3].T) / theta
-                n = float(np.linalg.norm(turn))
+            if learn:
+                turn = so3_log(_times_transpose(X_new, plan.X_WL)) / theta
+                n = math.sqrt(float(turn @ turn))
                 plan.tip_turn_W = turn * min(1.0, _TIP_TURN_MAX / n) if n > 0 else turn
             plan.X_WL = X_new
 
@@ -392,14 +392,21 @@ class CircularReorientation:
         q_prev = prog.q_prev if prog.q_prev is not None else q
         prog.q_prev = q.copy()
         points, velocities = [], []
+        dt = cfg.control_dt
         for f in self.hand.fingers:
             tip = tips[f.name]
             if not tip.contact.valid:
                 continue
-            dq = finger_q(f, q) - finger_q(f, q_prev)
-            J = point_jacobian(f.chain, finger_q(f, q), tip.contact.p_L)  # (3, dof)
+            q_f = finger_q(f, q)
+            dq = (q_f - finger_q(f, q_prev)).tolist()
+            px, py, pz = tip.contact.p_L.tolist()
+            vx = vy = vz = 0.0  # J dq / dt, J the contact point's Jacobian, in floats
+            for (jx, jy, jz), d in zip(
+                point_jacobian_floats(f.chain, q_f, (px, py, pz)), dq, strict=True
+            ):
+                vx, vy, vz = vx + jx * d, vy + jy * d, vz + jz * d
             points.append(tip.p_W)
-            velocities.append(J @ dq / cfg.control_dt)
+            velocities.append((vx / dt, vy / dt, vz / dt))
         prog.odometry = update_touch_odometry(
             prog.odometry,
             np.array(points).reshape(-1, 3),
@@ -407,6 +414,44 @@ class CircularReorientation:
             self._c_W,
             cfg.control_dt,
         )
+
+
+def _rolling_target(
+    T: list[list[float]],
+    X_WL: FloatArray,
+    c_L: FloatArray,
+    r_n_W: FloatArray,
+    dphi_W: FloatArray,
+) -> FloatArray:
+    """The dome centre's target p_o + T p_c - p_c - dphi x r n (:meth:`CircularReorientation.
+    _solve`), p_o = X_WL c_L and p_c = p_o + r n, in floats."""
+    (r0, r1, r2, ox), (r3, r4, r5, oy), (r6, r7, r8, oz), _ = X_WL.tolist()
+    cx, cy, cz = c_L.tolist()
+    rx, ry, rz = r_n_W.tolist()
+    dx, dy, dz = dphi_W.tolist()
+    px = r0 * cx + r1 * cy + r2 * cz + ox  # p_o
+    py = r3 * cx + r4 * cy + r5 * cz + oy
+    pz = r6 * cx + r7 * cy + r8 * cz + oz
+    qx, qy, qz = px + rx, py + ry, pz + rz  # p_c
+    (t0, t1, t2, tx), (t3, t4, t5, ty), (t6, t7, t8, tz), _ = T
+    return np.array(
+        [
+            px + (t0 * qx + t1 * qy + t2 * qz + tx) - qx - (dy * rz - dz * ry),
+            py + (t3 * qx + t4 * qy + t5 * qz + ty) - qy - (dz * rx - dx * rz),
+            pz + (t6 * qx + t7 * qy + t8 * qz + tz) - qz - (dx * ry - dy * rx),
+        ]
+    )
+
+
+def _times_transpose(X_a: FloatArray, X_b: FloatArray) -> list[list[float]]:
+    """R_a R_b^T of the rotations of two 4x4 poses, in floats (a per-tick, per-finger call)."""
+    (a0, a1, a2, _), (a3, a4, a5, _), (a6, a7, a8, _), _ = X_a.tolist()
+    (b0, b1, b2, _), (b3, b4, b5, _), (b6, b7, b8, _), _ = X_b.tolist()
+    return [
+        [a0 * b0 + a1 * b1 + a2 * b2, a0 * b3 + a1 * b4 + a2 * b5, a0 * b6 + a1 * b7 + a2 * b8],
+        [a3 * b0 + a4 * b1 + a5 * b2, a3 * b3 + a4 * b4 + a5 * b5, a3 * b6 + a4 * b7 + a5 * b8],
+        [a6 * b0 + a7 * b1 + a8 * b2, a6 * b3 + a7 * b4 + a8 * b5, a6 * b6 + a7 * b7 + a8 * b8],
+    ]
 
 
 def _rotation_about(axis_W: FloatArray, c_W: FloatArray, theta: float) -> FloatArray:

@@ -25,7 +25,7 @@ from inhand.estimation.fingertip_contact import (
     estimate_fingertip_contact,
     estimate_fingertip_contact_tactile,
 )
-from inhand.kinematics.chain import forward_kinematics
+from inhand.kinematics.chain import link_pose_floats
 from inhand.kinematics.hand import FingerKinematics, HandKinematics
 from inhand.sensors.readings import Force3, TactileImage
 from inhand.spatial.transforms import make
@@ -60,6 +60,48 @@ def _finite3(a: FloatArray) -> bool:
     return x.shape == (3,) and math.isfinite(float(x @ x))
 
 
+def _pose(R: tuple[float, ...], o: tuple[float, float, float]) -> FloatArray:
+    return np.array(
+        [[R[0], R[1], R[2], o[0]], [R[3], R[4], R[5], o[1]], [R[6], R[7], R[8], o[2]],
+         [0.0, 0.0, 0.0, 1.0]]
+    )  # fmt: skip
+
+
+def _force_tip(
+    finger: FingerKinematics,
+    R: tuple[float, ...],
+    o: tuple[float, float, float],
+    reading: Force3,
+    min_force_n: float,
+) -> FingertipState:
+    """A three-axis reading's fingertip state in floats (the per-tick path).
+
+    The sensor frame is L moved to the dome centre, so f_L = f_S; the estimate is
+    :func:`~inhand.estimation.fingertip_contact.estimate_fingertip_contact`'s (a test holds
+    them equal), without re-validating the hand's geometry every tick.
+    """
+    contact = contact_from_force_L(
+        np.array(reading.force_S, dtype=float),
+        reading.valid,
+        finger.tip_center_L,
+        finger.tip_radius,
+        min_force_n,
+    )
+    x, y, z = (contact.p_L if contact.valid else finger.tip_center_L).tolist()
+    p_W = np.array(
+        [R[0] * x + R[1] * y + R[2] * z + o[0], R[3] * x + R[4] * y + R[5] * z + o[1],
+         R[6] * x + R[7] * y + R[8] * z + o[2]]
+    )  # fmt: skip
+    normal_W = np.zeros(3)
+    if contact.valid:
+        nx, ny, nz = contact.normal_L.tolist()
+        normal_W = np.array(
+            [R[0] * nx + R[1] * ny + R[2] * nz, R[3] * nx + R[4] * ny + R[5] * nz,
+             R[6] * nx + R[7] * ny + R[8] * nz]
+        )  # fmt: skip
+    return FingertipState(contact=contact, X_WL=_pose(R, o), p_W=p_W, normal_W=normal_W)
+
+
 def finger_q(finger: FingerKinematics, q: FloatArray) -> FloatArray:
     """The finger's joints out of the hand's joint vector."""
     idx = finger.joint_indices
@@ -89,7 +131,11 @@ def read_fingertips(
     out: dict[str, FingertipState] = {}
     for finger in hand.fingers:
         reading = observation.readings.get(finger.sensor)
-        X_WL = forward_kinematics(finger.chain, finger_q(finger, q))
+        R, o = link_pose_floats(finger.chain, finger_q(finger, q))
+        if isinstance(reading, Force3) and _finite3(reading.force_S):
+            out[finger.name] = _force_tip(finger, R, o, reading, min_force_n)
+            continue
+        X_WL = _pose(R, o)
         if isinstance(reading, TactileImage):
             contact = estimate_fingertip_contact_tactile(
                 reading,
@@ -99,13 +145,6 @@ def read_fingertips(
                 threshold_n=tactile_threshold_n,
                 min_force_n=min_force_n,
             )
-        elif isinstance(reading, Force3) and _finite3(reading.force_S):
-            # the sensor frame is L moved to the dome centre: f_L = f_S (the checked
-            # estimate_fingertip_contact with X_LS, without re-validating the hand every tick)
-            f_L = np.array(reading.force_S, dtype=float)
-            contact = contact_from_force_L(
-                f_L, reading.valid, finger.tip_center_L, finger.tip_radius, min_force_n
-            )
         else:  # no reading, another kind, or a non-finite force: no contact
             contact = estimate_fingertip_contact(
                 Force3(t=observation.t, valid=False, force_S=np.zeros(3)),
@@ -114,12 +153,12 @@ def read_fingertips(
                 X_LS=make(p=finger.tip_center_L),
                 min_force_n=min_force_n,
             )
-        R = X_WL[:3, :3]
+        R_WL = X_WL[:3, :3]
         p_L = contact.p_L if contact.valid else finger.tip_center_L
         out[finger.name] = FingertipState(
             contact=contact,
             X_WL=X_WL,
-            p_W=R @ p_L + X_WL[:3, 3],
-            normal_W=R @ contact.normal_L if contact.valid else np.zeros(3),
+            p_W=R_WL @ p_L + X_WL[:3, 3],
+            normal_W=R_WL @ contact.normal_L if contact.valid else np.zeros(3),
         )
     return out

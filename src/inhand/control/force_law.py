@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from inhand.kinematics.chain import point_jacobian
+from inhand.kinematics.chain import point_jacobian_floats
 from inhand.kinematics.hand import FingerKinematics, HandKinematics
 
 __all__ = ["fingertip_stiffness", "force_gain", "push_distance"]
@@ -58,6 +58,12 @@ def force_gain(
     """lambda for one finger: fixed, or ``loop_gain / fingertip_stiffness`` along n_W."""
     if loop_gain is None:
         return lambda_m_per_n
-    J = point_jacobian(finger.chain, q_finger, finger.tip_center_L)
-    k = fingertip_stiffness(J, n_W, hand.servo_stiffness_nm_per_rad, hand.tip_compliance_m_per_n)
-    return loop_gain / k
+    cx, cy, cz = finger.tip_center_L.tolist()
+    nx, ny, nz = np.asarray(n_W, dtype=float).tolist()
+    # fingertip_stiffness in floats: n^T J J^T n = sum over joints of (J_i . n)^2
+    reach = 0.0
+    for jx, jy, jz in point_jacobian_floats(finger.chain, q_finger, (cx, cy, cz)):
+        a = jx * nx + jy * ny + jz * nz
+        reach += a * a
+    compliance = reach / hand.servo_stiffness_nm_per_rad + hand.tip_compliance_m_per_n
+    return loop_gain * compliance

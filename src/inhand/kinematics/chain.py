@@ -28,7 +28,9 @@ __all__ = [
     "forward_kinematics",
     "holding_torques",
     "joint_frames",
+    "link_pose_floats",
     "point_jacobian",
+    "point_jacobian_floats",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -153,6 +155,15 @@ def _link_frame(chain: SerialChain, q: NDArray[np.float64]) -> Any:
     return frame
 
 
+def link_pose_floats(
+    chain: SerialChain, q: NDArray[np.float64]
+) -> tuple[tuple[float, ...], tuple[float, float, float]]:
+    """X_BL as floats: (R_BL row-major, 9 values; o_BL, m), the hot-path form of
+    :func:`forward_kinematics` (the same numbers)."""
+    R, o, _, _ = _link_frame(chain, q)
+    return R, o
+
+
 def forward_kinematics(chain: SerialChain, q: NDArray[np.float64]) -> FloatArray:
     """X_BL: pose (4x4) of the last link frame L in the base frame B.
 
@@ -170,6 +181,14 @@ def forward_kinematics(chain: SerialChain, q: NDArray[np.float64]) -> FloatArray
             [0.0, 0.0, 0.0, 1.0],
         ]
     )
+
+
+def point_jacobian_floats(
+    chain: SerialChain, q: NDArray[np.float64], p_L: tuple[float, float, float]
+) -> list[tuple[float, float, float]]:
+    """:func:`point_jacobian` as its columns in floats (the same numbers), per joint."""
+    R, o, axes, origins = _link_frame(chain, q)
+    return jacobian_columns(axes, origins, transform_point(R, o, p_L))
 
 
 def point_jacobian(

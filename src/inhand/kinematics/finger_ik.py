@@ -41,7 +41,7 @@ if TYPE_CHECKING:
 __all__ = ["ClosedFormFingerIk", "IkResult", "prepare_finger_ik", "solve_finger_ik"]
 
 FloatArray = NDArray[np.float64]
-Vec = tuple[float, float, float]
+Vec = tuple[float, ...]  # a 3-vector as floats
 _TOL = 1e-9  # rad a closed-form angle may pass a limit (it is then clipped onto it)
 _COARSE = 128  # search candidates spread over the parameter's range
 _NEAR = np.outer(0.004 * 2.0 ** np.arange(10), [-1.0, 1.0]).ravel()  # rad from the centre
@@ -120,11 +120,8 @@ def _wrap(a: Any) -> Any:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-_SCALAR = SimpleNamespace(
-    sqrt=math.sqrt, arctan2=math.atan2, cos=math.cos, sin=math.sin, arccos=math.acos,
-    maximum=max, abs=abs, clip=lambda x, lo, hi: min(max(x, lo), hi),
-)  # fmt: skip
-"""The closed form's math on floats (the hot path); ``numpy`` runs the same code on arrays."""
+_SCALAR = SimpleNamespace(maximum=max)
+"""What :func:`_violation` needs of numpy, on floats."""
 
 
 def _plane_frame(st: _Structure, q0: Any) -> tuple[FloatArray, FloatArray]:
@@ -159,43 +156,45 @@ def _in_plane(st: _Structure, q0: float, t_W: Vec) -> Vec:
     )
 
 
-def _branches(
-    xp: Any, st: _Structure, t_W: Any, p_L: Any, s: Any, only: int | None = None
-) -> list[Any]:
-    """Branches k = 2 side + elbow of the closed form at parameter s (all four, or ``only``).
+def _branches_f(
+    st: _Structure, t_W: Vec, p_L: Any, s: Any, only: int | None = None
+) -> list[tuple[int, list[float], float]]:
+    """Branches k = 2 side + elbow of the closed form at the float parameter s (all four, or
+    ``only``).
 
-    ``xp`` is ``_SCALAR`` (s floats) or ``numpy`` (s arrays). ``s`` is (phi on side +, phi on
-    side -) for a FINGER, q0 for a THUMB. Returns per branch (k, angles of the finger, excess):
-    the branch exists where excess <= 0 (out-of-range cos of the elbow, or the plane offset);
-    the limits are not checked.
+    ``s`` is (phi on side +, phi on side -) for a FINGER, q0 for a THUMB. Returns per branch
+    (k, angles of the finger, excess): the branch exists where excess <= 0 (out-of-range cos of
+    the elbow, or the plane offset); the limits are not checked. :func:`_branches_batched` is
+    the same on arrays of candidates (a test holds the two equal).
     """
-    if xp is _SCALAR:  # t_W a float 3-tuple
-        tx, ty, tz = _in_plane(st, s if st.lead else 0.0, t_W)
-    else:
-        R, p = _plane_frame(st, s if st.lead else 0.0)
-        tx, ty, tz = np.einsum("...ji,...j->i...", R, t_W - p)  # the target in P: (3, N)
+    tx, ty, tz = _in_plane(st, s if st.lead else 0.0, t_W)
     px, py, pz = p_L
     tz, disc = tz - st.d0, tx * tx + ty * ty - py * py
-    x_abs, l1 = xp.sqrt(xp.maximum(disc, 0.0)), st.links[0]
-    # THUMB: p_L rides on the last link: a 2R chain (l1, |p_L in x-z|) with an angle offset
-    l2, offset = (math.hypot(px, pz), math.atan2(px, pz)) if st.lead else (st.links[1], 0.0)
+    x_abs, l1 = math.sqrt(max(disc, 0.0)), st.links[0]
+    lead = st.lead
+    l2, offset = (math.hypot(px, pz), math.atan2(px, pz)) if lead else (st.links[1], 0.0)
+    two_l1l2, l1l1, l2l2 = 2.0 * l1 * l2, l1 * l1, l2 * l2
+    heading = math.atan2(ty, tx)
+    atan2, cos, sin, pi, tau = math.atan2, math.cos, math.sin, math.pi, 2.0 * math.pi
     out = []
     for i in (0, 1) if only is None else (only // 2,):
         xP = (1.0 - 2.0 * i) * x_abs
-        theta = _wrap(xp.arctan2(ty, tx) - xp.arctan2(py, xP))
+        theta = (heading - atan2(py, xP) + pi) % tau - pi
         wx, wz = xP, tz
-        if not st.lead:
-            c, sn = xp.cos(s[i]), xp.sin(s[i])
+        if not lead:
+            c, sn = cos(s[i]), sin(s[i])
             wx, wz = xP - (px * c + pz * sn), tz - (pz * c - px * sn)
-        cos2 = (wx * wx + wz * wz - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
-        excess = xp.maximum(xp.abs(cos2) - 1.0, -disc)
-        b_abs = xp.arccos(xp.clip(cos2, -1.0, 1.0))
+        cos2 = (wx * wx + wz * wz - l1l1 - l2l2) / two_l1l2
+        excess = max(abs(cos2) - 1.0, -disc)
+        b_abs = math.acos(min(max(cos2, -1.0), 1.0))
+        reach = atan2(wx, wz)
         for e in (0, 1) if only is None else (only % 2,):
             b = (1.0 - 2.0 * e) * b_abs
-            a1 = _wrap(xp.arctan2(wx, wz) - xp.arctan2(l2 * xp.sin(b), l1 + l2 * xp.cos(b)))
-            angles = [s, theta, a1, _wrap(b - offset)] if st.lead else [theta, a1, b]
-            if not st.lead:
-                angles.append(_wrap(s[i] - a1 - b))
+            a1 = (reach - atan2(l2 * sin(b), l1 + l2 * cos(b)) + pi) % tau - pi
+            if lead:
+                angles = [s, theta, a1, (b - offset + pi) % tau - pi]
+            else:
+                angles = [theta, a1, b, (s[i] - a1 - b + pi) % tau - pi]
             out.append((2 * i + e, angles, excess))
     return out
 
@@ -209,7 +208,7 @@ def _violation(xp: Any, st: _Structure, angles: Any, excess: Any) -> list[Any]:
 
 def _branch(st: _Structure, t_W: Vec, p_L: Any, s: float, k: int) -> Any:
     """Branch k at the float parameter s: (its constraints, its angles)."""
-    ((_, a, excess),) = _branches(_SCALAR, st, t_W, p_L, s if st.lead else (s, s), k)
+    ((_, a, excess),) = _branches_f(st, t_W, p_L, s if st.lead else (s, s), k)
     return _violation(_SCALAR, st, a, excess), a
 
 
@@ -218,7 +217,7 @@ def _in_limits(st: _Structure, t_W: Vec, p_L: Any, s: Any) -> list[list[float]]:
     limits (the hot path: :func:`_violation`'s test, short-circuited)."""
     out = []
     lo_hi = list(zip(st.lo, st.hi, strict=True))
-    for _, a, excess in _branches(_SCALAR, st, t_W, p_L, s):
+    for _, a, excess in _branches_f(st, t_W, p_L, s):
         if 1e3 * excess <= _TOL and all(
             lo - _TOL <= x <= hi + _TOL for x, (lo, hi) in zip(a, lo_hi, strict=True)
         ):
@@ -236,34 +235,63 @@ def _search(st: _Structure, t_W: FloatArray, p_L: Any, centre: Any, window: floa
     lo, hi = (st.lo[0], st.hi[0]) if st.lead else (sum(st.lo[1:]), sum(st.hi[1:]))
     grids = [np.concatenate([np.linspace(lo, hi, _COARSE), c + _NEAR]) for c in centre]
     n, t_f = len(grids[0]), _vec3(t_W)
-    branches = _branches(np, st, t_W, p_L, grids[0] if st.lead else grids)
-    # every branch's candidates at once, (4, n): branch k is on side k // 2
-    side = [k // 2 for k, _, _ in branches]
+    branches = _branches_batched(st, t_W, p_L, grids)  # (4, n) per angle: branch k = row k
+    side = [0, 0, 1, 1]
     params = np.stack([grids[i] for i in side])
     to_c = _wrap(np.array([centre[i] for i in side])[:, None] - params)
-    viol = np.stack(
-        [np.broadcast_to(reduce(np.maximum, _violation(np, st, a, e)), n) for _, a, e in branches]
-    )
+    angles_all, excess = branches
+    viol = reduce(np.maximum, _violation(np, st, angles_all, excess))
     near = int(np.argmin(viol))  # the first least violation, branch by branch
-    near_miss = _angles_at(branches[near // n][1], near % n)
+    near_miss = [float(a[near // n, near % n]) for a in angles_all]
     ok = (viol <= _TOL) & (np.abs(to_c) <= window)
     pick = np.argmin(np.where(ok, np.abs(to_c), np.inf), axis=1).tolist()
     best, score = None, np.inf
     for row in np.flatnonzero(ok.any(axis=1)).tolist():
-        k, angles, _ = branches[row]
         i = pick[row]
         a = float(params[row, i])
-        q = _angles_at(angles, i)
-        x, q = _to_boundary(st, t_f, p_L, k, a, a + float(to_c[row, i]), q)
+        q = [float(x[row, i]) for x in angles_all]
+        x, q = _to_boundary(st, t_f, p_L, row, a, a + float(to_c[row, i]), q)
         if abs(_wrap(centre[side[row]] - x)) < score:
             best, score = q, abs(_wrap(centre[side[row]] - x))
     clip = np.clip(near_miss, st.lower, st.upper)
     return (None if best is None else np.clip(best, st.lower, st.upper)), clip
 
 
-def _angles_at(angles: list[Any], i: int) -> list[float]:
-    """A branch's joint angles at candidate i (each angle an array of candidates or a float)."""
-    return [float(x[i]) if np.ndim(x) else float(x) for x in angles]
+def _branches_batched(
+    st: _Structure, t_W: FloatArray, p_L: Any, grids: list[FloatArray]
+) -> tuple[list[FloatArray], FloatArray]:
+    """:func:`_branches_f` on every candidate of both sides at once: per joint angle a (4, n)
+    array whose row k is branch k (side k // 2, elbow k % 2), and the reach excess (4, n).
+
+    ``grids`` holds the candidate parameters per side (phi for a FINGER; for a THUMB the q0
+    grid, the same on both sides).
+    """
+    n = len(grids[0])
+    if st.lead:
+        R, p = _plane_frame(st, grids[0])
+        tx, ty, tz = np.einsum("...ji,...j->i...", R, t_W - p)  # (n,) each
+    else:
+        tx, ty, tz = (np.full(n, v) for v in _in_plane(st, 0.0, _vec3(t_W)))
+    px, py, pz = p_L
+    tz, disc = tz - st.d0, tx * tx + ty * ty - py * py
+    x_abs, l1 = np.sqrt(np.maximum(disc, 0.0)), st.links[0]
+    l2, offset = (math.hypot(px, pz), math.atan2(px, pz)) if st.lead else (st.links[1], 0.0)
+    sign = np.array([[1.0], [1.0], [-1.0], [-1.0]])  # the side of each branch row
+    elbow = np.array([[1.0], [-1.0], [1.0], [-1.0]])
+    xP = sign * x_abs  # (4, n)
+    theta = _wrap(np.arctan2(ty, tx) - np.arctan2(py, xP))
+    wx, wz = xP, np.broadcast_to(tz, (4, n))
+    s = np.stack([grids[0], grids[0], grids[1], grids[1]])
+    if not st.lead:
+        c, sn = np.cos(s), np.sin(s)
+        wx, wz = xP - (px * c + pz * sn), tz - (pz * c - px * sn)
+    cos2 = (wx * wx + wz * wz - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+    excess = np.maximum(np.abs(cos2) - 1.0, -disc)
+    b = elbow * np.arccos(np.clip(cos2, -1.0, 1.0))
+    a1 = _wrap(np.arctan2(wx, wz) - np.arctan2(l2 * np.sin(b), l1 + l2 * np.cos(b)))
+    if st.lead:
+        return [s, theta, a1, _wrap(b - offset)], excess
+    return [theta, a1, b, _wrap(s - a1 - b)], excess
 
 
 def _to_boundary(st: _Structure, t_W: Any, p_L: Any, k: int, a: float, b: float, q: Any) -> Any:
@@ -410,6 +438,18 @@ def _vec3(a: FloatArray) -> Vec:
     return (x, y, z)
 
 
+def _floats(value: Any, n: int, name: str) -> tuple[float, ...]:
+    """``value`` as n finite floats; ConfigError naming it otherwise (the per-tick check)."""
+    if isinstance(value, np.ndarray) and value.shape == (n,):
+        x = tuple(value.tolist())
+    else:
+        a = np.asarray(value, dtype=float)
+        x = tuple(a.tolist()) if a.shape == (n,) else ()
+    if len(x) != n or not math.isfinite(sum(x) * 0.0):  # nan for any inf or nan
+        raise ConfigError(f"{name} must be a finite array of shape {(n,)}, got {value!r}")
+    return x
+
+
 def _vector(value: Any, shape: tuple[int, ...], name: str) -> FloatArray:
     a = np.asarray(value, dtype=float)
     if a.shape != shape or not math.isfinite(float(a @ a)):
@@ -502,16 +542,16 @@ def _closed_form(
     orientation_window_rad: float,
 ) -> IkResult:
     """:func:`solve_finger_ik` on a chain's reduced form."""
-    t_W, p = _vector(p_W_target, (3,), "p_W_target"), _vector(p_L, (3,), "p_L")
-    q_cur = np.clip(_vector(q_current, (len(st.lo),), "q_current"), st.lower, st.upper)
-    z_W = None if z_W_target is None else _vector(z_W_target, (3,), "z_W_target")
-    if z_W is not None and not float(z_W @ z_W) > 1e-24:
+    t_f = _floats(p_W_target, 3, "p_W_target")
+    pl = list(_floats(p_L, 3, "p_L"))
+    ql = [min(max(x, lo), hi) for x, lo, hi in
+          zip(_floats(q_current, len(st.lo), "q_current"), st.lo, st.hi, strict=True)]  # fmt: skip
+    z_f = None if z_W_target is None else _floats(z_W_target, 3, "z_W_target")
+    if z_f is not None and not z_f[0] * z_f[0] + z_f[1] * z_f[1] + z_f[2] * z_f[2] > 1e-24:
         raise ConfigError(f"z_W_target must be non-zero, got {z_W_target!r}")
     if not (tol_m > 0 and orientation_window_rad >= 0):
         raise ConfigError(f"need tol_m > 0 and orientation_window_rad >= 0, got {tol_m!r}, "
                           f"{orientation_window_rad!r}")  # fmt: skip
-    ql, pl, t_f = q_cur.tolist(), p.tolist(), _vec3(t_W)
-    z_f = None if z_W is None else _vec3(z_W)
     phi_cur = sum(ql[st.lead + 1 :])
     centre = (ql[0], ql[0]) if st.lead else (phi_cur, phi_cur)
     if z_f is not None and not st.lead:  # the wanted phi depends on the branch's plane side
@@ -526,7 +566,8 @@ def _closed_form(
     if found:
         best = min(found, key=lambda x: sum((a - b) * (a - b) for a, b in zip(x, ql, strict=True)))
         q = np.array(best)
-    else:
+    else:  # the search (arrays from here on: a slower, rarer path)
+        t_W, p, q_cur = np.array(t_f), np.array(pl), np.array(ql)
         hit, miss = _search(st, t_W, pl, centre, orientation_window_rad)
         if hit is None:  # least error; if exact, slide to the phi / q0 the candidates missed
             hit = _slide(st, t_f, pl, _least_error(st, [q_cur, miss], t_W, p), centre)

@@ -9,7 +9,7 @@ numpy calls: a 4-joint finger's tip and Jacobian cost ~40 us here against ~65 us
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -57,6 +57,12 @@ class FloatChain:
 
     joints: tuple[tuple[Mat, Vec, Vec], ...]
     p_L: Vec
+    _turned: tuple[bool, ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        identity = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+        turned = tuple(rot != identity for rot, _, _ in self.joints)
+        object.__setattr__(self, "_turned", turned)  # joints whose R_PJ is not the identity
 
     @property
     def dof(self) -> int:
@@ -72,30 +78,34 @@ class FloatChain:
         ox = oy = oz = 0.0
         axes: list[Vec] = []
         origins: list[Vec] = []
-        for (R_PJ, t_PJ, axis_J), qi in zip(self.joints, q, strict=True):
-            (p00, p01, p02), (p10, p11, p12), (p20, p21, p22) = R_PJ
+        for (R_PJ, t_PJ, axis_J), qi, turned in zip(self.joints, q, self._turned, strict=True):
             (tx, ty, tz), (ax, ay, az) = t_PJ, axis_J
             ox, oy, oz = (
                 r00 * tx + r01 * ty + r02 * tz + ox,
                 r10 * tx + r11 * ty + r12 * tz + oy,
                 r20 * tx + r21 * ty + r22 * tz + oz,
             )
-            # M = R R_PJ: the joint frame in B
-            m00, m01, m02 = (
-                r00 * p00 + r01 * p10 + r02 * p20,
-                r00 * p01 + r01 * p11 + r02 * p21,
-                r00 * p02 + r01 * p12 + r02 * p22,
-            )
-            m10, m11, m12 = (
-                r10 * p00 + r11 * p10 + r12 * p20,
-                r10 * p01 + r11 * p11 + r12 * p21,
-                r10 * p02 + r11 * p12 + r12 * p22,
-            )
-            m20, m21, m22 = (
-                r20 * p00 + r21 * p10 + r22 * p20,
-                r20 * p01 + r21 * p11 + r22 * p21,
-                r20 * p02 + r21 * p12 + r22 * p22,
-            )
+            # M = R R_PJ: the joint frame in B (R itself where R_PJ is the identity)
+            m00, m01, m02 = r00, r01, r02
+            m10, m11, m12 = r10, r11, r12
+            m20, m21, m22 = r20, r21, r22
+            if turned:
+                (p00, p01, p02), (p10, p11, p12), (p20, p21, p22) = R_PJ
+                m00, m01, m02 = (
+                    r00 * p00 + r01 * p10 + r02 * p20,
+                    r00 * p01 + r01 * p11 + r02 * p21,
+                    r00 * p02 + r01 * p12 + r02 * p22,
+                )
+                m10, m11, m12 = (
+                    r10 * p00 + r11 * p10 + r12 * p20,
+                    r10 * p01 + r11 * p11 + r12 * p21,
+                    r10 * p02 + r11 * p12 + r12 * p22,
+                )
+                m20, m21, m22 = (
+                    r20 * p00 + r21 * p10 + r22 * p20,
+                    r20 * p01 + r21 * p11 + r22 * p21,
+                    r20 * p02 + r21 * p12 + r22 * p22,
+                )
             x = m00 * ax + m01 * ay + m02 * az
             y = m10 * ax + m11 * ay + m12 * az
             z = m20 * ax + m21 * ay + m22 * az
