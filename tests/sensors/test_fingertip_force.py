@@ -273,3 +273,24 @@ def test_a_reading_is_made_once_per_sample_and_cannot_be_changed() -> None:
     assert not np.array_equal(readings[0].force_S, readings[4].force_S)  # the box settles
     with pytest.raises(ValueError):
         readings[0].force_S[0] = 1.0
+
+
+def test_the_shared_contact_pass_follows_a_new_state_at_the_same_time() -> None:
+    """The sensors share one pass over the contacts per state: a forward pass of another state
+    at the same time (a teleport) must not return the old forces."""
+    spec = _spec(CONES["elliptic"])
+    tip = spec.worldbody.add_body(name="finger", pos=[0.0, 0.0, 0.1])
+    tip.add_geom(name="index_tip", type=_G.mjGEOM_SPHERE, size=[R_TIP, 0, 0])
+    tip.add_site(name="index_tip")
+    obj = spec.worldbody.add_body(name="obj", pos=[0.0, 0.0, 0.1 + R_TIP + 0.02])
+    obj.add_joint(name="z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1])
+    obj.add_geom(type=_G.mjGEOM_BOX, size=[0.02, 0.02, 0.02], mass=0.2)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    sensor = FingertipForceSensor(_ideal(), model)
+    _settle(model, data)
+    resting = sensor.ideal_force_W(data)
+    assert resting[2] == pytest.approx(-0.2 * G, rel=0.02)
+    data.qpos[0] += 0.01  # lift the box off the tip, same time
+    mujoco.mj_forward(model, data)
+    np.testing.assert_allclose(sensor.ideal_force_W(data), 0.0, atol=1e-9)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -86,20 +87,44 @@ def contact_force_on_geom_W(model: mujoco.MjModel, data: mujoco.MjData, geom_id:
     docstring for the sign.
     """
     f_W = np.zeros(3)
-    ncon = data.ncon
-    if ncon == 0:
-        return f_W
-    contacts = data.contact
-    g1 = np.asarray(contacts.geom1[:ncon])
-    g2 = np.asarray(contacts.geom2[:ncon])
-    efc = np.asarray(contacts.efc_address[:ncon])
-    buf = np.zeros(6)
-    for i in np.flatnonzero(((g1 == geom_id) | (g2 == geom_id)) & (efc >= 0)):
-        mujoco.mj_contactForce(model, data, int(i), buf)
-        frame = np.asarray(contacts.frame[i]).reshape(3, 3)  # rows: normal, tangent 1, tangent 2
-        f_on_geom2_W = frame.T @ buf[:3]
-        f_W += f_on_geom2_W if g2[i] == geom_id else -f_on_geom2_W
+    for g1, g2, f_on_geom2_W in _active_contact_forces(model, data):
+        if g2 == geom_id:
+            f_W += f_on_geom2_W
+        elif g1 == geom_id:
+            f_W += -f_on_geom2_W
     return f_W
+
+
+_last_forces: list[Any] = [None, ()]
+"""The last state's active contact forces: (its key, the forces); every fingertip sensor
+sampling the same state shares one pass over the contacts."""
+
+
+def _active_contact_forces(
+    model: mujoco.MjModel, data: mujoco.MjData
+) -> tuple[tuple[int, int, FloatArray], ...]:
+    """(geom1, geom2, force on geom2 in the world frame, N) of every active contact, in
+    contact order; computed once per state (keyed by the data, its time and its constraint
+    forces, which change with every step or forward pass)."""
+    ncon, nefc = int(data.ncon), int(data.nefc)
+    key = (id(data), float(data.time), ncon, data.efc_force[:nefc].tobytes())
+    if _last_forces[0] == key:
+        return _last_forces[1]
+    out = []
+    if ncon:
+        contacts = data.contact
+        g1 = contacts.geom1[:ncon].tolist()
+        g2 = contacts.geom2[:ncon].tolist()
+        efc = contacts.efc_address[:ncon].tolist()
+        buf = np.zeros(6)
+        for i in range(ncon):
+            if efc[i] < 0:
+                continue
+            mujoco.mj_contactForce(model, data, i, buf)
+            frame = np.asarray(contacts.frame[i]).reshape(3, 3)  # rows: normal, tangents
+            out.append((g1[i], g2[i], frame.T @ buf[:3]))
+    _last_forces[0], _last_forces[1] = key, tuple(out)
+    return _last_forces[1]
 
 
 class FingertipForceSensor(SampledSensor[FingertipForceConfig, tuple[FloatArray, bool]]):
