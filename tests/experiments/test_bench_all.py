@@ -65,3 +65,15 @@ def test_bench_all_writes_its_table_and_criteria(tmp_path: Path) -> None:
         (c,) = [c for c in doc["criteria"] if c["name"] == f"{r['bench']}.{r['metric']}"]
         assert (r["holds"] == "True") == c["passed"] == (value <= float(r["budget_us"]))
     assert (out / "bench_all.png").is_file()
+
+
+def test_the_reorient_bench_profiles_its_rotation_loop(tmp_path: Path) -> None:
+    from inhand.experiments.bench import ReorientBench, bench_reorient
+
+    trial = ReorientBench().fast_config().trial
+    path = tmp_path / "tick_profile.txt"
+    figures = bench_reorient(trial, profile_to=path)
+    text = path.read_text()
+    assert "by own time" in text and "by cumulative time" in text
+    assert "mj_step" in text and "circular_reorientation.py" in text  # plant and controller
+    assert figures["controller_tick_p50_us"] > 0

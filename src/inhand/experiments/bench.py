@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import cProfile
+import io
+import pstats
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -24,26 +28,39 @@ from inhand.sim.timing import bare_step_times_us
 __all__ = ["ReorientBench", "ReorientBenchConfig", "bench_reorient"]
 
 
-def bench_reorient(config: ReorientExperimentConfig | None = None) -> dict[str, float]:
+def bench_reorient(
+    config: ReorientExperimentConfig | None = None, *, profile_to: Path | None = None
+) -> dict[str, float]:
     """Bare physics step vs the full closed loop on the same reorientation world.
 
     The trial runs as usual, but without the recorder in its rotation phase; when that phase
     starts the world's state is copied, and after the trial the copy is stepped bare (no sensors,
     estimation, controller or safety layer). Both are timed in this one process.
+
+    ``profile_to``: also profile the rotation phase's loop (cProfile) and write its top functions
+    there; the figures then carry the profiler's own cost.
     """
     config = config or ReorientExperimentConfig()
     marks: dict[str, float] = {}
     snapshot: dict[str, mujoco.MjData] = {}
+    profiler = cProfile.Profile() if profile_to is not None else None
 
     def on_phase(phase: str, world: ReorientWorld) -> None:
+        if profiler is not None and phase == "hold":
+            profiler.disable()
         marks[phase] = time.perf_counter()
         marks[f"{phase}_sim"] = world.plant.time
         if phase == "rotate":
             d = mujoco.MjData(world.model)
             mujoco.mj_copyData(d, world.model, world.plant.data)
             snapshot["data"] = d
+            if profiler is not None:
+                profiler.enable()
 
     outcome = run_trial(config, phase_hook=on_phase, record_rotation=False)
+    if profiler is not None and profile_to is not None:
+        profiler.disable()
+        _write_profile(profiler, profile_to)
     if "rotate" not in marks or "hold" not in marks:
         raise ConfigError(f"the benchmark trial never rotated: {outcome.result.failure_reason}")
     world = outcome.world
@@ -69,12 +86,31 @@ def bench_reorient(config: ReorientExperimentConfig | None = None) -> dict[str, 
     }
 
 
+def _write_profile(profiler: cProfile.Profile, path: Path) -> None:
+    """The profile's top functions by own time and by cumulative time, as text."""
+    text = io.StringIO()
+    stats = pstats.Stats(profiler, stream=text).strip_dirs()
+    text.write("s1 rotation phase (controller, safety, plant), cProfile: by own time\n")
+    stats.sort_stats("tottime").print_stats(30)
+    text.write("\nby cumulative time\n")
+    stats.sort_stats("cumulative").print_stats(30)
+    path.write_text(text.getvalue())
+
+
 @dataclass(frozen=True, kw_only=True)
 class ReorientBenchConfig:
-    """The reorientation benchmark: the default trial (``trial``), its seed."""
+    """The reorientation benchmark: the default trial (``trial``), its seed.
+
+    Attributes:
+        seed: the trial's seed.
+        trial: the timed trial.
+        profile: also write ``tick_profile.txt``, the rotation loop's cProfile (its figures
+            then carry the profiler's cost).
+    """
 
     seed: int = 0
     trial: ReorientExperimentConfig = field(default_factory=ReorientExperimentConfig)
+    profile: bool = False
 
 
 class ReorientBench(Experiment[ReorientBenchConfig]):
@@ -84,8 +120,19 @@ class ReorientBench(Experiment[ReorientBenchConfig]):
     summary = "s1 closed loop vs the bare physics step; controller tick p50 / p99"
     kind = "benchmark"
 
+    def add_arguments(self, parser: argparse.ArgumentParser) -> None:
+        parser.add_argument(
+            "--profile",
+            action="store_true",
+            help="also write tick_profile.txt: cProfile of the rotation loop (slows it)",
+        )
+
     def config_from_args(self, args: argparse.Namespace) -> ReorientBenchConfig:
-        return ReorientBenchConfig(seed=args.seed, trial=ReorientExperimentConfig(seed=args.seed))
+        return ReorientBenchConfig(
+            seed=args.seed,
+            trial=ReorientExperimentConfig(seed=args.seed),
+            profile=bool(getattr(args, "profile", False)),
+        )
 
     def default_config(self) -> ReorientBenchConfig:
         return ReorientBenchConfig()
@@ -96,7 +143,10 @@ class ReorientBench(Experiment[ReorientBenchConfig]):
         )
 
     def run(self, config: ReorientBenchConfig, ctx: RunContext) -> Outcome:
-        return Outcome(metrics=bench_reorient(config.trial))
+        if not config.profile:
+            return Outcome(metrics=bench_reorient(config.trial))
+        path = ctx.out_dir / "tick_profile.txt"
+        return Outcome(metrics=bench_reorient(config.trial, profile_to=path), artifacts=[path.name])
 
     def criteria(self, config: ReorientBenchConfig, outcome: Outcome) -> list[Criterion]:
         return [budget_criterion("reorient", "controller_tick_p99_us", outcome.metrics)]
