@@ -172,6 +172,7 @@ def _branches_f(
     tz, disc = tz - st.d0, tx * tx + ty * ty - py * py
     x_abs, l1 = math.sqrt(max(disc, 0.0)), st.links[0]
     lead = st.lead
+    # THUMB: p_L rides on the last link: a 2R chain (l1, |p_L in x-z|) with an angle offset
     l2, offset = (math.hypot(px, pz), math.atan2(px, pz)) if lead else (st.links[1], 0.0)
     two_l1l2, l1l1, l2l2 = 2.0 * l1 * l2, l1 * l1, l2 * l2
     heading = math.atan2(ty, tx)
@@ -482,8 +483,9 @@ def solve_finger_ik(
     (searched within ``orientation_window_rad``; beyond it the position is solved with phi as it
     falls). THUMB: q0 held, plane joint + planar 2R for the position; if that fails, the
     nearest q0 that works; ``z_W_target`` only enters the reported orientation error. Of several
-    solutions the one nearest q_current wins. Cost on one core: ~60 us (FINGER) / ~80 us (THUMB)
-    when the wanted phi / q0 works, 0.15-0.5 ms with the search, ~2-3 ms when out of reach. The
+    solutions the one nearest q_current wins. Cost on one core (measured 2026-12-17 on the
+    development VM, docs/performance.md): ~40-55 us when the wanted phi / q0 works, ~0.4 ms
+    with the search, a few ms when out of reach. The
     search can miss a feasible phi / q0 window narrower than its candidate spacing (~0.04 rad)
     and then takes a farther one.
 
