@@ -95,9 +95,9 @@ def contact_force_on_geom_W(model: mujoco.MjModel, data: mujoco.MjData, geom_id:
     return f_W
 
 
-_last_forces: list[Any] = [None, ()]
-"""The last state's active contact forces: (its key, the forces); every fingertip sensor
-sampling the same state shares one pass over the contacts."""
+_last_forces: list[tuple[Any, tuple[tuple[int, int, FloatArray], ...]]] = [(None, ())]
+"""The last state's active contact forces, (its key, the forces), swapped whole: every
+fingertip sensor sampling the same state shares one pass over the contacts."""
 
 
 def _active_contact_forces(
@@ -108,8 +108,9 @@ def _active_contact_forces(
     forces, which change with every step or forward pass)."""
     ncon, nefc = int(data.ncon), int(data.nefc)
     key = (id(data), float(data.time), ncon, data.efc_force[:nefc].tobytes())
-    if _last_forces[0] == key:
-        return _last_forces[1]
+    last = _last_forces[0]  # one read: another thread may swap it meanwhile
+    if last[0] == key:
+        return last[1]
     out = []
     if ncon:
         contacts = data.contact
@@ -123,8 +124,9 @@ def _active_contact_forces(
             mujoco.mj_contactForce(model, data, i, buf)
             frame = np.asarray(contacts.frame[i]).reshape(3, 3)  # rows: normal, tangents
             out.append((g1[i], g2[i], frame.T @ buf[:3]))
-    _last_forces[0], _last_forces[1] = key, tuple(out)
-    return _last_forces[1]
+    forces = tuple(out)
+    _last_forces[0] = (key, forces)
+    return forces
 
 
 class FingertipForceSensor(SampledSensor[FingertipForceConfig, tuple[FloatArray, bool]]):
