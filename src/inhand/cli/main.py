@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+_GL_SET_BY_USER = os.environ.get("MUJOCO_GL", "")
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from inhand.errors import ConfigError, SensorError
@@ -119,6 +120,13 @@ def _parse_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[Any, argpa
     )
     if entry.kind == "benchmark":
         sub.add_argument("--json", default=None, help="also write the figures to this JSON file")
+    else:
+        sub.add_argument(
+            "--viewer",
+            action="store_true",
+            help="show the simulated world in MuJoCo's interactive viewer as it runs, throttled "
+            "to real time (needs a display; without one the run goes on and says so)",
+        )
     entry.add_arguments(sub)
     _show_defaults(sub)
     opts = sub.parse_args(list(rest))
@@ -131,12 +139,18 @@ def _run_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[int, Any, ar
     from inhand.experiments.skeleton import run_experiment
 
     config, opts = _parse_entry(entry, prog, rest)
+    viewer = None
+    if getattr(opts, "viewer", False):
+        from inhand.viz.viewer import LiveViewer
+
+        viewer = LiveViewer()
     report = run_experiment(
         entry,
         config,
         opts.out,
         show_progress=sys.stderr.isatty(),
         command=["inhand", *prog.split()[1:], *rest],
+        viewer=viewer,
     )
     if report.result.status == "interrupted":
         print(f"inhand: interrupted; partial results in {report.out_dir}", file=sys.stderr)
@@ -278,9 +292,31 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _viewer_gl(argv: Sequence[str]) -> None:
+    """With ``--viewer`` and a display, offscreen rendering (cameras, ``--video``) goes through
+    GLFW like the viewer's window: an EGL context beside the window's GLX one ends the process
+    (an X error or a libglvnd assertion, measured under Xvfb). A ``MUJOCO_GL`` the user set is
+    kept (with a line saying what to do if the run then crashes), and so is a backend already
+    loaded (MuJoCo reads ``MUJOCO_GL`` when imported)."""
+    if "--viewer" not in argv or not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    ):
+        return
+    if _GL_SET_BY_USER:
+        if _GL_SET_BY_USER != "glfw":
+            print(
+                f"viewer: MUJOCO_GL={_GL_SET_BY_USER} is set; if the run renders offscreen and "
+                "crashes beside the window, unset it (or set MUJOCO_GL=glfw)"
+            )
+        return
+    if "mujoco" not in sys.modules:
+        os.environ["MUJOCO_GL"] = "glfw"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``inhand`` command."""
     argv = list(sys.argv[1:] if argv is None else argv)
+    _viewer_gl(argv)
     if argv[:1] in (["run"], ["bench"], ["sweep"]) and (
         len(argv) == 1 or argv[1] in ("-h", "--help")
     ):

@@ -15,7 +15,10 @@ An experiment supplies only what is its own: its options and config, its run (wh
   :meth:`RunContext.keep`), its plots when they can be drawn, and ``error.log`` with the
   traceback (status ``error``); Ctrl-C does the same with status ``interrupted``;
 - the printed summary: metrics table (with units and meanings), criteria table, status, files
-  written.
+  written;
+- the interactive viewer (``--viewer``): a :class:`~inhand.viz.viewer.LiveViewer` set as the
+  run's :mod:`world watcher <inhand.sim.watch>`, so every world the run builds in this process is
+  shown as it steps; without a display one line says so and the run goes on without it.
 
 The CLI maps the status to the exit code (:func:`exit_code`).
 """
@@ -41,6 +44,8 @@ from inhand.experiments.results import ExperimentResult, write_atomic
 from inhand.experiments.run_context import Outcome, Progress, RunContext
 from inhand.experiments.run_folder import claim_out_dir
 from inhand.experiments.table import format_cell, format_table, unit_of
+from inhand.sim.watch import watching
+from inhand.viz.viewer import LiveViewer
 
 __all__ = [
     "Experiment",
@@ -140,12 +145,14 @@ def run_experiment(
     echo: bool = True,
     command: Sequence[str] | None = None,
     out_root: str | Path = "out",
+    viewer: LiveViewer | None = None,
 ) -> RunReport:
     """Run ``experiment`` with ``config`` into a fresh folder (see the module docstring).
 
     ``out_dir`` None gives ``out_root/<name>/<YYYYmmdd-HHMMSS>[-n]``; a named folder must be new,
     empty or an earlier run's (cleared, with a printed line). ``command`` is recorded in the
-    manifest (default ``sys.argv``). Raises ConfigError for a bad output folder or seed before
+    manifest (default ``sys.argv``). ``viewer`` shows the run's worlds while it runs (see the
+    module docstring). Raises ConfigError for a bad output folder or seed before
     anything runs; every later failure, Ctrl-C included, is reported in the result instead.
     """
     check_seed(getattr(config, "seed", 0))
@@ -169,7 +176,7 @@ def run_experiment(
                 print(note)
             print(experiment.headline(config))
             print(f"output: {out}", flush=True)
-        outcome, status, reason = _run(experiment, config, ctx)
+        outcome, status, reason = _run_viewed(experiment, config, ctx, viewer, echo)
         if outcome is not None:
             status, reason, criteria, artifacts = _judge(
                 experiment, config, outcome, status, reason
@@ -188,6 +195,30 @@ def run_experiment(
     if echo:
         _print_summary(experiment, result, outcome, criteria, out)
     return RunReport(result=result, out_dir=out, outcome=outcome)
+
+
+def _run_viewed(
+    experiment: Experiment[Any],
+    config: Any,
+    ctx: RunContext,
+    viewer: LiveViewer | None,
+    echo: bool,
+) -> tuple[Outcome | None, str, str]:
+    """:func:`_run` with ``viewer`` watching the run's worlds; without a display (or without a
+    viewer) the run alone, the reason said in one line."""
+    why = viewer.unavailable() if viewer is not None else ""
+    if viewer is None or why:
+        if why and echo:
+            print(f"viewer: {why}; the run goes on without it", flush=True)
+        return _run(experiment, config, ctx)
+    try:
+        with watching(viewer):
+            ran = _run(experiment, config, ctx)
+    finally:
+        viewer.close()
+    if echo and viewer.worlds_shown == 0 and not viewer.failed:
+        print("viewer: the run built no simulated world in this process; nothing was shown")
+    return ran
 
 
 def _run(

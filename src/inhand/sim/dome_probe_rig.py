@@ -21,6 +21,7 @@ from inhand.checks import check_fields, check_int
 from inhand.models.sensor_domes import DomeGeometry, add_optical_dome
 from inhand.sensors.optical_dome import OpticalDomeSensor
 from inhand.sensors.readings import OpticalDomeReading
+from inhand.sim.watch import world_built
 
 __all__ = [
     "DOME_PREFIX",
@@ -129,6 +130,7 @@ class ProbeRig:
         self._probe = int(model.body(PROBE_BODY).id)
         self._r_probe = float(model.geom("probe_tip").size[0])
         self._r_dome = float(model.geom(f"{DOME_PREFIX}pad").size[0])
+        self._watched = world_built(model, self.data)  # a viewer, when the run has one
 
     def press(
         self,
@@ -166,6 +168,8 @@ class ProbeRig:
                 ideal[float(d.time)] = self.sensor.ideal_element_forces_S(d)
                 solver[float(d.time)] = self.sensor.ideal_force_S(d)
             reading = self.sensor.read(d, rng)
+            if self._watched is not None:
+                self._watched()
         return PressResult(
             reading=reading,
             ideal_element_forces_S=ideal.get(

@@ -19,6 +19,7 @@ from inhand.control.interface import Command, Observation
 from inhand.errors import ConfigError, ModelError, PlantFailure
 from inhand.sensors.readings import JointState, Reading
 from inhand.sim.truth import Truth
+from inhand.sim.watch import world_built
 from inhand.spatial.transforms import invert, make
 
 __all__ = ["SimPlant", "SimPlantConfig", "SimSensor", "SimulationFailure"]
@@ -149,6 +150,7 @@ class SimPlant:
         self._q_command = np.zeros(len(self._act_ids))
         mujoco.mj_forward(model, self.data)
         self._sample()
+        self._watched = world_built(model, self.data)  # a viewer, when the run has one
 
     @property
     def sensors(self) -> tuple[SimSensor, ...]:
@@ -199,6 +201,8 @@ class SimPlant:
             self._check_health()
             self._check_crush()
             self._sample()
+        if self._watched is not None:
+            self._watched()
 
     # -- scenario actions (simulation only) ----------------------------------------------------
     def set_joint_positions(self, q: FloatArray) -> None:

@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 from inhand.checks import check_fields, check_int
 from inhand.errors import ConfigError
 from inhand.models.sensor_mounts import PAD_SOLIMP, PAD_SOLREF, add_tactile_pad
+from inhand.sim.watch import world_built
 
 __all__ = ["PAD_NAME", "ProbeRig", "ProbeRigConfig", "build_probe_rig"]
 
@@ -125,6 +126,7 @@ class ProbeRig:
         self._tip = int(model.geom("probe_tip").id)
         self.radius_m = float(model.geom_size[self._tip, 0])
         mujoco.mj_forward(model, self.data)
+        self._watched = world_built(model, self.data)  # a viewer, when the run has one
 
     def place(self, x_m: float, y_m: float) -> None:
         """Put the probe tip touching the pad at (x, y) (m, in P), at rest, and hold it there."""
@@ -153,6 +155,8 @@ class ProbeRig:
             mujoco.mj_step(self.model, self.data)
             if on_step is not None:
                 on_step(self.data)
+            if self._watched is not None:
+                self._watched()
 
     def contact_point_P(self) -> FloatArray | None:
         """Truth: the normal-force-weighted mean of the tip's contact points in P, m (None if

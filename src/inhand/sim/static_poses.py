@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from inhand.errors import ConfigError, ModelError
 from inhand.sensors.wrist_ft import WristFTSensor
+from inhand.sim.watch import world_built
 
 __all__ = ["StaticPoseSamples", "hold_static_poses"]
 
@@ -97,6 +98,7 @@ def hold_static_poses(
     n_settle = math.ceil(settle_s / dt - 1e-9)
     n_hold = math.ceil(hold_s / dt - 1e-9)
     out: list[StaticPoseSamples] = []
+    watched = world_built(model, data)  # a viewer, when the run has one
     for quat in q:
         data.mocap_quat[mocap] = quat
         mujoco.mj_forward(model, data)
@@ -107,6 +109,8 @@ def hold_static_poses(
         extra: dict[str, list[FloatArray]] = {name: [] for name in slices}
         for _ in range(n_settle + n_hold):
             mujoco.mj_step(model, data)
+            if watched is not None:
+                watched()
             reading = sensor.read(data, rng)
             if not reading.valid or reading.t <= last_t or reading.t < t_keep:
                 continue
