@@ -54,7 +54,7 @@ def test_rotation_figure_draws_the_signed_command_the_band_and_the_off_axis_limi
     assert fig.off_axis_limit_deg == SUCCESS_OFF_AXIS_DEG == 10.0
     assert fig.judged_at_s == pytest.approx(negative.recorder.column("t")[rot][-1])
     # the title names the run
-    for part in ("allegro", "cube_50", "(0.71, 0.71, 0)", "gamma = -3 deg"):
+    for part in ("allegro", "cube_50", "axis u = (1, 1, 0),", "gamma = -3 deg"):
         assert part in fig.title, part
     # what was drawn is what the figure data says
     assert plot_rotation(fig, tmp_path / "r.png") is fig

@@ -16,10 +16,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from inhand.errors import ConfigError, SensorError  # (MuJoCo not imported yet)
+
 _GL_SET_BY_USER = os.environ.get("MUJOCO_GL", "")
 os.environ.setdefault("MUJOCO_GL", "egl")
-
-from inhand.errors import ConfigError, SensorError
 
 __all__ = ["main"]
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal, get_args
 
@@ -24,6 +25,7 @@ __all__ = [
     "PAPER_CASES",
     "FingertipSensor",
     "ReorientExperimentConfig",
+    "axis_label",
     "parse_axis",
 ]
 
@@ -65,6 +67,24 @@ def parse_axis(text: str) -> tuple[float, float, float]:
     except ConfigError as exc:
         raise ConfigError(f"{exc}; the axis must be a finite, non-zero 3-vector") from None
     return (float(u[0]), float(u[1]), float(u[2]))
+
+
+def axis_label(axis: Sequence[float]) -> str:
+    """The axis as a person writes it: ``x``, ``-y``, the smallest whole numbers along it
+    (``(1, 1, 0)`` for 0.7071, 0.7071, 0) when there are some up to 12, else its unit vector to
+    two decimals. Any length names the same axis (``(2, 2, 0)`` reads ``(1, 1, 0)``)."""
+    u = normalize_axis(axis, name="axis")
+    for name, e in _NAMED_AXES.items():
+        for sign, prefix in ((1.0, ""), (-1.0, "-")):
+            if np.allclose(u, sign * np.asarray(e), atol=1e-9):
+                return prefix + name
+    smallest = float(np.min(np.abs(u[np.abs(u) > 1e-9])))
+    for k in range(1, 13):
+        v = u / smallest * k
+        whole = np.round(v)
+        if np.max(np.abs(whole)) <= 12 and np.allclose(v, whole, atol=1e-6 * k):
+            return "(" + ", ".join(f"{int(w)}" for w in whole) + ")"
+    return "(" + ", ".join(f"{float(c) + 0.0:.2f}" for c in u) + ")"
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -13,7 +13,7 @@ from inhand.experiments.criteria import Criterion
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext
 from inhand.models.scene import OBJECT_BODY
 
-from .config import ReorientExperimentConfig, parse_axis
+from .config import ReorientExperimentConfig, axis_label, parse_axis
 from .metrics import trial_criteria
 from .options import (
     add_fingertip_sensor,
@@ -146,6 +146,7 @@ class ReorientExperiment(Experiment[ReorientExperimentConfig]):
         tactile = "tactile fingertips, " if config.fingertip_sensor == "tactile" else ""
         link = "" if config.transport == "local" else f", plant over {config.transport}"
         return (
-            f"reorient: {config.object_name} about {config.axis_W} by {config.angle_deg:g} deg, "
+            f"reorient: {config.object_name} about axis {axis_label(config.axis_W)} by "
+            f"{config.angle_deg:g} deg, "
             f"feedback {config.feedback.value}, {tactile}seed {config.seed}{link}"
         )

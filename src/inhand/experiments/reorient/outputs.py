@@ -12,10 +12,9 @@ from pathlib import Path
 import numpy as np
 
 from inhand.experiments.values import phase_starts, save_rows
-from inhand.spatial.rotations import normalize_axis
 from inhand.viz.plots import ForcesFigure, RotationFigure, plot_finger_forces, plot_rotation
 
-from .config import ReorientExperimentConfig
+from .config import ReorientExperimentConfig, axis_label
 from .metrics import SUCCESS_BAND, SUCCESS_OFF_AXIS_DEG
 from .run import TrialOutcome
 
@@ -24,9 +23,9 @@ __all__ = ["forces_figure", "rotation_figure", "run_title", "success_band_deg", 
 
 def run_title(config: ReorientExperimentConfig, robot: str, object_name: str) -> str:
     """The figures' title: experiment, robot, object, axis u, gamma, feedback, seed."""
-    u = ", ".join(f"{v + 0.0:.2g}" for v in normalize_axis(config.axis_W))
     return (
-        f"reorient: {robot} hand, {object_name}, axis u = ({u}), gamma = {config.angle_deg:g} deg, "
+        f"reorient: {robot} hand, {object_name}, axis u = {axis_label(config.axis_W)}, "
+        f"gamma = {config.angle_deg:g} deg, "
         f"feedback {config.feedback.value}, seed {config.seed}"
     )
 
