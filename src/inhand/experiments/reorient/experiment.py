@@ -14,6 +14,7 @@ from inhand.experiments.skeleton import Experiment, Outcome, RunContext
 from inhand.models.scene import OBJECT_BODY
 
 from .config import ReorientExperimentConfig, axis_label, parse_axis
+from .estimate import trial_time_estimate_s
 from .metrics import trial_criteria
 from .options import (
     add_fingertip_sensor,
@@ -122,7 +123,7 @@ class ReorientExperiment(Experiment[ReorientExperimentConfig]):
             + config.time_limit_s
             + config.handover.final_hold_s
         )
-        update = ctx.progress(round(total, 2), "sim s")
+        update = ctx.progress(round(total, 2), "sim s", estimate=trial_time_estimate_s(config))
         hook, writers = _video_hook(ctx.out_dir) if config.video else (None, [])
         try:
             outcome = run_trial(config, progress=update, frame_hook=hook)
