@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from inhand.cli.main import main
 from inhand.experiments.threshold.config import ThresholdRunConfig
 from inhand.experiments.threshold.nodes import NODE_NAMES, FingerNode, UpTimings
 from inhand.experiments.threshold.plant_node import PlantNode
@@ -89,3 +90,59 @@ def test_a_dead_sensor_controller_stops_the_fingers(
         for thread, _ in running.values():
             thread.join(5.0)
         bus.close()
+
+
+def _up(*extra: str) -> int:
+    return main(["up", "threshold", "--bus", "inproc", "--duration", "1", *extra])
+
+
+def test_up_runs_into_a_fresh_folder_with_a_manifest_and_inhand_runs_lists_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert _up() == 0  # completed and judged: the 1 s limit ends it before the motion
+    assert _up("--seed", "1") == 0
+    folders = sorted((tmp_path / "out" / "up-threshold").iterdir())
+    assert len(folders) == 2, folders
+    for folder, seed in zip(folders, ("0", "1"), strict=True):
+        doc = json.loads((folder / "results.json").read_text())
+        assert doc["experiment"] == "up-threshold" and doc["seed"] == int(seed)
+        assert doc["manifest"]["command"][:3] == ["inhand", "up", "threshold"]
+        assert doc["manifest"]["ended_at"] and "up_summary.json" in doc["manifest"]["files"]
+        assert doc["artifacts"] == ["up_summary.json"]
+        summary = json.loads((folder / "up_summary.json").read_text())
+        assert doc["metrics"]["t_s"] == summary["t_s"] and 1.0 <= summary["t_s"] < 1.1
+        assert doc["metrics"]["ended"] == "time limit 1 s" and doc["status"] == "failed"
+        assert doc["failure_reason"] == "the run ended: time limit 1 s"
+        assert doc["config"]["bus"] == "inproc" and doc["config"]["duration_s"] == 1.0
+    out = capsys.readouterr().out
+    assert f"output: {folders[0].relative_to(tmp_path)}" in out
+    assert main(["runs"]) == 0
+    listed = capsys.readouterr().out
+    for folder in folders:
+        assert str(folder.relative_to(tmp_path)) in listed
+    assert listed.count("up-threshold  failed") == 2
+
+
+def test_up_out_must_be_new_empty_or_an_earlier_runs(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep me")
+    assert _up("--out", str(mine)) == 2
+    assert "notes.txt" in capsys.readouterr().err
+    assert (mine / "notes.txt").read_text() == "keep me"
+    earlier = tmp_path / "earlier"
+    assert _up("--out", str(earlier)) == 0
+    first = json.loads((earlier / "results.json").read_text())["manifest"]["started_at"]
+    capsys.readouterr()
+    assert _up("--out", str(earlier)) == 0
+    assert f"{earlier} held an earlier run: cleared" in capsys.readouterr().out
+    doc = json.loads((earlier / "results.json").read_text())
+    assert doc["manifest"]["started_at"] >= first and sorted(p.name for p in earlier.iterdir()) == [
+        "results.json",
+        "up_summary.json",
+    ]
+    assert main(["up", "threshold", "--bus", "inproc", "--duration", "-1"]) == 2
+    assert "-1" in capsys.readouterr().err

@@ -210,27 +210,19 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _cmd_up(args: argparse.Namespace) -> int:
-    from inhand.experiments.threshold.config import ThresholdRunConfig
-    from inhand.experiments.threshold.up import UpOptions, run_up
+    from inhand.experiments.skeleton import run_experiment
+    from inhand.experiments.threshold.up_experiment import ThresholdUp
 
-    config = ThresholdRunConfig(
-        object_name=args.object, seed=args.seed, threshold_on=args.threshold_on
+    entry = ThresholdUp()
+    report = run_experiment(
+        entry,
+        entry.config_from_args(args),
+        args.out,
+        command=["inhand", *args.argv],
     )
-    options = UpOptions(
-        bus=args.bus,
-        duration_s=args.duration,
-        out=Path(args.out),
-        network=Path(args.network) if args.network else None,
-    )
-    summary = run_up(config, options)
-    from inhand.experiments.table import format_cell
-
-    for key in ("ended", "crushed", "dropped", "completed", "peak_force_n", "hardness"):
-        print(f"{key:>14}: {format_cell(summary.get(key))}")
-    path = Path(args.out) / "up_summary.json"
-    if path.exists():
-        print(f"wrote {path}")
-    return 0 if summary.get("completed") else 1
+    if report.result.status == "interrupted":
+        print(f"inhand: interrupted; partial results in {report.out_dir}", file=sys.stderr)
+    return report.exit_code
 
 
 def _cmd_schema(_: argparse.Namespace) -> int:
@@ -285,7 +277,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="zenoh: one process per node on loopback (default); inproc: threads",
     )
     up.add_argument("--duration", type=float, default=30.0, help="simulated time limit, s")
-    up.add_argument("--out", default="out/up-threshold", help="folder of up_summary.json")
+    up.add_argument(
+        "--out",
+        default=None,
+        help="output folder: new, empty, or an earlier run's (cleared); by default a fresh "
+        "out/up-threshold/<YYYYmmdd-HHMMSS>",
+    )
     up.add_argument(
         "--network", default=None, help="network file: allowed peers, TLS (docs/runtime.md)"
     )
@@ -323,6 +320,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _entries_help(argv[0])
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.argv = argv
     commands = {
         "runs": _cmd_runs,
         "list": _cmd_list,

@@ -6,8 +6,8 @@ Each process runs one :mod:`~inhand.experiments.threshold.nodes` node on its own
 (listening on its own loopback port, connected to every node started before it; no scouting).
 The run ends when the plant says so (the fingers are done, the object is crushed or dropped,
 or the time limit passed): the plant writes ``up_summary.json`` and every node stops. Ctrl-C
-stops every node cleanly; each logs what it is doing, one line per event, and its counters when
-it stops.
+stops every node cleanly (the nodes ignore SIGINT: this process tells them to stop); each logs
+what it is doing, one line per event, and its counters when it stops.
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ import json
 import logging
 import math
 import multiprocessing as mp
+import signal
 import sys
 import threading
 import time
@@ -47,7 +48,8 @@ class UpOptions:
     Attributes:
         bus: ``"zenoh"`` (one process per node, loopback) or ``"inproc"`` (threads).
         duration_s: the plant ends the run after this much simulated time, s.
-        out: where ``up_summary.json`` goes.
+        out: where ``up_summary.json`` goes (``inhand up`` gives it a fresh run folder:
+            :mod:`.up_experiment`).
         network: a network file (docs/runtime.md, "Access control"): its allowed peers are
             every node's allowed senders; None: loopback, any sender.
         timings: the nodes' periods and limits.
@@ -171,6 +173,20 @@ def _run_threads(config: ThresholdRunConfig, options: UpOptions) -> None:
         bus.close()
 
 
+def _start_ignoring_ctrl_c(procs: list[Any]) -> None:
+    """Start the node processes with SIGINT ignored (inherited through spawn): a Ctrl-C reaches
+    only this process, which stops every node through ``stop``; a node is never cut mid-start
+    (a traceback from its imports or its zenoh session opening)."""
+    main = threading.current_thread() is threading.main_thread()
+    before = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        for p in procs:
+            p.start()
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, before)
+
+
 def _run_processes(config: ThresholdRunConfig, options: UpOptions, log: logging.Logger) -> None:
     ctx = mp.get_context("spawn")
     stop, finished = ctx.Event(), ctx.Event()
@@ -183,12 +199,12 @@ def _run_processes(config: ThresholdRunConfig, options: UpOptions, log: logging.
         )
         for n in NODE_NAMES
     ]
-    for p in procs:
-        p.start()
+    _start_ignoring_ctrl_c(procs)
     log.info(
         "up: %s", ", ".join(f"{p.name[7:]} pid {p.pid} port {ports[p.name[7:]]}" for p in procs)
     )
     limit = time.monotonic() + options.wall_limit
+    interrupted = False
     try:
         while not finished.wait(0.2):
             if time.monotonic() > limit:
@@ -202,6 +218,7 @@ def _run_processes(config: ThresholdRunConfig, options: UpOptions, log: logging.
                 break
     except KeyboardInterrupt:
         log.info("up: interrupted: stopping every node")
+        interrupted = True
     finally:
         stop.set()
         deadline = time.monotonic() + 10.0
@@ -212,3 +229,5 @@ def _run_processes(config: ThresholdRunConfig, options: UpOptions, log: logging.
                 log.warning("up: %s did not stop: terminating it", p.name)
                 p.terminate()
                 p.join(2.0)
+    if interrupted:  # every node stopped: now the caller marks the run interrupted
+        raise KeyboardInterrupt
