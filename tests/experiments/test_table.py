@@ -42,6 +42,8 @@ def test_cells_are_readable(value, text):
         ("wall_time_s", "s"),
         ("tick_p50_us", "us"),
         ("steps_done", ""),
+        ("contact_stiffness_est_n_per_m", "N/m"),
+        ("k_mm_per_n", "mm/N"),
     ],
 )
 def test_units_come_from_the_name(name, unit):

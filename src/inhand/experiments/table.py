@@ -12,6 +12,9 @@ __all__ = ["format_cell", "format_table", "unit_of"]
 #: Name suffixes (the house writes units into metric names) and the unit they stand for;
 #: the longest matching suffix wins.
 _UNITS: dict[str, str] = {
+    "_n_per_m": "N/m",
+    "_mm_per_n": "mm/N",
+    "_m_per_n": "m/N",
     "_mm_s": "mm/s",
     "_m_s": "m/s",
     "_deg_s": "deg/s",

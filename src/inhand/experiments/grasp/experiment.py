@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+from collections.abc import Mapping
 from pathlib import Path
+from typing import ClassVar
 
 from inhand.errors import ConfigError
 from inhand.experiments.criteria import Criterion
@@ -15,7 +17,7 @@ from inhand.models.objects import CATALOG
 from inhand.models.registry import get_hand
 
 from .config import GraspExperimentConfig
-from .metrics import grasp_criteria
+from .metrics import METRIC_MEANINGS, grasp_criteria
 from .run import GraspTrial, run_grasp_trial, write_outputs
 
 __all__ = ["GraspExperiment", "parse_center"]
@@ -40,6 +42,7 @@ class GraspExperiment(Experiment[GraspExperimentConfig]):
 
     name = "grasp"
     summary = "any registered hand closes on a held-out object and holds it after the hand-over"
+    metric_descriptions: ClassVar[Mapping[str, str]] = METRIC_MEANINGS
 
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
         p.add_argument("--robot", default="allegro", help="a registered hand (inhand list)")

@@ -2,14 +2,38 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import numpy as np
 from numpy.typing import NDArray
 
 from inhand.experiments.criteria import Criterion, at_least, at_most, is_true
 
-__all__ = ["MAX_MOTION_MM", "MIN_FINGERS", "GraspMetrics", "force_rms_error", "grasp_criteria"]
+__all__ = [
+    "MAX_MOTION_MM",
+    "METRIC_MEANINGS",
+    "MIN_FINGERS",
+    "GraspMetrics",
+    "force_rms_error",
+    "grasp_criteria",
+]
+
+METRIC_MEANINGS: Mapping[str, str] = MappingProxyType(
+    {
+        "grasp_settled": "HOLDING before the hand-over let go (no: let go at the time limit)",
+        "time_to_hold_s": "from the start until every finger settled (HOLDING)",
+        "fingers_touching": "fingertips on the object at the end of the hold (judged)",
+        "object_motion_mm": "largest distance from where the hand-over let go (judged)",
+        "object_final_motion_mm": "that distance at the end of the hold",
+        "object_rotation_deg": "rotation at the end of the hold from the release",
+        "force_rms_error_n": "fingertip force RMS about each finger's own target, hold (judged)",
+        "peak_force_n": "largest fingertip force of the trial",
+        "broken": "the object's crush force was exceeded (judged)",
+    }
+)
+"""What a grasp metric means, shown beside it in the summary."""
 
 FloatArray = NDArray[np.float64]
 

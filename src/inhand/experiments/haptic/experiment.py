@@ -31,6 +31,7 @@ from .config import (
     MotionConfig,
     SensorsConfig,
 )
+from .metrics import DUAL_MEANINGS, ROLLING_MEANINGS
 from .outputs import write_outputs
 from .run import HapticOutcome, run_trial
 from .scoring import trial_criteria
@@ -41,16 +42,21 @@ __all__ = ["HapticDualExperiment", "HapticRollingExperiment", "metric_tables"]
 Table = tuple[str, Sequence[str], Sequence[Sequence[Any]]]
 
 
-def metric_tables(metrics: Mapping[str, object]) -> list[Table]:
+def metric_tables(
+    metrics: Mapping[str, object], meanings: Mapping[str, str] | None = None
+) -> list[Table]:
     """The nested metrics as printed tables: one column per estimate (hands, fused), then the
-    other groups (start measurement, object motion) as ``group.name`` rows."""
+    other groups (start measurement, object motion) as ``group.name`` rows; each with a meaning
+    column where ``meanings`` describes any of its rows (by name, ``group.name`` for the
+    others)."""
+    meanings = meanings or {}
     keys = [k for k in (*HAND_KEYS, "fused") if isinstance(metrics.get(k), Mapping)]
     tables: list[Table] = []
     if keys:
         groups = [m for k in keys if isinstance(m := metrics[k], Mapping)]
         names = list(dict.fromkeys(n for g in groups for n in g))
         rows = [[n, *(g.get(n, "") for g in groups)] for n in names]
-        tables.append(("estimates against Truth", ["metric", *keys], rows))
+        tables.append(_described("estimates against Truth", ["metric", *keys], rows, meanings))
     other = [
         [f"{k}.{name}", value]
         for k, group in metrics.items()
@@ -58,18 +64,28 @@ def metric_tables(metrics: Mapping[str, object]) -> list[Table]:
         for name, value in group.items()
     ]
     if other:
-        tables.append(("", ["metric", "value"], other))
+        tables.append(_described("", ["metric", "value"], other, meanings))
     return tables
 
 
-def trial_outcome(trial: HapticOutcome) -> Outcome:
-    """A haptic trial as the skeleton's outcome (the trial itself in ``data``)."""
+def _described(
+    title: str, header: list[str], rows: list[list[Any]], meanings: Mapping[str, str]
+) -> Table:
+    """The table with a meaning column when ``meanings`` describes any of its rows."""
+    if not any(str(r[0]) in meanings for r in rows):
+        return title, header, rows
+    return title, [*header, "meaning"], [[*r, meanings.get(str(r[0]), "")] for r in rows]
+
+
+def trial_outcome(trial: HapticOutcome, meanings: Mapping[str, str] | None = None) -> Outcome:
+    """A haptic trial as the skeleton's outcome (the trial itself in ``data``); ``meanings``
+    describe the nested tables' rows."""
     return Outcome(
         metrics=trial.metrics,
         failure_reason=trial.failure_reason,
         object=trial.object,
         data=trial,
-        tables=metric_tables(trial.metrics),
+        tables=metric_tables(trial.metrics, meanings),
     )
 
 
@@ -92,6 +108,16 @@ class _HapticExperiment(Experiment[HapticConfig]):
             metavar="S",
             help="inject a slip (a tangential shove on the object) at S seconds",
         )
+        p.add_argument(
+            "--shove",
+            type=float,
+            default=None,
+            metavar="N",
+            help="the --slip-at shove's force along the object's sides, N, for "
+            f"{DisturbanceConfig().shove_duration_s * 1e3:g} ms (default "
+            f"{DisturbanceConfig().shove_n:g}; 12 throws the object out of the hands: the run "
+            "ends, failed, saying when)",
+        )
         p.add_argument("--squeeze", type=float, default=3.0, help="squeeze force per hand, N")
         p.add_argument(
             "--fusion",
@@ -108,13 +134,18 @@ class _HapticExperiment(Experiment[HapticConfig]):
             )
         if not (math.isfinite(args.squeeze) and 0.5 <= args.squeeze <= 20):
             raise ConfigError(f"--squeeze {args.squeeze} N not allowed; use 0.5 to 20 N")
+        shove_n = DisturbanceConfig().shove_n if args.shove is None else args.shove
+        if not (math.isfinite(shove_n) and shove_n >= 0):
+            raise ConfigError(f"--shove {shove_n:g} N not allowed; it must be finite and >= 0 N")
+        if args.shove is not None and args.slip_at is None:
+            raise ConfigError(f"--shove {shove_n:g} needs --slip-at S: the time of the shove, s")
         return HapticConfig(
             mode=self.mode,
             seed=args.seed,
             motion=MotionConfig(squeeze_n=args.squeeze),
             sensors=SensorsConfig(noise=args.noise),
             estimator=EstimatorConfig(joint_fusion=args.fusion == "joint"),
-            disturbance=DisturbanceConfig(slip_at_s=args.slip_at),
+            disturbance=DisturbanceConfig(slip_at_s=args.slip_at, shove_n=shove_n),
         )
 
     def default_config(self) -> HapticConfig:
@@ -126,7 +157,7 @@ class _HapticExperiment(Experiment[HapticConfig]):
     def run(self, config: HapticConfig, ctx: RunContext) -> Outcome:
         update = ctx.progress(round(config.duration_s, 2), "sim s")
         trial = run_trial(config, progress=update)
-        outcome = trial_outcome(trial)
+        outcome = trial_outcome(trial, self.metric_descriptions)
         if trial.error is not None:  # the skeleton writes what the trial had, then reports
             ctx.keep(outcome)
             raise trial.error
@@ -142,10 +173,10 @@ class _HapticExperiment(Experiment[HapticConfig]):
 
     def headline(self, config: HapticConfig) -> str:
         fusion = ", joint fusion" if config.estimator.joint_fusion else ""
-        return (
-            f"{config.experiment}: noise {config.sensors.noise}{fusion}, seed {config.seed}, "
-            f"slip at {config.disturbance.slip_at_s}"
-        )
+        d = config.disturbance
+        shove = "no shove" if d.slip_at_s is None else f"{d.shove_n:g} N shove at {d.slip_at_s:g} s"
+        noise = config.sensors.noise
+        return f"{config.experiment}: noise {noise}{fusion}, {shove}, seed {config.seed}"
 
 
 class HapticRollingExperiment(_HapticExperiment):
@@ -153,6 +184,7 @@ class HapticRollingExperiment(_HapticExperiment):
 
     name = "haptic-rolling"
     summary = "s5 Sec. 2.2: object rolled on a disc hand; orientation from the wrist wrench"
+    metric_descriptions: ClassVar[Mapping[str, str]] = ROLLING_MEANINGS
     mode = "rolling"
 
 
@@ -161,6 +193,7 @@ class HapticDualExperiment(_HapticExperiment):
 
     name = "haptic-dual"
     summary = "s5 Sec. 5: dual-arm rolling; per-hand Algorithm 1 + Gaussian fusion vs truth"
+    metric_descriptions: ClassVar[Mapping[str, str]] = DUAL_MEANINGS
     mode = "dual"
 
 

@@ -20,10 +20,11 @@ from __future__ import annotations
 
 import argparse
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from types import MappingProxyType
+from typing import Any, ClassVar
 
 import mujoco
 import numpy as np
@@ -280,6 +281,18 @@ class FTCalibrationExperiment(Experiment[FTCalibrationExperimentConfig]):
 
     name = NAME
     summary = "s5 App. A.1: calibrate a wrist F/T sensor's gains and biases on a rig"
+    metric_descriptions: ClassVar[Mapping[str, str]] = MappingProxyType(
+        {
+            "force_residual_rms_before_n": "raw force against the expected m g, validation",
+            "samples_per_pose": "sensor samples averaged at each pose (fewest)",
+            "gain_error_pct_max": "worst recovered gain against the injected one (judged)",
+            "force_bias_error_n_max": "worst recovered force bias error (judged)",
+            "torque_bias_error_nm_max": "worst recovered torque bias error (judged)",
+            "force_residual_rms_after_n": "calibrated force against m g, validation poses",
+            "torque_residual_rms_after_nm": "calibrated torque against r x m g, validation",
+            "force_residual_rms_after_fit_poses_n": "the same on the poses of the fit",
+        }
+    )
 
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
         p.add_argument(

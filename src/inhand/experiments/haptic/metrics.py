@@ -2,13 +2,61 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from types import MappingProxyType
+
 import numpy as np
 from numpy.typing import NDArray
 
 from inhand.estimation.gaussian_fusion import chi2_interval, nees
 from inhand.spatial.se2 import wrap_angle
 
-__all__ = ["interpolate_poses", "orientation_metrics", "pose_errors", "tracking_metrics"]
+__all__ = [
+    "DUAL_MEANINGS",
+    "ROLLING_MEANINGS",
+    "interpolate_poses",
+    "orientation_metrics",
+    "pose_errors",
+    "tracking_metrics",
+]
+
+ROLLING_MEANINGS: Mapping[str, str] = MappingProxyType(
+    {
+        "orientation_rms_error_deg": "orientation from hand 1's wrench against truth (judged)",
+        "orientation_max_error_deg": "the largest such error",
+        "n_samples": "samples in contact that were scored",
+        "rolled_range_deg": "how far the object rolled on the hand",
+        "contact_time_s": "time the object touched the hand",
+        "sim_time_s": "simulated time of the trial",
+    }
+)
+"""What a haptic-rolling metric means."""
+
+DUAL_MEANINGS: Mapping[str, str] = MappingProxyType(
+    {
+        "position_rms_error_mm": "position estimate against truth from t0, RMS (judged: fused)",
+        "position_max_error_mm": "the largest such error",
+        "orientation_rms_error_deg": "orientation estimate against truth, RMS (judged: fused)",
+        "orientation_max_error_deg": "the largest such error",
+        "nees_in_interval_fraction": "share of samples whose NEES is in its 95 % interval",
+        "nees_below_upper_fraction": "share below the interval's top (not overconfident)",
+        "nees_median": "median NEES (about 2.4 when consistent, 3 dof)",
+        "valid_fraction": "share of samples with a valid estimate",
+        "n_samples": "samples scored (one per estimate update)",
+        "nees_given_start_in_interval_fraction": "the same, start error taken out (judged: fused)",
+        "nees_given_start_median": "median NEES of the tracking part alone",
+        "start.position_error_mm": "the motion-capture start pose's error",
+        "start.heading_error_deg": "the motion-capture start pose's error",
+        "start.nees": "the start error's NEES (one draw per trial)",
+        "object_motion.x_range_mm": "how far the object truly moved, from t0",
+        "object_motion.y_range_mm": "how far the object truly moved, from t0",
+        "object_motion.theta_range_deg": "how far the object truly turned, from t0",
+        "max_slip_speed_mm_s": "fastest true sliding of a hand on the object, from t0",
+        "sim_time_s": "simulated time of the trial",
+    }
+)
+"""What a haptic-dual metric means: inner names for the per-hand and fused estimates, ``group.name``
+for the other groups."""
 
 FloatArray = NDArray[np.float64]
 

@@ -10,6 +10,7 @@ below the baseline's; the yarn square's TRD <= 2 %.
 from __future__ import annotations
 
 import argparse
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, ClassVar, Literal
 
@@ -21,7 +22,7 @@ from inhand.spatial.polyline import path_length_m
 from inhand.viz.rigidity import plot_rigidity
 
 from .config import PALMS, RigidityRunConfig
-from .metrics import trial_metrics
+from .metrics import METRIC_MEANINGS, trial_metrics
 from .run import Mode, Trial, path_for, run_trial
 
 __all__ = ["RigidityExperiment"]
@@ -32,6 +33,8 @@ Task = Literal["yarn", "cup", "egg"]
 
 class RigidityExperiment(Experiment[RigidityRunConfig]):
     """One of s3's three experiments (``task``), with its baseline."""
+
+    metric_descriptions: ClassVar[Mapping[str, str]] = METRIC_MEANINGS
 
     task: ClassVar[Task] = "egg"
 

@@ -15,6 +15,8 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -23,7 +25,25 @@ from inhand.spatial.polyline import path_error_m
 
 from .run import Trial
 
-__all__ = ["WAYPOINT_TOL_M", "trial_metrics"]
+__all__ = ["METRIC_MEANINGS", "WAYPOINT_TOL_M", "trial_metrics"]
+
+METRIC_MEANINGS: Mapping[str, str] = MappingProxyType(
+    {
+        "peak_force_n": "largest one-contact normal force on the object",
+        "crushed": "a contact exceeded the object's crush force",
+        "k_mm_per_n": "the controller's penetration per newton, per finger",
+        "max_tracking_error_mm": "true tag origin's largest distance from the target path",
+        "rms_tracking_error_mm": "the same, RMS over the path",
+        "trd_max_pct": "largest total relative deviation of fingertip pairs (s3 III.B.1)",
+        "waypoint_times_s": "when the tag passed each waypoint, from the path's start",
+        "time_between_waypoints_s": "time from one waypoint to the next (s3: 2.79-6.89 s)",
+        "max_waypoint_miss_mm": "largest distance of the tag from a waypoint it passed",
+        "path_completed": "every waypoint passed within 1 mm",
+        "tick_p50_ms": "controller tick wall time, median",
+        "tick_p99_ms": "controller tick wall time, 99th percentile",
+    }
+)
+"""What a rigidity metric means, shown beside it in the summary."""
 
 WAYPOINT_TOL_M = 0.001
 _TRACK = 5.0  # the controller's phase index of "track" (rigidity._PHASES)

@@ -12,6 +12,8 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -20,7 +22,27 @@ from numpy.typing import NDArray
 from inhand.sensors.dome_layout import DomeLayout
 from inhand.sim.dome_probe_rig import PressResult
 
-__all__ = ["probe_force_S", "probe_metrics", "spread_metrics"]
+__all__ = ["METRIC_MEANINGS", "probe_force_S", "probe_metrics", "spread_metrics"]
+
+METRIC_MEANINGS: Mapping[str, str] = MappingProxyType(
+    {
+        "probes": "presses made (element x force x shear)",
+        "normal_force_rms_error_n": "reconstructed normal force against the known one (judged)",
+        "normal_force_rms_error_pct": "the same, in % of an element's normal range",
+        "normal_force_bias_n": "mean of that error",
+        "shear_direction_rms_error_deg": "angle of reconstructed against known shear (judged)",
+        "shear_direction_max_error_deg": "the largest such angle",
+        "worst_element_normal": "the element with the largest normal error",
+        "worst_element_shear": "the element with the largest shear error",
+        "element_transduction_rms_error_n": "each loaded element against its simulated share",
+        "probed_element_share_mean": "share of the force on the probed element",
+        "solver_vs_applied_max_n": "physics check: solver force against the applied one",
+        "element_normal_range_n": "an element's normal force range",
+        "wall_s": "wall time of the campaign",
+        "large_probe_total_over_max_element": "a wide probe: total over the largest element",
+    }
+)
+"""What a dome-probe metric means, shown beside it in the summary."""
 
 FloatArray = NDArray[np.float64]
 

@@ -16,9 +16,10 @@ from __future__ import annotations
 import argparse
 import math
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -36,7 +37,7 @@ from inhand.sim.dome_probe_rig import (
     build_probe_rig,
 )
 
-from .dome_metrics import probe_force_S, probe_metrics, spread_metrics
+from .dome_metrics import METRIC_MEANINGS, probe_force_S, probe_metrics, spread_metrics
 
 __all__ = [
     "LARGE_PROBE_RADIUS_M",
@@ -207,6 +208,7 @@ class DomeProbeExperiment(Experiment[DomeProbeConfig]):
 
     name = NAME
     summary = "s4: optical 3-axis dome pressed at known elements with known forces"
+    metric_descriptions: ClassVar[Mapping[str, str]] = METRIC_MEANINGS
 
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
         p.add_argument("--elements", default="all", help="element indices K1,K2,... or 'all'")

@@ -14,10 +14,10 @@ from __future__ import annotations
 
 import argparse
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -41,7 +41,7 @@ from .pose_config import (
     PAPER_RAW_STD,
     PoseFilterConfig,
 )
-from .pose_metrics import filtered_errors, spread_metrics
+from .pose_metrics import METRIC_MEANINGS, filtered_errors, spread_metrics
 from .pose_scene import build_model, camera_config, collect, fast_pose_config, make_plant
 
 __all__ = [
@@ -236,6 +236,7 @@ class PoseFilterExperiment(Experiment[PoseFilterConfig]):
 
     name = "pose-filter"
     summary = "s2 Table I: static AprilTag pose spread from a rendered camera, raw vs filtered"
+    metric_descriptions: ClassVar[Mapping[str, str]] = METRIC_MEANINGS
 
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
         p.add_argument("--frames", type=int, default=300, help="camera frames (30 Hz) to collect")

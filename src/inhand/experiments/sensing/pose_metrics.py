@@ -7,6 +7,8 @@ instant each sample was taken, in the camera's optical frame C; the table's unit
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -17,7 +19,26 @@ from inhand.sensors.readings import PoseMeasurement
 
 from .pose_config import AXES, PAPER_FILTERED_STD, PAPER_RAW_STD
 
-__all__ = ["filtered_errors", "profile_table", "spread", "spread_metrics", "to_table_units"]
+__all__ = [
+    "METRIC_MEANINGS",
+    "filtered_errors",
+    "profile_table",
+    "spread",
+    "spread_metrics",
+    "to_table_units",
+]
+
+METRIC_MEANINGS: Mapping[str, str] = MappingProxyType(
+    {
+        "detected": "frames in which the tag was found",
+        "detection_rate": "share of frames in which the tag was found",
+        "expected_white_noise_reduction": "sqrt(window): averaging white noise would give this",
+        "raw_std": "per-axis std of raw pose errors, cm and deg (s2 Table I)",
+        "filtered_std": "the same after the sliding-window filter",
+        "reduction": "raw std over filtered std, per axis (judged)",
+    }
+)
+"""What a pose-filter metric means, shown beside it in the summary."""
 
 
 def to_table_units(v: np.ndarray) -> dict[str, float]:

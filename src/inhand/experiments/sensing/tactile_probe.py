@@ -15,10 +15,11 @@ from __future__ import annotations
 
 import argparse
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from types import MappingProxyType
+from typing import Any, ClassVar
 
 import mujoco
 import numpy as np
@@ -275,6 +276,19 @@ class TactileProbeExperiment(Experiment[TactileProbeConfig]):
 
     name = EXPERIMENT
     summary = "s2 Fig. 3: 2 mm probe moved between two taxels, blob cog vs true contact"
+    metric_descriptions: ClassVar[Mapping[str, str]] = MappingProxyType(
+        {
+            "cog_rms_error_mm": "blob centre of gravity against the true contact (judged)",
+            "cog_max_error_mm": "the largest such error over the steps",
+            "force_sum_error_pct": "image sum against the solver's normal force, RMS (judged)",
+            "force_sum_max_error_pct": "the largest such error over the steps",
+            "cog_rms_error_mm_no_spreading": "the same without the foam's spreading",
+            "force_sum_error_pct_no_spreading": "the same without the foam's spreading",
+            "ideal_force_sum_error_pct": "noise-free image sum against the solver (a check)",
+            "solver_normal_force_mean_n": "the probe's mean normal force on the pad",
+            "probe_step_mm": "how far the probe moved between readings",
+        }
+    )
 
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
         p.add_argument("--steps", type=int, default=20, help="steps between the two taxels (20)")

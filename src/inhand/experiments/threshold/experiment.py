@@ -9,9 +9,9 @@ forward along z_B (a hard object) or the fingertips twist it about z_B (a soft o
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 from inhand.experiments.criteria import Criterion, is_true
 from inhand.experiments.registry import register
@@ -21,7 +21,7 @@ from inhand.runtime.plant_host import open_plant_host
 from inhand.viz.threshold import plot_threshold
 
 from .config import OBJECTS, TRANSPORTS, ThresholdRunConfig, hosted_threshold_plant
-from .metrics import trial_metrics
+from .metrics import METRIC_MEANINGS, trial_metrics
 from .run import ThresholdTrial, TrialSettings, run_threshold_trial
 from .world import hosted_s4_world
 
@@ -58,6 +58,7 @@ class ThresholdExperiment(Experiment[ThresholdRunConfig]):
 
     name = "threshold"
     summary = "s4: two dome fingers on a 3-DOF arm grasp, lift and move or twist an object"
+    metric_descriptions: ClassVar[Mapping[str, str]] = METRIC_MEANINGS
 
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
         p.add_argument("--object", dest="object_name", choices=OBJECTS, default="wood-block")

@@ -3,6 +3,8 @@ hardness and whether it was right)."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -12,7 +14,31 @@ from inhand.control.threshold_grasp import PHASES
 from .objects import S4Object
 from .run import ThresholdTrial
 
-__all__ = ["trial_metrics"]
+__all__ = ["METRIC_MEANINGS", "trial_metrics"]
+
+METRIC_MEANINGS: Mapping[str, str] = MappingProxyType(
+    {
+        "completed": "grasped, lifted, then moved (hard) or twisted (soft)",
+        "peak_force_n": "largest one-fingertip normal force on the object",
+        "crush_force_n": "the object's crush force (- when it cannot break)",
+        "hardness": "what the first touch classified the object as",
+        "hardness_true": "what the object is",
+        "contact_stiffness_est_n_per_m": "fitted from the first press (force against depth)",
+        "contact_stiffness_true_n_per_m": "the simulated contact's stiffness",
+        "hardness_fit_samples": "samples of the first press in the fit",
+        "object_lift_mm": "how far the object truly rose",
+        "object_rotation_deg": "how far the object truly turned",
+        "f1_final_grip_n": "finger 1's grip force at the end",
+        "f1_max_element_to_total": "finger 1: largest dome element's share of its force",
+        "f2_final_grip_n": "finger 2's grip force at the end",
+        "f2_max_element_to_total": "finger 2: largest dome element's share of its force",
+        "object_slip_mm": "object's motion against the fingertips from the release",
+        "slip_onsets": "times a finger's slip detector fired",
+        "tick_p50_us": "controller tick wall time, median",
+        "tick_p99_us": "controller tick wall time, 99th percentile",
+    }
+)
+"""What a threshold metric means, shown beside it in the summary."""
 
 
 def trial_metrics(trial: ThresholdTrial, obj: S4Object) -> dict[str, Any]:

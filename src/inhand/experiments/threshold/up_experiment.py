@@ -19,6 +19,7 @@ from inhand.experiments.criteria import Criterion, is_true
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext
 
 from .config import ThresholdRunConfig
+from .metrics import METRIC_MEANINGS
 from .nodes import NODE_NAMES, UpTimings
 from .up import BusKind, UpOptions, run_up
 
@@ -87,10 +88,8 @@ class ThresholdUp(Experiment[UpRunConfig]):
         {
             "ended": "why the plant ended the run",
             "t_s": "simulated time at the end",
-            "peak_force_n": "largest one-fingertip normal force on the object",
-            "crush_force_n": "the object's crush force (- when it cannot break)",
-            "hardness": "what the first touch classified the object as",
-            "hardness_true": "what the object is",
+            **{k: METRIC_MEANINGS[k] for k in ("completed", "peak_force_n", "crush_force_n")},
+            **{k: METRIC_MEANINGS[k] for k in ("hardness", "hardness_true")},
         }
     )
 

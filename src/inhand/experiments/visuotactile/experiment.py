@@ -13,8 +13,9 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
+from typing import ClassVar
 
 from inhand.errors import ConfigError
 from inhand.experiments.criteria import Criterion, at_least, at_most, is_true
@@ -25,7 +26,7 @@ from inhand.models.arms import kuka_pair as kp
 from inhand.viz.visuotactile import plot_trial
 
 from .config import PHASES, S2_OBJECTS, VisuotactileRunConfig, s2_object
-from .metrics import trial_metrics
+from .metrics import METRIC_MEANINGS, trial_metrics
 from .run import Trial, kuka_parts, run_trial, targets_for
 
 __all__ = ["VisuotactileExperiment"]
@@ -64,6 +65,7 @@ class VisuotactileExperiment(Experiment[VisuotactileRunConfig]):
 
     name = "visuotactile"
     summary = "s2 Sec. IV: two KUKA arms with tactile pads move an unknown object under vision"
+    metric_descriptions: ClassVar[Mapping[str, str]] = METRIC_MEANINGS
 
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
         p.add_argument(

@@ -21,6 +21,8 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -28,7 +30,26 @@ from numpy.typing import NDArray
 
 from .run import PUSH_HOLD, Trial
 
-__all__ = ["trial_metrics"]
+__all__ = ["METRIC_MEANINGS", "trial_metrics"]
+
+METRIC_MEANINGS: Mapping[str, str] = MappingProxyType(
+    {
+        "grasp_time_s": "when the grasp under vision was reached",
+        "targets_completed": "targets held for their whole time",
+        "max_settling_time_s": "worst time for a target's error to settle",
+        "max_position_error_mm": "worst steady-state position error (last second of a target)",
+        "max_orientation_error_deg": "worst steady-state orientation error",
+        "force_rms_error_n": "pad normal force about the planned force, RMS",
+        "force_peak_error_n": "pad normal force about the planned force, largest",
+        "max_slip_mm": "object drift on the worse pad from the grasp on",
+        "slip_path_mm": "pads' sliding speed integrated (includes micro-motion)",
+        "filtered_noise_mm": "std of the controller's pose estimate while still",
+        "filtered_noise_deg": "std of the controller's pose estimate while still",
+        "tick_p50_ms": "controller tick wall time, median",
+        "tick_p99_ms": "controller tick wall time, 99th percentile",
+    }
+)
+"""What a visuotactile metric means, shown beside it in the summary."""
 
 FloatArray = NDArray[np.float64]
 _STEADY_S = 1.0
