@@ -107,6 +107,23 @@ def test_contact_model_error_is_creep_along_the_side_once_times_are_aligned(dual
     assert stamped["normal_rms_m"] > 3 * r["normal_rms_m"]
 
 
+def test_a_12_n_shove_from_the_command_line_ends_the_run_saying_the_object_left_the_hands(
+    tmp_path, capsys
+):
+    """``inhand run haptic-dual --slip-at 2.5 --shove 12``: the object is thrown out of the
+    hands soon after the shove; the run ends there, failed (exit 0: it ran and was judged)."""
+    argv = ["run", "haptic-dual", "--slip-at", "2.5", "--shove", "12", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "haptic-dual: noise paper, 12 N shove at 2.5 s, seed 0" in out
+    doc = json.loads((tmp_path / "results.json").read_text())
+    assert doc["status"] == "failed" and doc["config"]["disturbance"]["shove_n"] == 12.0
+    reason = doc["failure_reason"]
+    assert re.fullmatch(r"the object left the hands at t = 2\.\d{3} s: .+", reason), reason
+    assert 2.5 < float(reason.split("t = ")[1].split(" s")[0]) < 2.7
+    assert f"status: failed ({reason})" in out
+
+
 def test_interpolate_poses_unwraps_the_angle():
     rows = np.array([0.0, 1.0])
     poses = np.array([[0.0, 0.0, np.pi - 0.1], [1.0, 2.0, -np.pi + 0.1]])
@@ -284,6 +301,8 @@ def test_the_cli_options_land_in_their_sub_configs_and_nothing_else_changes():
         "4",
         "--fusion",
         "joint",
+        "--shove",
+        "7",
     ]
     config = exp.config_from_args(parser.parse_args(argv))
     expected = HapticConfig(
@@ -292,7 +311,7 @@ def test_the_cli_options_land_in_their_sub_configs_and_nothing_else_changes():
         motion=MotionConfig(squeeze_n=4.0),
         sensors=SensorsConfig(noise="x10"),
         estimator=EstimatorConfig(joint_fusion=True),
-        disturbance=DisturbanceConfig(slip_at_s=2.5),
+        disturbance=DisturbanceConfig(slip_at_s=2.5, shove_n=7.0),
     )
     assert config == expected
     assert exp.config_from_args(parser.parse_args([])) == exp.default_config()
@@ -300,7 +319,15 @@ def test_the_cli_options_land_in_their_sub_configs_and_nothing_else_changes():
 
 @pytest.mark.parametrize(
     ("argv", "needle"),
-    [(["--noise", "x3"], "x3"), (["--slip-at", "-1"], "-1"), (["--squeeze", "0"], "squeeze")],
+    [
+        (["--noise", "x3"], "x3"),
+        (["--slip-at", "-1"], "-1"),
+        (["--squeeze", "0"], "squeeze"),
+        (["--slip-at", "2.5", "--shove", "nan"], "--shove nan N not allowed"),
+        (["--slip-at", "2.5", "--shove", "-1"], "--shove -1 N not allowed"),
+        (["--slip-at", "2.5", "--shove", "inf"], "--shove inf N not allowed"),
+        (["--shove", "12"], "--shove 12 needs --slip-at"),
+    ],
 )
 def test_cli_bad_input_exits_2_naming_the_value(argv, needle, capsys, tmp_path):
     assert main(["run", "haptic-dual", *argv, "--out", str(tmp_path)]) == 2
