@@ -121,3 +121,25 @@ def test_an_experiments_help_shows_its_defaults(capsys):
     for shown in ("(default: 0)", "(default: 35.0)", "(default: cube_50)"):
         assert shown in out
     assert "(default: None)" not in out and "(default: False)" not in out
+
+
+class _ClosedPipe:
+    """A stdout whose reader has gone (``inhand list | head`` after head's 10 lines)."""
+
+    def __init__(self, lines_before_closing: int) -> None:
+        self.left = lines_before_closing
+
+    def write(self, text: str) -> int:
+        self.left -= text.count("\n")
+        if self.left < 0:
+            raise BrokenPipeError(32, "Broken pipe")
+        return len(text)
+
+    def flush(self) -> None:
+        pass
+
+
+def test_a_reader_that_stops_reading_ends_the_listing_quietly(monkeypatch, capsys):
+    monkeypatch.setattr("sys.stdout", _ClosedPipe(10))
+    assert main(["list"]) == 141
+    assert "Traceback" not in capsys.readouterr().err

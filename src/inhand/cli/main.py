@@ -338,6 +338,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("inhand: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # ``inhand list | head``: the reader stopped reading
+        _silence_stdout()
+        return 141  # 128 + SIGPIPE, as a tool killed by the broken pipe reports
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null so that the exit's flush does not fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # no real file behind stdout (a test's)
+        pass
 
 
 if __name__ == "__main__":
