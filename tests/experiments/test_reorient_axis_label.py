@@ -3,6 +3,8 @@ in the headline and in both figures' titles."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -10,6 +12,7 @@ from inhand.errors import ConfigError
 from inhand.experiments.reorient.config import ReorientExperimentConfig, axis_label, parse_axis
 from inhand.experiments.reorient.experiment import ReorientExperiment
 from inhand.experiments.reorient.outputs import run_title
+from inhand.experiments.reorient.world import trial_object, trial_world
 
 
 @pytest.mark.parametrize(
@@ -62,3 +65,18 @@ def test_headline_and_titles_name_the_axis_as_a_person_writes_it(
         assert f"{shown.replace('axis ', 'axis u = ')}, gamma = -20 deg" in title, title
         for text in (headline, title):
             assert "0.707" not in text and "1.0," not in text
+
+
+def test_the_headline_says_what_a_random_object_drew_and_names_the_point() -> None:
+    cfg = ReorientExperimentConfig(object_name="random", seed=7)
+    obj = trial_world(cfg).obj  # what the run builds
+    assert trial_object(cfg).describe() == obj.describe()
+    headline = ReorientExperiment().headline(cfg)
+    drawn = f"{obj.mass * 1e3:.0f} g, mu {obj.friction:.2f}, {2e3 * obj.bounding_radius:.0f} mm"
+    assert f"random {obj.shape} (seed 7: {drawn} across)" in headline, headline
+    other = ReorientExperiment().headline(dataclasses.replace(cfg, seed=8))
+    assert other != headline  # another seed, another object
+    pointed = ReorientExperimentConfig(point_W=(0.08, 0.0, 0.03))
+    assert "about axis x through (0.08, 0, 0.03) m by 35 deg" in (
+        ReorientExperiment().headline(pointed)
+    )

@@ -25,7 +25,7 @@ from .options import (
     transport,
 )
 from .run import ReorientWorld, TrialOutcome, run_trial
-from .world import hand_reach_m
+from .world import hand_reach_m, trial_object
 
 __all__ = ["ReorientExperiment", "trial_outcome"]
 
@@ -44,6 +44,17 @@ def _video_hook(out_dir: Path) -> tuple[Callable[[ReorientWorld], Callable[[], N
         return lambda: writer.maybe_capture(world.plant.data)
 
     return hook, writers
+
+
+def _object_named(config: ReorientExperimentConfig) -> str:
+    """The object as the headline names it; a random one with what the seed drew."""
+    if config.object_name != "random":
+        return config.object_name
+    obj = trial_object(config)
+    return (
+        f"random {obj.shape} (seed {config.seed}: {obj.mass * 1e3:.0f} g, mu {obj.friction:.2f}, "
+        f"{2e3 * obj.bounding_radius:.0f} mm across)"
+    )
 
 
 def trial_outcome(outcome: TrialOutcome, artifacts: Sequence[str] = ()) -> Outcome:
@@ -146,8 +157,11 @@ class ReorientExperiment(Experiment[ReorientExperimentConfig]):
     def headline(self, config: ReorientExperimentConfig) -> str:
         tactile = "tactile fingertips, " if config.fingertip_sensor == "tactile" else ""
         link = "" if config.transport == "local" else f", plant over {config.transport}"
+        point = ""
+        if config.point_W is not None:
+            point = " through (" + ", ".join(f"{v:g}" for v in config.point_W) + ") m"
         return (
-            f"reorient: {config.object_name} about axis {axis_label(config.axis_W)} by "
-            f"{config.angle_deg:g} deg, "
+            f"reorient: {_object_named(config)} about axis {axis_label(config.axis_W)}{point} "
+            f"by {config.angle_deg:g} deg, "
             f"feedback {config.feedback.value}, {tactile}seed {config.seed}{link}"
         )

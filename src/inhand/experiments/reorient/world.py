@@ -33,6 +33,7 @@ __all__ = [
     "hosted_trial_plant",
     "hosted_world",
     "open_trial_plant",
+    "trial_object",
     "trial_world",
 ]
 
@@ -76,9 +77,15 @@ def hand_reach_m() -> float:
 def trial_world(config: ReorientExperimentConfig) -> ReorientWorld:
     """The world of the trial ``config`` describes, its object and sensor noise drawn from
     ``config.seed`` (deterministic: every process builds the same world from the same config)."""
-    object_seq, sensor_seq = np.random.SeedSequence(config.seed).spawn(2)
-    obj = choose_object(config.object_name, np.random.default_rng(object_seq))
-    return build_world(config, obj, np.random.default_rng(sensor_seq))
+    _, sensor_seq = np.random.SeedSequence(config.seed).spawn(2)
+    return build_world(config, trial_object(config), np.random.default_rng(sensor_seq))
+
+
+def trial_object(config: ReorientExperimentConfig) -> ObjectSpec:
+    """The trial's object: the catalog's, or for ``"random"`` the one ``config.seed`` draws
+    (the same draw :func:`trial_world` builds)."""
+    object_seq, _ = np.random.SeedSequence(config.seed).spawn(2)
+    return choose_object(config.object_name, np.random.default_rng(object_seq))
 
 
 def hosted_world(world: ReorientWorld) -> HostedPlant[Truth]:
