@@ -143,3 +143,14 @@ def test_a_reader_that_stops_reading_ends_the_listing_quietly(monkeypatch, capsy
     monkeypatch.setattr("sys.stdout", _ClosedPipe(10))
     assert main(["list"]) == 141
     assert "Traceback" not in capsys.readouterr().err
+
+
+def test_a_benchmark_writes_under_out_bench_not_beside_the_experiment_of_its_name(
+    tmp_path, monkeypatch, capsys
+):
+    monkeypatch.chdir(tmp_path)
+    assert main(["bench", "haptic", "--smoke"]) == 0
+    (folder,) = (tmp_path / "out" / "bench" / "haptic").iterdir()
+    assert (folder / "results.json").is_file()
+    assert not (tmp_path / "out" / "haptic").exists()
+    assert f"output: {folder.relative_to(tmp_path)}" in capsys.readouterr().out

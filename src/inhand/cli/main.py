@@ -99,6 +99,12 @@ def _show_defaults(parser: argparse.ArgumentParser) -> None:
             action.help = " "
 
 
+def _out_root(entry: Any) -> str:
+    """Where an entry's fresh run folders go: ``out``, ``out/bench`` for a benchmark (so that
+    ``inhand bench reorient`` and ``inhand run reorient`` do not share ``out/reorient``)."""
+    return "out/bench" if entry.kind == "benchmark" else "out"
+
+
 def _parse_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[Any, argparse.Namespace]:
     """The entry's config from its options, with the skeleton's ``--seed`` and ``--out``."""
     sub = _Parser(
@@ -111,7 +117,7 @@ def _parse_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[Any, argpa
         "--out",
         default=None,
         help=f"output folder: new, empty, or an earlier run's (cleared); by default a fresh "
-        f"out/{entry.name}/<YYYYmmdd-HHMMSS>",
+        f"{_out_root(entry)}/{entry.name}/<YYYYmmdd-HHMMSS>",
     )
     sub.add_argument(
         "--smoke",
@@ -150,6 +156,7 @@ def _run_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[int, Any, ar
         opts.out,
         show_progress=sys.stderr.isatty(),
         command=["inhand", *prog.split()[1:], *rest],
+        out_root=_out_root(entry),
         viewer=viewer,
     )
     if report.result.status == "interrupted":
