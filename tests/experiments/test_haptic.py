@@ -429,3 +429,14 @@ def test_the_tracker_is_configured_from_robot_and_sensor_numbers_only(dual_outco
     walk(config)
     bad = [m for m in seen if m.startswith(("mujoco", "inhand.sim", "inhand.experiments"))]
     assert not bad and "inhand.estimation.start_pose" in seen
+
+
+def test_headline_and_figure_titles_name_the_shove_by_force_and_time():
+    from inhand.experiments.haptic.outputs import run_title
+
+    plain = HapticConfig(mode="dual")
+    shoved = HapticConfig(mode="dual", disturbance=DisturbanceConfig(slip_at_s=2.5, shove_n=12.0))
+    for text in (run_title(plain), HapticDualExperiment().headline(plain)):
+        assert "no shove" in text and "None" not in text, text
+    for text in (run_title(shoved), HapticDualExperiment().headline(shoved)):
+        assert "12 N shove at 2.5 s" in text, text

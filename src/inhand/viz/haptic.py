@@ -44,7 +44,7 @@ def _finish_panel(ax: plt.Axes, ylabel: str, t0_s: float | None, slip_at_s: floa
     if t0_s is not None:
         ax.axvline(t0_s, color="0.5", ls=":", lw=1, label="tracking starts (t0)")
     if slip_at_s is not None:
-        ax.axvline(slip_at_s, color="C3", ls="--", lw=1, label="injected slip")
+        ax.axvline(slip_at_s, color="C3", ls="--", lw=1, label="shove (injected slip)")
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
 
@@ -66,7 +66,7 @@ def plot_rolling_orientation(
     ax.plot(t_s, np.degrees(theta_truth_rad), "k-", lw=1.5, label="truth")
     ax.plot(t_s, np.degrees(theta_haptic_rad), "C1-", lw=1.0, label="haptic (hand 1, Eqs. 4, 6)")
     if slip_at_s is not None:
-        ax.axvline(slip_at_s, color="C3", ls="--", lw=1, label="injected slip")
+        ax.axvline(slip_at_s, color="C3", ls="--", lw=1, label="shove (injected slip)")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("object orientation theta [deg]")
     legend_and_grid(ax)

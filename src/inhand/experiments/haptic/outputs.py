@@ -22,14 +22,15 @@ Series = dict[str, tuple[FloatArray, FloatArray]]
 
 
 def run_title(cfg: HapticConfig) -> str:
-    """The figures' title: the experiment, robot, object, noise, seed and injected slip."""
-    slip = cfg.disturbance.slip_at_s
+    """The figures' title: the experiment, robot, object, noise, seed and the shove (force,
+    time) that injects a slip."""
+    d = cfg.disturbance
     fusion = ", joint fusion" if cfg.estimator.joint_fusion else ""
+    shove = ", no shove" if d.slip_at_s is None else f", {d.shove_n:g} N shove at {d.slip_at_s:g} s"
     return (
         f"{cfg.experiment}: planar dual arm, {cfg.scene.object_width_m * 1e3:g} x "
         f"{cfg.scene.object_length_m * 1e3:g} mm object, "
-        f"noise {cfg.sensors.noise}{fusion}, seed {cfg.seed}"
-        + (f", slip injected at {slip:g} s" if slip is not None else ", no injected slip")
+        f"noise {cfg.sensors.noise}{fusion}, seed {cfg.seed}" + shove
     )
 
 
