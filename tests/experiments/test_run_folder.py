@@ -248,3 +248,33 @@ def test_the_schema_requires_the_manifest(tmp_path: Path) -> None:
     del doc["manifest"]
     with pytest.raises(jsonschema.ValidationError, match="'manifest' is a required property"):
         jsonschema.validate(doc, RESULTS_SCHEMA)
+
+
+@pytest.mark.parametrize(
+    ("doc", "headline"),
+    [
+        (  # a failed run names the criterion it missed, not the first one it met
+            {"status": "failed", "failure_reason": "goal missed: off-axis 13.4 deg > 10 deg",
+             "criteria": [{"name": "achieved_fraction", "value": 1.02, "passed": True},
+                          {"name": "off_axis_deg", "value": 13.36, "passed": False}]},
+            "off_axis_deg 13.36 (missed)",
+        ),
+        (  # a procedure that failed with every criterion met: its reason, cut to one line
+            {"status": "failed", "failure_reason": "the object left the hands at t = 2.575 s: "
+             "its centre is 143 mm from hand 2's, beyond the 141 mm at which that hand can touch",
+             "criteria": [{"name": "fused.position_rms_error_mm", "value": 0.04, "passed": True}]},
+            "the object left the hands at t = 2.575 s: its centre is 1...",
+        ),
+        (
+            {"status": "ok", "criteria": [{"name": "turn_deg", "value": 35.43, "passed": True}]},
+            "turn_deg 35.43 (met)",
+        ),
+        ({"status": "ok", "metrics": {"label": "x", "count": 4}}, "count 4"),
+    ],
+)  # fmt: skip
+def test_the_runs_headline_says_why_a_failed_run_failed(
+    doc: dict[str, object], headline: str
+) -> None:
+    from inhand.cli.runs import _headline
+
+    assert _headline(doc) == headline

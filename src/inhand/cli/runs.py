@@ -23,7 +23,8 @@ class RunRow:
         experiment: the experiment's name.
         status: the run's status (``running`` for one still going or killed).
         started_at: the start time (ISO 8601 UTC; "" when the file predates the manifest).
-        headline: the headline figure: the first criterion's name and value, else the first
+        headline: the headline figure: the first missed criterion's name and value (a failed
+            run that missed none: its reason), else the first criterion's, else the first
             numeric metric.
     """
 
@@ -34,10 +35,21 @@ class RunRow:
     headline: str
 
 
+_REASON_CHARS = 60
+
+
 def _headline(doc: Mapping[str, Any]) -> str:
-    criteria = doc.get("criteria") or []
-    if criteria and isinstance(criteria[0], Mapping):
-        c = criteria[0]
+    """What the run's line says: the first criterion it missed, else (a failed run that missed
+    none: the object left the hands, a fault) its reason, else its first criterion, else its
+    first numeric metric."""
+    criteria = [c for c in doc.get("criteria") or [] if isinstance(c, Mapping)]
+    missed = [c for c in criteria if not c.get("passed")]
+    reason = str(doc.get("failure_reason") or "")
+    if not missed and doc.get("status") == "failed" and reason:
+        cut = reason if len(reason) <= _REASON_CHARS else reason[: _REASON_CHARS - 3] + "..."
+        return cut
+    if criteria:
+        c = (missed or criteria)[0]
         mark = "met" if c.get("passed") else "missed"
         return f"{c.get('name')} {format_cell(c.get('value'))} ({mark})"
     for name, value in (doc.get("metrics") or {}).items():
