@@ -154,3 +154,20 @@ def test_a_benchmark_writes_under_out_bench_not_beside_the_experiment_of_its_nam
     assert (folder / "results.json").is_file()
     assert not (tmp_path / "out" / "haptic").exists()
     assert f"output: {folder.relative_to(tmp_path)}" in capsys.readouterr().out
+
+
+def test_every_option_of_every_entry_says_something_in_its_help():
+    """argparse prints nothing for an option without help: each one has a text (at least its
+    default), so ``inhand run NAME --help`` explains every option."""
+    from inhand.cli.main import entry_parser
+    from inhand.experiments.registry import BENCHMARKS, EXPERIMENTS, SWEEPS, load_builtin
+
+    load_builtin()
+    for entries in (EXPERIMENTS, BENCHMARKS, SWEEPS):
+        for name, entry in entries.items():
+            parser = entry_parser(entry, f"inhand {entry.kind} {name}")
+            text = parser.format_help()
+            for action in parser._actions:
+                if action.option_strings and action.option_strings[0] != "-h":
+                    assert action.help and action.help.strip(), (name, action.option_strings)
+            assert "(default: None)" not in text, name

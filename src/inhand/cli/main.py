@@ -21,7 +21,7 @@ from inhand.errors import ConfigError, SensorError  # (MuJoCo not imported yet)
 _GL_SET_BY_USER = os.environ.get("MUJOCO_GL", "")
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-__all__ = ["main"]
+__all__ = ["build_parser", "entry_parser", "main"]
 
 
 #: What argparse should read as a value although it starts with '-': negative numbers and
@@ -93,10 +93,11 @@ class _DefaultsFormatter(argparse.ArgumentDefaultsHelpFormatter):
 
 
 def _show_defaults(parser: argparse.ArgumentParser) -> None:
-    """Give every option with a default a help text, so that --help shows the default."""
+    """Give every option with a default and no help text one that shows the default (argparse
+    prints nothing for an option whose help is empty)."""
     for action in parser._actions:
         if action.help is None and not _no_default(action):
-            action.help = " "
+            action.help = "(default: %(default)s)"
 
 
 def _out_root(entry: Any) -> str:
@@ -107,6 +108,14 @@ def _out_root(entry: Any) -> str:
 
 def _parse_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[Any, argparse.Namespace]:
     """The entry's config from its options, with the skeleton's ``--seed`` and ``--out``."""
+    opts = entry_parser(entry, prog).parse_args(list(rest))
+    if opts.smoke:
+        return entry.fast_config(), opts
+    return entry.config_from_args(opts), opts
+
+
+def entry_parser(entry: Any, prog: str) -> argparse.ArgumentParser:
+    """The parser of ``inhand run|bench|sweep NAME``: the skeleton's options and the entry's."""
     sub = _Parser(
         prog=prog,
         description=entry.summary,
@@ -135,10 +144,7 @@ def _parse_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[Any, argpa
         )
     entry.add_arguments(sub)
     _show_defaults(sub)
-    opts = sub.parse_args(list(rest))
-    if opts.smoke:
-        return entry.fast_config(), opts
-    return entry.config_from_args(opts), opts
+    return sub
 
 
 def _run_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[int, Any, argparse.Namespace]:
@@ -272,11 +278,22 @@ def build_parser() -> argparse.ArgumentParser:
     up = subs.add_parser(
         "up",
         help="start a method's controllers as separate processes beside the simulated plant",
+        formatter_class=_DefaultsFormatter,
     )
     up.add_argument("method", choices=("threshold",), help="the method (s4: threshold)")
-    up.add_argument("--object", choices=("wood-block", "paper-box", "random"), default="wood-block")
-    up.add_argument("--seed", type=int, default=0)
-    up.add_argument("--threshold-on", choices=("total", "element"), default="total")
+    up.add_argument(
+        "--object",
+        choices=("wood-block", "paper-box", "random"),
+        default="wood-block",
+        help="the s4 object (random: a box of stated stiffness drawn from --seed)",
+    )
+    up.add_argument("--seed", type=int, default=0, help="seed of every random draw (>= 0)")
+    up.add_argument(
+        "--threshold-on",
+        choices=("total", "element"),
+        default="total",
+        help="STOP / EVADE on each fingertip's total force or on s4's per-element F1 / F2",
+    )
     up.add_argument(
         "--bus",
         choices=("zenoh", "inproc"),
@@ -293,6 +310,7 @@ def build_parser() -> argparse.ArgumentParser:
     up.add_argument(
         "--network", default=None, help="network file: allowed peers, TLS (docs/runtime.md)"
     )
+    _show_defaults(up)
     return parser
 
 

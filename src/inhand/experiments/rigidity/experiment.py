@@ -56,7 +56,12 @@ class RigidityExperiment(Experiment[RigidityRunConfig]):
         )
         p.add_argument("--no-baseline", action="store_true", help="skip the baseline run")
         if self.task == "cup":
-            p.add_argument("--fill", choices=("empty", "water"), default="empty")
+            p.add_argument(
+                "--fill",
+                choices=("empty", "water"),
+                default="empty",
+                help="the cup empty (8 g) or with water (58 g), s3 Fig. 5 (default empty)",
+            )
             p.add_argument(
                 "--waypoints",
                 type=int,

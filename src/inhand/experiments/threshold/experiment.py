@@ -61,7 +61,13 @@ class ThresholdExperiment(Experiment[ThresholdRunConfig]):
     metric_descriptions: ClassVar[Mapping[str, str]] = METRIC_MEANINGS
 
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
-        p.add_argument("--object", dest="object_name", choices=OBJECTS, default="wood-block")
+        p.add_argument(
+            "--object",
+            dest="object_name",
+            choices=OBJECTS,
+            default="wood-block",
+            help="the s4 object (random: a box of stated stiffness drawn from --seed)",
+        )
         p.add_argument(
             "--threshold-on",
             choices=("total", "element"),
