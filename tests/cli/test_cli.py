@@ -121,3 +121,53 @@ def test_an_experiments_help_shows_its_defaults(capsys):
     for shown in ("(default: 0)", "(default: 35.0)", "(default: cube_50)"):
         assert shown in out
     assert "(default: None)" not in out and "(default: False)" not in out
+
+
+class _ClosedPipe:
+    """A stdout whose reader has gone (``inhand list | head`` after head's 10 lines)."""
+
+    def __init__(self, lines_before_closing: int) -> None:
+        self.left = lines_before_closing
+
+    def write(self, text: str) -> int:
+        self.left -= text.count("\n")
+        if self.left < 0:
+            raise BrokenPipeError(32, "Broken pipe")
+        return len(text)
+
+    def flush(self) -> None:
+        pass
+
+
+def test_a_reader_that_stops_reading_ends_the_listing_quietly(monkeypatch, capsys):
+    monkeypatch.setattr("sys.stdout", _ClosedPipe(10))
+    assert main(["list"]) == 141
+    assert "Traceback" not in capsys.readouterr().err
+
+
+def test_a_benchmark_writes_under_out_bench_not_beside_the_experiment_of_its_name(
+    tmp_path, monkeypatch, capsys
+):
+    monkeypatch.chdir(tmp_path)
+    assert main(["bench", "haptic", "--smoke"]) == 0
+    (folder,) = (tmp_path / "out" / "bench" / "haptic").iterdir()
+    assert (folder / "results.json").is_file()
+    assert not (tmp_path / "out" / "haptic").exists()
+    assert f"output: {folder.relative_to(tmp_path)}" in capsys.readouterr().out
+
+
+def test_every_option_of_every_entry_says_something_in_its_help():
+    """argparse prints nothing for an option without help: each one has a text (at least its
+    default), so ``inhand run NAME --help`` explains every option."""
+    from inhand.cli.main import entry_parser
+    from inhand.experiments.registry import BENCHMARKS, EXPERIMENTS, SWEEPS, load_builtin
+
+    load_builtin()
+    for entries in (EXPERIMENTS, BENCHMARKS, SWEEPS):
+        for name, entry in entries.items():
+            parser = entry_parser(entry, f"inhand {entry.kind} {name}")
+            text = parser.format_help()
+            for action in parser._actions:
+                if action.option_strings and action.option_strings[0] != "-h":
+                    assert action.help and action.help.strip(), (name, action.option_strings)
+            assert "(default: None)" not in text, name

@@ -16,11 +16,12 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from inhand.errors import ConfigError, SensorError  # (MuJoCo not imported yet)
+
+_GL_SET_BY_USER = os.environ.get("MUJOCO_GL", "")
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from inhand.errors import ConfigError, SensorError
-
-__all__ = ["main"]
+__all__ = ["build_parser", "entry_parser", "main"]
 
 
 #: What argparse should read as a value although it starts with '-': negative numbers and
@@ -92,14 +93,29 @@ class _DefaultsFormatter(argparse.ArgumentDefaultsHelpFormatter):
 
 
 def _show_defaults(parser: argparse.ArgumentParser) -> None:
-    """Give every option with a default a help text, so that --help shows the default."""
+    """Give every option with a default and no help text one that shows the default (argparse
+    prints nothing for an option whose help is empty)."""
     for action in parser._actions:
         if action.help is None and not _no_default(action):
-            action.help = " "
+            action.help = "(default: %(default)s)"
+
+
+def _out_root(entry: Any) -> str:
+    """Where an entry's fresh run folders go: ``out``, ``out/bench`` for a benchmark (so that
+    ``inhand bench reorient`` and ``inhand run reorient`` do not share ``out/reorient``)."""
+    return "out/bench" if entry.kind == "benchmark" else "out"
 
 
 def _parse_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[Any, argparse.Namespace]:
     """The entry's config from its options, with the skeleton's ``--seed`` and ``--out``."""
+    opts = entry_parser(entry, prog).parse_args(list(rest))
+    if opts.smoke:
+        return entry.fast_config(), opts
+    return entry.config_from_args(opts), opts
+
+
+def entry_parser(entry: Any, prog: str) -> argparse.ArgumentParser:
+    """The parser of ``inhand run|bench|sweep NAME``: the skeleton's options and the entry's."""
     sub = _Parser(
         prog=prog,
         description=entry.summary,
@@ -110,7 +126,7 @@ def _parse_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[Any, argpa
         "--out",
         default=None,
         help=f"output folder: new, empty, or an earlier run's (cleared); by default a fresh "
-        f"out/{entry.name}/<YYYYmmdd-HHMMSS>",
+        f"{_out_root(entry)}/{entry.name}/<YYYYmmdd-HHMMSS>",
     )
     sub.add_argument(
         "--smoke",
@@ -119,24 +135,35 @@ def _parse_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[Any, argpa
     )
     if entry.kind == "benchmark":
         sub.add_argument("--json", default=None, help="also write the figures to this JSON file")
+    else:
+        sub.add_argument(
+            "--viewer",
+            action="store_true",
+            help="show the simulated world in MuJoCo's interactive viewer as it runs, throttled "
+            "to real time (needs a display; without one the run goes on and says so)",
+        )
     entry.add_arguments(sub)
     _show_defaults(sub)
-    opts = sub.parse_args(list(rest))
-    if opts.smoke:
-        return entry.fast_config(), opts
-    return entry.config_from_args(opts), opts
+    return sub
 
 
 def _run_entry(entry: Any, prog: str, rest: Sequence[str]) -> tuple[int, Any, argparse.Namespace]:
     from inhand.experiments.skeleton import run_experiment
 
     config, opts = _parse_entry(entry, prog, rest)
+    viewer = None
+    if getattr(opts, "viewer", False):
+        from inhand.viz.viewer import LiveViewer
+
+        viewer = LiveViewer()
     report = run_experiment(
         entry,
         config,
         opts.out,
         show_progress=sys.stderr.isatty(),
         command=["inhand", *prog.split()[1:], *rest],
+        out_root=_out_root(entry),
+        viewer=viewer,
     )
     if report.result.status == "interrupted":
         print(f"inhand: interrupted; partial results in {report.out_dir}", file=sys.stderr)
@@ -196,27 +223,19 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _cmd_up(args: argparse.Namespace) -> int:
-    from inhand.experiments.threshold.config import ThresholdRunConfig
-    from inhand.experiments.threshold.up import UpOptions, run_up
+    from inhand.experiments.skeleton import run_experiment
+    from inhand.experiments.threshold.up_experiment import ThresholdUp
 
-    config = ThresholdRunConfig(
-        object_name=args.object, seed=args.seed, threshold_on=args.threshold_on
+    entry = ThresholdUp()
+    report = run_experiment(
+        entry,
+        entry.config_from_args(args),
+        args.out,
+        command=["inhand", *args.argv],
     )
-    options = UpOptions(
-        bus=args.bus,
-        duration_s=args.duration,
-        out=Path(args.out),
-        network=Path(args.network) if args.network else None,
-    )
-    summary = run_up(config, options)
-    from inhand.experiments.table import format_cell
-
-    for key in ("ended", "crushed", "dropped", "completed", "peak_force_n", "hardness"):
-        print(f"{key:>14}: {format_cell(summary.get(key))}")
-    path = Path(args.out) / "up_summary.json"
-    if path.exists():
-        print(f"wrote {path}")
-    return 0 if summary.get("completed") else 1
+    if report.result.status == "interrupted":
+        print(f"inhand: interrupted; partial results in {report.out_dir}", file=sys.stderr)
+    return report.exit_code
 
 
 def _cmd_schema(_: argparse.Namespace) -> int:
@@ -259,11 +278,22 @@ def build_parser() -> argparse.ArgumentParser:
     up = subs.add_parser(
         "up",
         help="start a method's controllers as separate processes beside the simulated plant",
+        formatter_class=_DefaultsFormatter,
     )
     up.add_argument("method", choices=("threshold",), help="the method (s4: threshold)")
-    up.add_argument("--object", choices=("wood-block", "paper-box", "random"), default="wood-block")
-    up.add_argument("--seed", type=int, default=0)
-    up.add_argument("--threshold-on", choices=("total", "element"), default="total")
+    up.add_argument(
+        "--object",
+        choices=("wood-block", "paper-box", "random"),
+        default="wood-block",
+        help="the s4 object (random: a box of stated stiffness drawn from --seed)",
+    )
+    up.add_argument("--seed", type=int, default=0, help="seed of every random draw (>= 0)")
+    up.add_argument(
+        "--threshold-on",
+        choices=("total", "element"),
+        default="total",
+        help="STOP / EVADE on each fingertip's total force or on s4's per-element F1 / F2",
+    )
     up.add_argument(
         "--bus",
         choices=("zenoh", "inproc"),
@@ -271,22 +301,51 @@ def build_parser() -> argparse.ArgumentParser:
         help="zenoh: one process per node on loopback (default); inproc: threads",
     )
     up.add_argument("--duration", type=float, default=30.0, help="simulated time limit, s")
-    up.add_argument("--out", default="out/up-threshold", help="folder of up_summary.json")
+    up.add_argument(
+        "--out",
+        default=None,
+        help="output folder: new, empty, or an earlier run's (cleared); by default a fresh "
+        "out/up-threshold/<YYYYmmdd-HHMMSS>",
+    )
     up.add_argument(
         "--network", default=None, help="network file: allowed peers, TLS (docs/runtime.md)"
     )
+    _show_defaults(up)
     return parser
+
+
+def _viewer_gl(argv: Sequence[str]) -> None:
+    """With ``--viewer`` and a display, offscreen rendering (cameras, ``--video``) goes through
+    GLFW like the viewer's window: an EGL context beside the window's GLX one ends the process
+    (an X error or a libglvnd assertion, measured under Xvfb). A ``MUJOCO_GL`` the user set is
+    kept (with a line saying what to do if the run then crashes), and so is a backend already
+    loaded (MuJoCo reads ``MUJOCO_GL`` when imported)."""
+    if "--viewer" not in argv or not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    ):
+        return
+    if _GL_SET_BY_USER:
+        if _GL_SET_BY_USER != "glfw":
+            print(
+                f"viewer: MUJOCO_GL={_GL_SET_BY_USER} is set; if the run renders offscreen and "
+                "crashes beside the window, unset it (or set MUJOCO_GL=glfw)"
+            )
+        return
+    if "mujoco" not in sys.modules:
+        os.environ["MUJOCO_GL"] = "glfw"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``inhand`` command."""
     argv = list(sys.argv[1:] if argv is None else argv)
+    _viewer_gl(argv)
     if argv[:1] in (["run"], ["bench"], ["sweep"]) and (
         len(argv) == 1 or argv[1] in ("-h", "--help")
     ):
         return _entries_help(argv[0])
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.argv = argv
     commands = {
         "runs": _cmd_runs,
         "list": _cmd_list,
@@ -304,6 +363,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("inhand: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # ``inhand list | head``: the reader stopped reading
+        _silence_stdout()
+        return 141  # 128 + SIGPIPE, as a tool killed by the broken pipe reports
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null so that the exit's flush does not fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # no real file behind stdout (a test's)
+        pass
 
 
 if __name__ == "__main__":
