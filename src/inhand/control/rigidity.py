@@ -61,7 +61,7 @@ from inhand.errors import ConfigError
 from inhand.estimation.grasped_pose import GraspedPoseConfig, GraspedPoseFilter
 from inhand.estimation.tip_stiffness import fit_tip_stiffness
 from inhand.kinematics.chain import point_jacobian
-from inhand.kinematics.hand import HandKinematics
+from inhand.kinematics.hand import FingerKinematics, HandKinematics
 from inhand.kinematics.penetration_ik import solve_penetration_ik
 from inhand.sensors.readings import JointEffort, PoseMeasurement
 from inhand.spatial.polyline import PathReference
@@ -410,7 +410,7 @@ class RigidityController:
         if cfg.k_mode == "identified" and not np.all(np.isfinite(self._k) & (self._k > 0)):
             return self._command(
                 self._anchor,
-                ControlStatus(code=Status.FAULT, reason=f"press test gave k {self._k[:, 0]} m/N"),
+                ControlStatus(code=Status.FAULT, reason=_k_fault(self._fingers, self._k[:, 0])),
             )
         self._phase = "hold"
         self._t_phase = math.inf  # set at the first hold tick
@@ -561,3 +561,17 @@ class RigidityController:
 
 
 _PHASES = ("idle", "bias", "close", "press", "hold", "track")
+
+
+def _k_fault(fingers: tuple[FingerKinematics, ...], k_m_per_n: FloatArray) -> str:
+    """Why the press test gave no usable k: each finger's value, in mm/N, the bad ones named."""
+    parts = [
+        f"{f.name} {k * 1e3:.2f}" if math.isfinite(k) and k > 0 else f"{f.name} none"
+        for f, k in zip(fingers, k_m_per_n.tolist(), strict=True)
+    ]
+    bad = [f.name for f, k in zip(fingers, k_m_per_n.tolist(), strict=True)
+           if not (math.isfinite(k) and k > 0)]  # fmt: skip
+    return (
+        f"the press test found no stiffness for {', '.join(bad)} (their push did not rise "
+        f"with depth); k per finger, mm/N: {', '.join(parts)}"
+    )

@@ -142,6 +142,14 @@ class ReorientBench(Experiment[ReorientBenchConfig]):
             trial=ReorientExperimentConfig(angle_deg=3.0, rotation_time_limit_s=0.5)
         )
 
+    def headline(self, config: ReorientBenchConfig) -> str:
+        t = config.trial
+        profiled = ", profiled (cProfile adds its cost)" if config.profile else ""
+        return (
+            f"bench reorient: one s1 trial ({t.object_name}, {t.angle_deg:g} deg), the "
+            f"rotation loop timed beside the bare physics, seed {config.seed}{profiled}"
+        )
+
     def run(self, config: ReorientBenchConfig, ctx: RunContext) -> Outcome:
         if not config.profile:
             return Outcome(metrics=bench_reorient(config.trial))
