@@ -46,3 +46,38 @@ def test_the_s1_controllers_rotate_the_object_through_the_environment() -> None:
     example = runpy.run_path(str(EXAMPLE))
     achieved_deg = example["main"](steps=250, seed=0)
     assert 3.0 < achieved_deg < 40.0  # about x, toward the 35 deg goal (measured 13.7 in 400)
+
+
+@pytest.mark.parametrize(
+    ("env_id", "steps"),
+    [("InHand-KukaPairVisuotactile-v0", 60), ("InHand-PlanarDualArmHaptic-v0", 100)],
+)
+def test_holding_still_leaves_the_object_where_it_was(env_id: str, steps: int) -> None:
+    """Holding the first command: the object rests (s2: on its pedestal; s5: between the
+    hands), the episode goes on and the reward is the object's own (near-zero) motion."""
+    env = gymnasium.make(env_id)
+    obs, _ = env.reset(seed=1)
+    plant = env.unwrapped.plant
+    p0 = plant.truth().X_PO[:3, 3].copy()
+    total = 0.0
+    for _ in range(steps):
+        obs, reward, terminated, _, info = env.step(obs["q_command"])
+        total += reward
+        assert not terminated, info
+    drift = float(np.linalg.norm(plant.truth().X_PO[:3, 3] - p0))
+    assert drift < 2e-3, drift
+    assert abs(total) < 0.05
+
+
+def test_the_leap_world_ends_dropped_when_the_hand_lets_the_cup_fall() -> None:
+    """s3's world: the open hand never holds the cup, so once the hand-over lets go it falls and
+    the episode ends 'dropped' with the penalty."""
+    env = gymnasium.make("InHand-LeapRigidity-v0", release_at_s=0.1)
+    obs, _ = env.reset(seed=0)
+    q_open = env.unwrapped.world.q_lower * 0.0 + obs["q_command"]
+    for _ in range(200):
+        obs, reward, terminated, _, info = env.step(q_open)
+        if terminated:
+            break
+    assert terminated and info["termination"] == "dropped"
+    assert reward <= -1.0

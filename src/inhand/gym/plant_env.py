@@ -75,15 +75,15 @@ class EnvSettings:
 def flatten_observation(observation: Observation) -> dict[str, FloatArray]:
     """The observation as named float arrays (module docstring)."""
     out = {
-        "q": np.asarray(observation.joints.q, dtype=np.float64),
-        "q_command": np.asarray(observation.q_command, dtype=np.float64),
+        "q": np.array(observation.joints.q, dtype=np.float64),
+        "q_command": np.array(observation.q_command, dtype=np.float64),
     }
     for name in sorted(observation.readings):
         reading = observation.readings[name]
         for f in dataclasses.fields(reading):
             value = getattr(reading, f.name)
             if isinstance(value, np.ndarray) and value.dtype.kind in "fbiu":
-                out[f"{name}/{f.name}"] = np.asarray(value, dtype=np.float64)
+                out[f"{name}/{f.name}"] = np.array(value, dtype=np.float64)  # a copy
     return out
 
 
