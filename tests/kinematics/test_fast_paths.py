@@ -187,3 +187,20 @@ def test_float_and_batched_branches_equal_the_array_form(name: str) -> None:
                 assert e == pytest.approx(float(np.broadcast_to(e_ref, 5)[j]), abs=1e-12)
                 want = [float(np.broadcast_to(x, 5)[j]) for x in a_ref]
                 np.testing.assert_allclose(a, want, rtol=0, atol=1e-12)
+
+
+def test_the_force_laws_float_stiffness_equals_fingertip_stiffness() -> None:
+    from inhand.control.force_law import fingertip_stiffness, force_gain
+
+    hand = allegro_kinematics()
+    rng = np.random.default_rng(7)
+    for f in hand.fingers:
+        for _ in range(20):
+            q = rng.uniform(f.chain.lower, f.chain.upper)
+            n = rng.normal(size=3)
+            n /= np.linalg.norm(n)
+            J = point_jacobian(f.chain, q, f.tip_center_L)
+            k = fingertip_stiffness(
+                J, n, hand.servo_stiffness_nm_per_rad, hand.tip_compliance_m_per_n
+            )
+            assert force_gain(hand, f, q, n, 1e-4, 0.05) == pytest.approx(0.05 / k, rel=1e-12)
