@@ -204,3 +204,37 @@ def test_the_force_laws_float_stiffness_equals_fingertip_stiffness() -> None:
                 J, n, hand.servo_stiffness_nm_per_rad, hand.tip_compliance_m_per_n
             )
             assert force_gain(hand, f, q, n, 1e-4, 0.05) == pytest.approx(0.05 / k, rel=1e-12)
+
+
+def test_fingertip_states_from_force_readings_equal_the_checked_estimate() -> None:
+    """read_fingertips' float path against estimate_fingertip_contact with the sensor frame at
+    the dome centre and the 4x4 FK, for valid, weak and invalid readings."""
+    from inhand.control.fingertips import read_fingertips
+    from inhand.control.interface import Observation
+    from inhand.estimation.fingertip_contact import estimate_fingertip_contact
+    from inhand.sensors.readings import Force3, JointState
+    from inhand.spatial.transforms import make
+
+    hand = allegro_kinematics()
+    rng = np.random.default_rng(8)
+    for trial in range(20):
+        q = rng.uniform(hand.lower, hand.upper)
+        forces = {f.sensor: rng.normal(scale=[2.0, 0.01][trial % 2], size=3) for f in hand.fingers}
+        readings = {s: Force3(t=0.0, valid=trial % 5 != 0, force_S=v) for s, v in forces.items()}
+        obs = Observation(t=0.0, joints=JointState(t=0.0, q=q), q_command=q, readings=readings)
+        tips = read_fingertips(hand, obs, min_force_n=0.3)
+        for f in hand.fingers:
+            ref = estimate_fingertip_contact(
+                readings[f.sensor], center_L=f.tip_center_L, radius=f.tip_radius,
+                X_LS=make(p=f.tip_center_L), min_force_n=0.3,
+            )  # fmt: skip
+            X = forward_kinematics(f.chain, q[list(f.joint_indices)])
+            got = tips[f.name]
+            assert got.contact.valid == ref.valid
+            assert got.contact.force_n == pytest.approx(ref.force_n, abs=1e-15)
+            np.testing.assert_allclose(got.contact.p_L, ref.p_L, rtol=0, atol=1e-15)
+            np.testing.assert_allclose(got.X_WL, X, rtol=0, atol=1e-15)
+            p_L = ref.p_L if ref.valid else f.tip_center_L
+            np.testing.assert_allclose(got.p_W, X[:3, :3] @ p_L + X[:3, 3], rtol=0, atol=1e-15)
+            n_W = X[:3, :3] @ ref.normal_L if ref.valid else np.zeros(3)
+            np.testing.assert_allclose(got.normal_W, n_W, rtol=0, atol=1e-15)
