@@ -39,18 +39,23 @@ def _ideal(name: str = "index_force", **kw: object) -> FingertipForceConfig:
     )  # type: ignore[arg-type]
 
 
-@pytest.mark.parametrize("cone", CONES.values(), ids=CONES.keys())
-def test_box_on_upward_sphere_sensor_reads_its_weight(cone: mujoco.mjtCone) -> None:
-    """Sensor sphere is geom1 of the contact (sphere < box): force on it = -frame^T f."""
-    mass = 0.137
+def _box_on_tip(cone: mujoco.mjtCone, *, mass_kg: float, gap_m: float) -> mujoco.MjModel:
+    """A fixed sensor sphere (site z up) with a box on a vertical slide ``gap_m`` above it."""
     spec = _spec(cone)
     tip = spec.worldbody.add_body(name="finger", pos=[0.0, 0.0, 0.1])
     tip.add_geom(name="index_tip", type=_G.mjGEOM_SPHERE, size=[R_TIP, 0, 0])
     tip.add_site(name="index_tip")  # z up
-    obj = spec.worldbody.add_body(name="obj", pos=[0.0, 0.0, 0.1 + R_TIP + 0.02])
+    obj = spec.worldbody.add_body(name="obj", pos=[0.0, 0.0, 0.1 + R_TIP + gap_m])
     obj.add_joint(name="z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1])
-    obj.add_geom(type=_G.mjGEOM_BOX, size=[0.02, 0.02, 0.02], mass=mass)
-    model = spec.compile()
+    obj.add_geom(type=_G.mjGEOM_BOX, size=[0.02, 0.02, 0.02], mass=mass_kg)
+    return spec.compile()
+
+
+@pytest.mark.parametrize("cone", CONES.values(), ids=CONES.keys())
+def test_box_on_upward_sphere_sensor_reads_its_weight(cone: mujoco.mjtCone) -> None:
+    """Sensor sphere is geom1 of the contact (sphere < box): force on it = -frame^T f."""
+    mass = 0.137
+    model = _box_on_tip(cone, mass_kg=mass, gap_m=0.02)
     data = mujoco.MjData(model)
     sensor = FingertipForceSensor(_ideal(), model)
     _settle(model, data)
@@ -251,14 +256,7 @@ def test_defaults_are_omd20_like() -> None:
 def test_a_reading_is_made_once_per_sample_and_cannot_be_changed() -> None:
     """Between two samples every physics step gets the same (read-only) reading; the next
     sample brings a new one with the sensor's new value (issue 13: sensors at their rate)."""
-    spec = _spec(CONES["elliptic"])
-    tip = spec.worldbody.add_body(name="finger", pos=[0.0, 0.0, 0.1])
-    tip.add_geom(name="index_tip", type=_G.mjGEOM_SPHERE, size=[R_TIP, 0, 0])
-    tip.add_site(name="index_tip")
-    obj = spec.worldbody.add_body(name="obj", pos=[0.0, 0.0, 0.1 + R_TIP + 0.001])
-    obj.add_joint(name="z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1])
-    obj.add_geom(type=_G.mjGEOM_BOX, size=[0.02, 0.02, 0.02], mass=0.1)
-    model = spec.compile()
+    model = _box_on_tip(CONES["elliptic"], mass_kg=0.1, gap_m=0.001)
     data = mujoco.MjData(model)
     sensor = FingertipForceSensor(_ideal(rate_hz=250.0, delay_s=0.0), model)  # every 4th step
     rng = np.random.default_rng(0)
@@ -278,14 +276,7 @@ def test_a_reading_is_made_once_per_sample_and_cannot_be_changed() -> None:
 def test_the_shared_contact_pass_follows_a_new_state_at_the_same_time() -> None:
     """The sensors share one pass over the contacts per state: a forward pass of another state
     at the same time (a teleport) must not return the old forces."""
-    spec = _spec(CONES["elliptic"])
-    tip = spec.worldbody.add_body(name="finger", pos=[0.0, 0.0, 0.1])
-    tip.add_geom(name="index_tip", type=_G.mjGEOM_SPHERE, size=[R_TIP, 0, 0])
-    tip.add_site(name="index_tip")
-    obj = spec.worldbody.add_body(name="obj", pos=[0.0, 0.0, 0.1 + R_TIP + 0.02])
-    obj.add_joint(name="z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1])
-    obj.add_geom(type=_G.mjGEOM_BOX, size=[0.02, 0.02, 0.02], mass=0.2)
-    model = spec.compile()
+    model = _box_on_tip(CONES["elliptic"], mass_kg=0.2, gap_m=0.02)
     data = mujoco.MjData(model)
     sensor = FingertipForceSensor(_ideal(), model)
     _settle(model, data)
