@@ -12,6 +12,7 @@ Shared by the hand controllers (they do not import each other).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -104,11 +105,18 @@ def _force_tip(
 
 def finger_q(finger: FingerKinematics, q: FloatArray) -> FloatArray:
     """The finger's joints out of the hand's joint vector."""
-    idx = finger.joint_indices
-    first = idx[0] if idx else 0
-    if idx and idx == tuple(range(first, first + len(idx))):  # contiguous: a slice, no index array
-        return np.array(q[first : first + len(idx)], dtype=float)
-    return np.asarray(q, dtype=float)[list(idx)]
+    span = _span(finger.joint_indices)
+    if span is not None:  # contiguous: a slice, no index array
+        return np.array(q[span], dtype=float)
+    return np.asarray(q, dtype=float)[list(finger.joint_indices)]
+
+
+@functools.cache
+def _span(idx: tuple[int, ...]) -> slice | None:
+    """The slice of a contiguous run of joint indices (None otherwise), found once per run."""
+    if idx and idx == tuple(range(idx[0], idx[0] + len(idx))):
+        return slice(idx[0], idx[0] + len(idx))
+    return None
 
 
 def read_fingertips(

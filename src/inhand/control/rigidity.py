@@ -565,12 +565,9 @@ _PHASES = ("idle", "bias", "close", "press", "hold", "track")
 
 def _k_fault(fingers: tuple[FingerKinematics, ...], k_m_per_n: FloatArray) -> str:
     """Why the press test gave no usable k: each finger's value, in mm/N, the bad ones named."""
-    parts = [
-        f"{f.name} {k * 1e3:.2f}" if math.isfinite(k) and k > 0 else f"{f.name} none"
-        for f, k in zip(fingers, k_m_per_n.tolist(), strict=True)
-    ]
-    bad = [f.name for f, k in zip(fingers, k_m_per_n.tolist(), strict=True)
-           if not (math.isfinite(k) and k > 0)]  # fmt: skip
+    found = {f.name: k for f, k in zip(fingers, k_m_per_n.tolist(), strict=True)}
+    bad = [name for name, k in found.items() if not (math.isfinite(k) and k > 0)]
+    parts = [f"{n} none" if n in bad else f"{n} {k * 1e3:.2f}" for n, k in found.items()]
     return (
         f"the press test found no stiffness for {', '.join(bad)} (their push did not rise "
         f"with depth); k per finger, mm/N: {', '.join(parts)}"
