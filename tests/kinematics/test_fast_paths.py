@@ -30,20 +30,22 @@ def _reference_jacobian(chain, q, p_L):
     return np.column_stack(cols)
 
 
-@pytest.mark.parametrize("finger", FINGERS, ids=lambda f: f.name)
-def test_float_fk_and_jacobian_equal_the_frame_products(finger) -> None:
-    rng = np.random.default_rng(3)
-    chain = finger.chain
+def _assert_float_kinematics_match(chain, rng, atol: float) -> None:
     for _ in range(50):
         q = rng.uniform(chain.lower, chain.upper)
         p_L = rng.normal(scale=0.02, size=3)
-        # equal to rounding: a few ulp of entries of size 1 (rotations) and 0.1 m (positions)
         np.testing.assert_allclose(
-            forward_kinematics(chain, q), joint_frames(chain, q)[-1], rtol=0, atol=4e-15
+            forward_kinematics(chain, q), joint_frames(chain, q)[-1], rtol=0, atol=atol
         )
         np.testing.assert_allclose(
-            point_jacobian(chain, q, p_L), _reference_jacobian(chain, q, p_L), rtol=0, atol=4e-15
+            point_jacobian(chain, q, p_L), _reference_jacobian(chain, q, p_L), rtol=0, atol=atol
         )
+
+
+@pytest.mark.parametrize("finger", FINGERS, ids=lambda f: f.name)
+def test_float_fk_and_jacobian_equal_the_frame_products(finger) -> None:
+    # equal to rounding: a few ulp of entries of size 1 (rotations) and 0.1 m (positions)
+    _assert_float_kinematics_match(finger.chain, np.random.default_rng(3), atol=4e-15)
 
 
 def test_the_fk_cache_answers_for_the_q_it_is_asked() -> None:
@@ -238,3 +240,31 @@ def test_fingertip_states_from_force_readings_equal_the_checked_estimate() -> No
             np.testing.assert_allclose(got.p_W, X[:3, :3] @ p_L + X[:3, 3], rtol=0, atol=1e-15)
             n_W = X[:3, :3] @ ref.normal_L if ref.valid else np.zeros(3)
             np.testing.assert_allclose(got.normal_W, n_W, rtol=0, atol=1e-15)
+
+
+def _tilted_chain(axes):
+    """A chain through every kind of joint axis: +-x, +-y, +-z and general, turned frames."""
+    from inhand.kinematics.chain import RevoluteJoint, SerialChain
+
+    rng = np.random.default_rng(11)
+    joints = []
+    for i, axis in enumerate(axes):
+        X = np.eye(4)
+        X[:3, :3] = axis_angle_to_matrix(normalize_axis(rng.normal(size=3)), rng.uniform(-1, 1))
+        X[:3, 3] = rng.normal(scale=0.03, size=3)
+        joints.append(RevoluteJoint(name=f"j{i}", X_PJ=X, axis_J=np.asarray(axis, dtype=float),
+                                    lower=-2.0, upper=2.0))  # fmt: skip
+    return SerialChain(name="tilted", joints=tuple(joints))
+
+
+@pytest.mark.parametrize(
+    "axes",
+    [
+        [(1, 0, 0), (0, -1, 0), (0, 0, 1), (-1, 0, 0), (0, 1, 0), (0, 0, -1)],
+        [(0.3, -0.5, 0.8), (0, 0, 1), (1, 2, 3), (0, -1, 0)],
+    ],
+    ids=["axis-aligned", "general"],
+)
+def test_float_fk_of_aligned_and_general_axes_equals_the_frame_products(axes) -> None:
+    # six turned joints in a row: the rounding of their products adds up to a few 1e-15
+    _assert_float_kinematics_match(_tilted_chain(axes), np.random.default_rng(5), atol=1e-14)

@@ -285,3 +285,31 @@ def test_the_shared_contact_pass_follows_a_new_state_at_the_same_time() -> None:
     data.qpos[0] += 0.01  # lift the box off the tip, same time
     mujoco.mj_forward(model, data)
     np.testing.assert_allclose(sensor.ideal_force_W(data), 0.0, atol=1e-9)
+
+
+def _stage_sample(sensor: FingertipForceSensor, data: mujoco.MjData, rng: np.random.Generator):
+    """The reference sample: the ideal force through the numpy stages."""
+    return sensor._saturate(sensor._quantize(sensor._noise(sensor.ideal_force_S(data), rng)))
+
+
+@pytest.mark.parametrize("noise_std_n", [0.0, 0.02, 0.3])
+def test_the_float_sample_equals_the_stage_pipeline(noise_std_n) -> None:
+    """Issue 13: the per-sample float path (force, frame, noise, quantiser, saturation) gives
+    the stages' numbers and draws the same noise; a 0.2 N range saturates the heavy box."""
+    model = _box_on_tip(mujoco.mjtCone.mjCONE_PYRAMIDAL, mass_kg=0.137, gap_m=0.0)
+    data = mujoco.MjData(model)
+    _settle(model, data, 0.3)
+    for range_n in ((10.0, 10.0, 40.0), (0.2, 0.2, 0.2)):
+        config = FingertipForceConfig(name="index_force", geom="index_tip", site="index_tip",
+                                      noise_std_n=noise_std_n, range_n=range_n)  # fmt: skip
+        sensor = FingertipForceSensor(config, model)
+        for seed in range(20):
+            data.qpos[0] = -1e-3 * seed  # a new contact state each time
+            mujoco.mj_forward(model, data)
+            fast, slow = np.random.default_rng(seed), np.random.default_rng(seed)
+            f_fast, sat_fast = sensor._take(data, fast)
+            f_slow, sat_slow = _stage_sample(sensor, data, slow)
+            np.testing.assert_allclose(f_fast, f_slow, rtol=0, atol=1e-15)
+            assert sat_fast == sat_slow == (range_n[2] < 1.0)
+            assert fast.random() == slow.random()  # the same draws were made
+            assert not f_fast.flags.writeable

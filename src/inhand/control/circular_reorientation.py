@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from inhand.control.fingertips import FingertipState, finger_q, read_fingertips
+from inhand.control.fingertips import FingertipState, finger_q, read_fingertips, set_finger_q
 from inhand.control.grasp_keeping import keep_grasp, tip_centroid
 from inhand.control.interface import Command, ControlStatus, Observation, Status, Task, fault_hold
 from inhand.control.reorient_config import (
@@ -113,6 +113,7 @@ class CircularReorientation:
         self._task: ReorientTask | None = None
         self._c_W = np.zeros(3)
         self._progress = _Progress()
+        self._last_step: tuple[float, FloatArray] = (math.nan, np.eye(4))
 
     @property
     def rotation_point_W(self) -> FloatArray:
@@ -213,7 +214,9 @@ class CircularReorientation:
             prog.unreachable_ticks = 0
         if all(s.reachable for s in solutions.values()):
             self._commit(solutions, axis_W, theta)
-            T = _rotation_about(axis_W, self._c_W, theta)
+            last_theta, T = self._last_step
+            if last_theta != theta:  # the committed step is the last one solved, normally
+                T = _rotation_about(axis_W, self._c_W, theta)
             prog.centroid_ref_W = apply(T, prog.centroid_ref_W)
             prog.R_cmd_W = T[:3, :3] @ prog.R_cmd_W
         else:  # nothing moves: drop this tick's force adjustment rather than let it pile up
@@ -323,16 +326,17 @@ class CircularReorientation:
         (FACTS: round fingertips roll), it keeps the contact from sliding.
         """
         T = _rotation_about(axis_W, self._c_W, theta)
+        self._last_step = (theta, T)  # the tick's move, if this step is the one committed
         T_rows = T.tolist()
         kappa = self.config.orientation_weight
-        tip_turn = axis_angle_to_matrix(axis_W, kappa * theta) if kappa > 0 else None
+        tip_turn = axis_angle_to_matrix(axis_W, kappa * theta).tolist() if kappa > 0 else None
         out = {}
         for f in self.hand.fingers:
             plan = self._plans[f.name]
             q_f = finger_q(f, self._q_cmd)
             z_W = None
             if tip_turn is not None and f.kind is FingerKind.FINGER:
-                z_W = tip_turn @ plan.X_WL[:3, 2]  # turn the tip by kappa theta about the axis
+                z_W = _turned_z(tip_turn, plan.X_WL)  # turn the tip by kappa theta about the axis
             if not self.config.rolling_compensation:
                 p_f_L = plan.X_LF[:3, 3]
                 out[f.name] = solve_finger_ik(
@@ -340,8 +344,8 @@ class CircularReorientation:
                 )
                 continue
             target = _rolling_target(
-                T_rows, plan.X_WL, f.tip_center_L, f.tip_radius * normals_W[f.name],
-                theta * plan.tip_turn_W,  # the dome's turn, predicted from the last step
+                T_rows, plan.X_WL, f.tip_center_L, f.tip_radius, normals_W[f.name],
+                theta, plan.tip_turn_W,  # the dome's turn, predicted from the last step
             )  # fmt: skip
             out[f.name] = solve_finger_ik(
                 f, target, f.tip_center_L, q_f, z_W_target=z_W, tol_m=_IK_TOL_M
@@ -373,7 +377,7 @@ class CircularReorientation:
         learn = abs(theta) >= _TIP_TURN_MIN_STEP_SHARE * math.radians(self.config.speed.step_deg)
         for f in self.hand.fingers:
             q_f = solutions[f.name].q
-            self._q_cmd[list(f.joint_indices)] = q_f
+            set_finger_q(f, self._q_cmd, q_f)
             plan = self._plans[f.name]
             X_new = forward_kinematics(f.chain, q_f)
             if learn:
@@ -420,15 +424,19 @@ def _rolling_target(
     T: list[list[float]],
     X_WL: FloatArray,
     c_L: FloatArray,
-    r_n_W: FloatArray,
-    dphi_W: FloatArray,
+    radius: float,
+    n_W: FloatArray,
+    theta: float,
+    tip_turn_W: FloatArray,
 ) -> FloatArray:
     """The dome centre's target p_o + T p_c - p_c - dphi x r n (:meth:`CircularReorientation.
-    _solve`), p_o = X_WL c_L and p_c = p_o + r n, in floats."""
+    _solve`), p_o = X_WL c_L, p_c = p_o + r n and dphi = theta ``tip_turn_W``, in floats."""
     (r0, r1, r2, ox), (r3, r4, r5, oy), (r6, r7, r8, oz), _ = X_WL.tolist()
     cx, cy, cz = c_L.tolist()
-    rx, ry, rz = r_n_W.tolist()
-    dx, dy, dz = dphi_W.tolist()
+    nx, ny, nz = n_W.tolist()
+    rx, ry, rz = radius * nx, radius * ny, radius * nz
+    ux, uy, uz = tip_turn_W.tolist()
+    dx, dy, dz = theta * ux, theta * uy, theta * uz
     px = r0 * cx + r1 * cy + r2 * cz + ox  # p_o
     py = r3 * cx + r4 * cy + r5 * cz + oy
     pz = r6 * cx + r7 * cy + r8 * cz + oz
@@ -440,6 +448,15 @@ def _rolling_target(
             py + (t3 * qx + t4 * qy + t5 * qz + ty) - qy - (dz * rx - dx * rz),
             pz + (t6 * qx + t7 * qy + t8 * qz + tz) - qz - (dx * ry - dy * rx),
         ]
+    )
+
+
+def _turned_z(R: list[list[float]], X_WL: FloatArray) -> FloatArray:
+    """R z with z the third column of X_WL's rotation, in floats (per finger and tick)."""
+    (_, _, z0, _), (_, _, z1, _), (_, _, z2, _), _ = X_WL.tolist()
+    (a0, a1, a2), (a3, a4, a5), (a6, a7, a8) = R
+    return np.array(
+        [a0 * z0 + a1 * z1 + a2 * z2, a3 * z0 + a4 * z1 + a5 * z2, a6 * z0 + a7 * z1 + a8 * z2]
     )
 
 

@@ -31,7 +31,13 @@ from inhand.kinematics.hand import FingerKinematics, HandKinematics
 from inhand.sensors.readings import Force3, TactileImage
 from inhand.spatial.transforms import make
 
-__all__ = ["TACTILE_THRESHOLD_N", "FingertipState", "finger_q", "read_fingertips"]
+__all__ = [
+    "TACTILE_THRESHOLD_N",
+    "FingertipState",
+    "finger_q",
+    "read_fingertips",
+    "set_finger_q",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -56,9 +62,12 @@ class FingertipState:
     normal_W: FloatArray
 
 
-def _finite3(a: FloatArray) -> bool:
-    x = np.asarray(a, dtype=float).reshape(-1)
-    return x.shape == (3,) and math.isfinite(float(x @ x))
+def _finite3(a: FloatArray) -> tuple[float, float, float] | None:
+    """The three values of a finite 3-vector, None for any other shape or a non-finite one."""
+    x = np.asarray(a, dtype=float).reshape(-1).tolist()
+    if len(x) != 3 or not math.isfinite(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]):
+        return None
+    return x[0], x[1], x[2]
 
 
 def _pose(R: tuple[float, ...], o: tuple[float, float, float]) -> FloatArray:
@@ -72,34 +81,32 @@ def _force_tip(
     finger: FingerKinematics,
     R: tuple[float, ...],
     o: tuple[float, float, float],
-    reading: Force3,
+    force_S: FloatArray,
+    valid: bool,
     min_force_n: float,
 ) -> FingertipState:
-    """A three-axis reading's fingertip state in floats (the per-tick path).
+    """A finite three-axis reading's fingertip state in floats (the per-tick path).
 
     The sensor frame is L moved to the dome centre, so f_L = f_S; the estimate is
     :func:`~inhand.estimation.fingertip_contact.estimate_fingertip_contact`'s (a test holds
     them equal), without re-validating the hand's geometry every tick.
     """
     contact = contact_from_force_L(
-        np.array(reading.force_S, dtype=float),
-        reading.valid,
-        finger.tip_center_L,
-        finger.tip_radius,
-        min_force_n,
+        force_S, valid, finger.tip_center_L, finger.tip_radius, min_force_n
     )
     x, y, z = (contact.p_L if contact.valid else finger.tip_center_L).tolist()
     p_W = np.array(
         [R[0] * x + R[1] * y + R[2] * z + o[0], R[3] * x + R[4] * y + R[5] * z + o[1],
          R[6] * x + R[7] * y + R[8] * z + o[2]]
     )  # fmt: skip
-    normal_W = np.zeros(3)
     if contact.valid:
         nx, ny, nz = contact.normal_L.tolist()
         normal_W = np.array(
             [R[0] * nx + R[1] * ny + R[2] * nz, R[3] * nx + R[4] * ny + R[5] * nz,
              R[6] * nx + R[7] * ny + R[8] * nz]
         )  # fmt: skip
+    else:
+        normal_W = np.zeros(3)
     return FingertipState(contact=contact, X_WL=_pose(R, o), p_W=p_W, normal_W=normal_W)
 
 
@@ -109,6 +116,15 @@ def finger_q(finger: FingerKinematics, q: FloatArray) -> FloatArray:
     if span is not None:  # contiguous: a slice, no index array
         return np.array(q[span], dtype=float)
     return np.asarray(q, dtype=float)[list(finger.joint_indices)]
+
+
+def set_finger_q(finger: FingerKinematics, q: FloatArray, q_finger: FloatArray) -> None:
+    """Write the finger's joints ``q_finger`` into the hand's joint vector ``q`` (in place)."""
+    span = _span(finger.joint_indices)
+    if span is not None:
+        q[span] = q_finger
+    else:
+        q[list(finger.joint_indices)] = q_finger
 
 
 @functools.cache
@@ -140,8 +156,9 @@ def read_fingertips(
     for finger in hand.fingers:
         reading = observation.readings.get(finger.sensor)
         R, o = link_pose_floats(finger.chain, finger_q(finger, q))
-        if isinstance(reading, Force3) and _finite3(reading.force_S):
-            out[finger.name] = _force_tip(finger, R, o, reading, min_force_n)
+        if isinstance(reading, Force3) and _finite3(reading.force_S) is not None:
+            f_S = np.array(reading.force_S, dtype=float)
+            out[finger.name] = _force_tip(finger, R, o, f_S, reading.valid, min_force_n)
             continue
         X_WL = _pose(R, o)
         if isinstance(reading, TactileImage):

@@ -13,6 +13,8 @@ three fingers gets about three times their force.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -48,5 +50,40 @@ def balanced_forces(
     k = len(n)
     if k == 0:
         return np.zeros(0)
-    f = np.linalg.solve(np.eye(k) + weight * (n @ n.T), np.full(k, float(f_desired_n)))
-    return np.asarray(np.clip(f, f_min_n, f_max_n), dtype=float)
+    rows = n.tolist()
+    A = [[(1.0 if i == j else 0.0) + weight * _dot(a, b) for j, b in enumerate(rows)]
+         for i, a in enumerate(rows)]  # fmt: skip
+    f = _cholesky_solve(A, [float(f_desired_n)] * k)
+    return np.array([min(max(x, f_min_n), f_max_n) for x in f])
+
+
+def _dot(a: list[float], b: list[float]) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _cholesky_solve(A: list[list[float]], b: list[float]) -> list[float]:
+    """x with A x = b for a symmetric positive definite A (I + w G here), in plain floats:
+    A = L L^T, then two triangular solves (a handful of contacts per tick)."""
+    k = len(b)
+    L: list[list[float]] = []
+    for i in range(k):
+        row, Ai = [0.0] * (i + 1), A[i]
+        for j in range(i + 1):
+            acc, Lj = Ai[j], L[j] if j < i else row
+            for m in range(j):
+                acc -= row[m] * Lj[m]
+            row[j] = math.sqrt(acc) if i == j else acc / Lj[j]
+        L.append(row)
+    y = [0.0] * k
+    for i in range(k):
+        acc, row = b[i], L[i]
+        for m in range(i):
+            acc -= row[m] * y[m]
+        y[i] = acc / row[i]
+    x = [0.0] * k
+    for i in range(k - 1, -1, -1):
+        acc = y[i]
+        for m in range(i + 1, k):
+            acc -= L[m][i] * x[m]
+        x[i] = acc / L[i][i]
+    return x

@@ -42,7 +42,6 @@ from inhand.control.force_balance import balanced_forces
 from inhand.control.force_law import force_gain, push_distance
 from inhand.errors import ConfigError
 from inhand.kinematics.hand import HandKinematics
-from inhand.spatial.transforms import apply
 
 __all__ = [
     "ForceKeepingConfig",
@@ -132,7 +131,15 @@ def force_targets(
 
 def tip_centroid(hand: HandKinematics, tips: Mapping[str, FingertipState]) -> FloatArray:
     """c: centroid of the measured fingertip-dome centres of every finger, {W}, m."""
-    return np.mean([apply(tips[f.name].X_WL, f.tip_center_L) for f in hand.fingers], axis=0)
+    sx = sy = sz = 0.0  # plain floats: this runs on every tick
+    for f in hand.fingers:
+        (r0, r1, r2, ox), (r3, r4, r5, oy), (r6, r7, r8, oz), _ = tips[f.name].X_WL.tolist()
+        x, y, z = f.tip_center_L.tolist()
+        sx += r0 * x + r1 * y + r2 * z + ox
+        sy += r3 * x + r4 * y + r5 * z + oy
+        sz += r6 * x + r7 * y + r8 * z + oz
+    k = len(hand.fingers)
+    return np.array([sx / k, sy / k, sz / k])
 
 
 def centroid_hold(centroid_W: FloatArray, reference_W: FloatArray, gain: float) -> FloatArray:

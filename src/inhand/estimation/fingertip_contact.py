@@ -17,6 +17,7 @@ tangential load) the estimate is exact. A 6-axis sensor would remove the bias.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,11 +97,14 @@ def contact_from_force_L(
     The per-tick kernel: it checks neither the geometry nor the force (callers with a
     validated hand model and a finite reading use it; everyone else the checked function).
     """
-    magnitude = float(np.linalg.norm(f_L))
+    fx, fy, fz = f_L.tolist()  # plain floats: this runs per finger on every tick
+    magnitude = math.sqrt(fx * fx + fy * fy + fz * fz)
     if not valid or magnitude < max(min_force_n, 1e-12):
         return FingertipContact(False, magnitude, center_L.copy(), np.zeros(3), f_L)
-    n_L = -f_L / magnitude
-    return FingertipContact(True, magnitude, center_L + radius * n_L, n_L, f_L)
+    nx, ny, nz = -fx / magnitude, -fy / magnitude, -fz / magnitude
+    cx, cy, cz = center_L.tolist()
+    p_L = np.array([cx + radius * nx, cy + radius * ny, cz + radius * nz])
+    return FingertipContact(True, magnitude, p_L, np.array([nx, ny, nz]), f_L)
 
 
 def estimate_fingertip_contact_tactile(

@@ -7,6 +7,7 @@ import cProfile
 import io
 import pstats
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -15,7 +16,7 @@ import numpy as np
 
 from inhand.errors import ConfigError
 from inhand.experiments.budgets import budget_criterion
-from inhand.experiments.criteria import Criterion
+from inhand.experiments.criteria import Criterion, at_most
 from inhand.experiments.haptic.bench import HapticBench
 from inhand.experiments.registry import register
 from inhand.experiments.reorient.config import ReorientExperimentConfig
@@ -23,9 +24,12 @@ from inhand.experiments.reorient.run import run_trial
 from inhand.experiments.reorient.world import ReorientWorld
 from inhand.experiments.sensing.bench import SensorsBench
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext
-from inhand.sim.timing import bare_step_times_us
+from inhand.sim.timing import StateTape, bare_step_times_us, replayed_step_us
 
-__all__ = ["ReorientBench", "ReorientBenchConfig", "bench_reorient"]
+__all__ = ["CLOSED_LOOP_RATIO_LIMIT", "ReorientBench", "ReorientBenchConfig", "bench_reorient"]
+
+CLOSED_LOOP_RATIO_LIMIT = 5.0
+"""The s1 closed loop may cost at most this many times its own bare physics (issue 13)."""
 
 
 def bench_reorient(
@@ -33,9 +37,16 @@ def bench_reorient(
 ) -> dict[str, float]:
     """Bare physics step vs the full closed loop on the same reorientation world.
 
-    The trial runs as usual, but without the recorder in its rotation phase; when that phase
-    starts the world's state is copied, and after the trial the copy is stepped bare (no sensors,
-    estimation, controller or safety layer). Both are timed in this one process.
+    The trial runs as usual, but without the recorder in its rotation phase, and is timed
+    against two bare figures in this one process (no sensors, estimation, controller or
+    safety layer):
+
+    - ``bare_replay_step_us``: the rotation's own physics steps, replayed from the states the
+      loop passed through (one per tick, its commands included; :func:`replayed_step_us`).
+      ``closed_over_replay_ratio`` is the closed loop's cost over this: what the software adds.
+    - ``bare_step_us``: the state at the rotation's start stepped with its commands held (the
+      figure of earlier versions; the grasp settles, so its contacts solve faster than the
+      moving ones of the rotation, and ``overhead_ratio`` over it counts that too).
 
     ``profile_to``: also profile the rotation phase's loop (cProfile) and write its top functions
     there; the figures then carry the profiler's own cost.
@@ -44,20 +55,31 @@ def bench_reorient(
     marks: dict[str, float] = {}
     snapshot: dict[str, mujoco.MjData] = {}
     profiler = cProfile.Profile() if profile_to is not None else None
+    tape: list[StateTape] = []  # the rotation's physics states, one per tick
+    rotating = [False]
 
     def on_phase(phase: str, world: ReorientWorld) -> None:
         if profiler is not None and phase == "hold":
             profiler.disable()
         marks[phase] = time.perf_counter()
         marks[f"{phase}_sim"] = world.plant.time
+        rotating[0] = phase == "rotate"
         if phase == "rotate":
             d = mujoco.MjData(world.model)
             mujoco.mj_copyData(d, world.model, world.plant.data)
             snapshot["data"] = d
+            tape.append(StateTape(world.model))
             if profiler is not None:
                 profiler.enable()
 
-    outcome = run_trial(config, phase_hook=on_phase, record_rotation=False)
+    def on_tick(world: ReorientWorld) -> Callable[[], None]:
+        def record() -> None:  # after the tick's command is written, before its physics
+            if rotating[0]:
+                tape[0].record(world.plant.data)
+
+        return record
+
+    outcome = run_trial(config, phase_hook=on_phase, frame_hook=on_tick, record_rotation=False)
     if profiler is not None and profile_to is not None:
         profiler.disable()
         _write_profile(profiler, profile_to)
@@ -68,12 +90,16 @@ def bench_reorient(
     rot_sim = marks["hold_sim"] - marks["rotate_sim"]
     n_phys = max(1, round(rot_sim / world.plant.physics_dt))
     bare = bare_step_times_us(world.model, snapshot["data"], n_steps=min(5000, max(1000, n_phys)))
+    substeps = round(config.control_dt / world.plant.physics_dt)
+    replayed = replayed_step_us(tape[0], substeps)
     ticks = np.asarray(outcome.rotate_tick_wall_s) * 1e6
     closed = rot_wall / n_phys * 1e6
     return {
         "bare_step_us": float(np.median(bare)),
+        "bare_replay_step_us": replayed,
         "closed_loop_step_us": float(closed),
         "overhead_ratio": float(closed / np.median(bare)),
+        "closed_over_replay_ratio": float(closed / replayed),
         "tick_over_physics_ratio": float(
             np.median(ticks) / (np.median(bare) * config.control_dt / world.plant.physics_dt)
         ),
@@ -157,7 +183,16 @@ class ReorientBench(Experiment[ReorientBenchConfig]):
         return Outcome(metrics=bench_reorient(config.trial, profile_to=path), artifacts=[path.name])
 
     def criteria(self, config: ReorientBenchConfig, outcome: Outcome) -> list[Criterion]:
-        return [budget_criterion("reorient", "controller_tick_p99_us", outcome.metrics)]
+        m = outcome.metrics
+        return [
+            budget_criterion("reorient", "controller_tick_p99_us", m),
+            at_most(
+                "closed_over_replay_ratio",
+                m["closed_over_replay_ratio"],
+                CLOSED_LOOP_RATIO_LIMIT,
+                "the closed loop over its own physics replayed bare",
+            ),
+        ]
 
 
 register(ReorientBench())

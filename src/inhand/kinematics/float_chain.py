@@ -59,10 +59,13 @@ class FloatChain:
     p_L: Vec
     _turned: tuple[bool, ...] = field(init=False, repr=False, compare=False)
 
+    _aligned: tuple[tuple[int, float], ...] = field(init=False, repr=False, compare=False)
+
     def __post_init__(self) -> None:
         identity = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
         turned = tuple(rot != identity for rot, _, _ in self.joints)
         object.__setattr__(self, "_turned", turned)  # joints whose R_PJ is not the identity
+        object.__setattr__(self, "_aligned", tuple(_aligned(a) for _, _, a in self.joints))
 
     @property
     def dof(self) -> int:
@@ -78,7 +81,8 @@ class FloatChain:
         ox = oy = oz = 0.0
         axes: list[Vec] = []
         origins: list[Vec] = []
-        for (R_PJ, t_PJ, axis_J), qi, turned in zip(self.joints, q, self._turned, strict=True):
+        joints = zip(self.joints, q, self._turned, self._aligned, strict=True)
+        for (R_PJ, t_PJ, axis_J), qi, turned, aligned in joints:
             (tx, ty, tz), (ax, ay, az) = t_PJ, axis_J
             ox, oy, oz = (
                 r00 * tx + r01 * ty + r02 * tz + ox,
@@ -106,31 +110,40 @@ class FloatChain:
                     r20 * p01 + r21 * p11 + r22 * p21,
                     r20 * p02 + r21 * p12 + r22 * p22,
                 )
-            x = m00 * ax + m01 * ay + m02 * az
-            y = m10 * ax + m11 * ay + m12 * az
-            z = m20 * ax + m21 * ay + m22 * az
-            axes.append((x, y, z))
             origins.append((ox, oy, oz))
-            s, c1 = math.sin(qi), 1.0 - math.cos(qi)
-            # Rodrigues about the axis in B, applied on the left of M
-            g00, g01, g02 = 1.0 - c1 * (y * y + z * z), c1 * x * y - s * z, c1 * x * z + s * y
-            g10, g11, g12 = c1 * x * y + s * z, 1.0 - c1 * (x * x + z * z), c1 * y * z - s * x
-            g20, g21, g22 = c1 * x * z - s * y, c1 * y * z + s * x, 1.0 - c1 * (x * x + y * y)
-            r00, r01, r02 = (
-                g00 * m00 + g01 * m10 + g02 * m20,
-                g00 * m01 + g01 * m11 + g02 * m21,
-                g00 * m02 + g01 * m12 + g02 * m22,
-            )
-            r10, r11, r12 = (
-                g10 * m00 + g11 * m10 + g12 * m20,
-                g10 * m01 + g11 * m11 + g12 * m21,
-                g10 * m02 + g11 * m12 + g12 * m22,
-            )
-            r20, r21, r22 = (
-                g20 * m00 + g21 * m10 + g22 * m20,
-                g20 * m01 + g21 * m11 + g22 * m21,
-                g20 * m02 + g21 * m12 + g22 * m22,
-            )
+            k, sign = aligned
+            if k == 2:  # about +-z of the joint frame: R = M R_z(sign q), columns 0 and 1 turn
+                s, c = sign * math.sin(qi), math.cos(qi)
+                axes.append((sign * m02, sign * m12, sign * m22))
+                r00, r01, r02 = c * m00 + s * m01, c * m01 - s * m00, m02
+                r10, r11, r12 = c * m10 + s * m11, c * m11 - s * m10, m12
+                r20, r21, r22 = c * m20 + s * m21, c * m21 - s * m20, m22
+            elif k == 1:  # about +-y: columns 2 and 0 turn
+                s, c = sign * math.sin(qi), math.cos(qi)
+                axes.append((sign * m01, sign * m11, sign * m21))
+                r00, r01, r02 = c * m00 - s * m02, m01, s * m00 + c * m02
+                r10, r11, r12 = c * m10 - s * m12, m11, s * m10 + c * m12
+                r20, r21, r22 = c * m20 - s * m22, m21, s * m20 + c * m22
+            elif k == 0:  # about +-x: columns 1 and 2 turn
+                s, c = sign * math.sin(qi), math.cos(qi)
+                axes.append((sign * m00, sign * m10, sign * m20))
+                r00, r01, r02 = m00, c * m01 + s * m02, c * m02 - s * m01
+                r10, r11, r12 = m10, c * m11 + s * m12, c * m12 - s * m11
+                r20, r21, r22 = m20, c * m21 + s * m22, c * m22 - s * m21
+            else:  # a general axis: Rodrigues about the axis in B, applied on the left of M
+                x = m00 * ax + m01 * ay + m02 * az
+                y = m10 * ax + m11 * ay + m12 * az
+                z = m20 * ax + m21 * ay + m22 * az
+                axes.append((x, y, z))
+                s, c1 = math.sin(qi), 1.0 - math.cos(qi)
+                g00, g01, g02 = 1.0 - c1 * (y * y + z * z), c1 * x * y - s * z, c1 * x * z + s * y
+                g10, g11, g12 = c1 * x * y + s * z, 1.0 - c1 * (x * x + z * z), c1 * y * z - s * x
+                g20, g21, g22 = c1 * x * z - s * y, c1 * y * z + s * x, 1.0 - c1 * (x * x + y * y)
+                (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = (
+                    (g0 * m00 + g1 * m10 + g2 * m20, g0 * m01 + g1 * m11 + g2 * m21,
+                     g0 * m02 + g1 * m12 + g2 * m22)
+                    for g0, g1, g2 in ((g00, g01, g02), (g10, g11, g12), (g20, g21, g22))
+                )  # fmt: skip
         R = (r00, r01, r02, r10, r11, r12, r20, r21, r22)
         return R, (ox, oy, oz), axes, origins
 
@@ -144,6 +157,14 @@ class FloatChain:
     def point(self, q: list[float]) -> Vec:
         """The point in the base frame at joints q, m."""
         return self.point_and_jacobian(q)[0]
+
+
+def _aligned(axis: Vec) -> tuple[int, float]:
+    """(k, sign) for a joint axis along +-e_k of its frame, (-1, 0.0) for any other axis."""
+    for k in range(3):
+        if all(v == (1.0 if i == k else 0.0) for i, v in enumerate(map(abs, axis))):
+            return k, math.copysign(1.0, axis[k])
+    return -1, 0.0
 
 
 def _vec(a: ArrayLike) -> Vec:

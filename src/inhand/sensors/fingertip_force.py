@@ -86,23 +86,34 @@ def contact_force_on_geom_W(model: mujoco.MjModel, data: mujoco.MjData, geom_id:
     Sums every active contact (``efc_address >= 0``) that involves the geom; see the module
     docstring for the sign.
     """
-    f_W = np.zeros(3)
-    for g1, g2, f_on_geom2_W in _active_contact_forces(model, data):
+    return np.array(_force_on_geom_W(model, data, geom_id))
+
+
+def _force_on_geom_W(
+    model: mujoco.MjModel, data: mujoco.MjData, geom_id: int
+) -> tuple[float, float, float]:
+    """:func:`contact_force_on_geom_W` in plain floats (the per-sample path)."""
+    fx = fy = fz = 0.0
+    for g1, g2, (x, y, z) in _active_contact_forces(model, data):
         if g2 == geom_id:
-            f_W += f_on_geom2_W
+            fx, fy, fz = fx + x, fy + y, fz + z
         elif g1 == geom_id:
-            f_W += -f_on_geom2_W
-    return f_W
+            fx, fy, fz = fx - x, fy - y, fz - z
+    return fx, fy, fz
 
 
-_last_forces: list[tuple[Any, tuple[tuple[int, int, FloatArray], ...]]] = [(None, ())]
+Vec = tuple[float, float, float]
+_FLOAT_PATH_LIMIT_N = 1e290
+"""Above this (or NaN) a force goes through the numpy stages, whose rounding of inf and NaN
+the float path (Python's ``round``) cannot do."""
+_last_forces: list[tuple[Any, tuple[tuple[int, int, Vec], ...]]] = [(None, ())]
 """The last state's active contact forces, (its key, the forces), swapped whole: every
 fingertip sensor sampling the same state shares one pass over the contacts."""
 
 
 def _active_contact_forces(
     model: mujoco.MjModel, data: mujoco.MjData
-) -> tuple[tuple[int, int, FloatArray], ...]:
+) -> tuple[tuple[int, int, Vec], ...]:
     """(geom1, geom2, force on geom2 in the world frame, N) of every active contact, in
     contact order; computed once per state (keyed by the data, its time and its constraint
     forces, which change with every step or forward pass)."""
@@ -117,13 +128,20 @@ def _active_contact_forces(
         g1 = contacts.geom1[:ncon].tolist()
         g2 = contacts.geom2[:ncon].tolist()
         efc = contacts.efc_address[:ncon].tolist()
+        frames = contacts.frame[:ncon].tolist()  # per contact its rows: normal, tangents
         buf = np.zeros(6)
         for i in range(ncon):
             if efc[i] < 0:
                 continue
             mujoco.mj_contactForce(model, data, i, buf)
-            frame = np.asarray(contacts.frame[i]).reshape(3, 3)  # rows: normal, tangents
-            out.append((g1[i], g2[i], frame.T @ buf[:3]))
+            a, b, c = buf[:3].tolist()
+            F = frames[i]  # the force in W is frame^T f: a normal + b t1 + c t2
+            f_W = (
+                a * F[0] + b * F[3] + c * F[6],
+                a * F[1] + b * F[4] + c * F[7],
+                a * F[2] + b * F[5] + c * F[8],
+            )
+            out.append((g1[i], g2[i], f_W))
     forces = tuple(out)
     _last_forces[0] = (key, forces)
     return forces
@@ -150,6 +168,9 @@ class FingertipForceSensor(SampledSensor[FingertipForceConfig, tuple[FloatArray,
         self._noise = GaussianNoise(config.noise_std_n)
         self._quantize = Quantize(config.resolution_n)
         self._saturate = Saturate(-r, r)
+        std = np.broadcast_to(np.asarray(self._noise.std, dtype=float), (3,)).tolist()
+        self._std = None if not any(std) else std  # per axis, N; None: no draw
+        self._range = ((-r).tolist(), r.tolist())
 
     def ideal_force_W(self, data: mujoco.MjData) -> FloatArray:
         """Ground truth: the force on the sensor geom, N, in the world frame (for Truth)."""
@@ -161,8 +182,25 @@ class FingertipForceSensor(SampledSensor[FingertipForceConfig, tuple[FloatArray,
         return np.asarray(R_WS.T @ self.ideal_force_W(data), dtype=float)
 
     def _take(self, data: mujoco.MjData, rng: np.random.Generator) -> tuple[FloatArray, bool]:
-        """One sample: the ideal force, noise, quantisation, saturation."""
-        return self._saturate(self._quantize(self._noise(self.ideal_force_S(data), rng)))
+        """One sample: the ideal force, noise, quantisation, saturation (in plain floats,
+        equal to the stages' arithmetic; a test holds them equal)."""
+        fx, fy, fz = _force_on_geom_W(self._model, data, self.geom_id)
+        r = data.site_xmat[self.site_id].tolist()  # R_WS row-major; f_S = R_WS^T f_W
+        x = (r[0] * fx + r[3] * fy + r[6] * fz, r[1] * fx + r[4] * fy + r[7] * fz,
+             r[2] * fx + r[5] * fy + r[8] * fz)  # fmt: skip
+        if not all(abs(v) < _FLOAT_PATH_LIMIT_N for v in x):  # NaN fails too: the stages
+            f_S, saturated = self._saturate(self._quantize(self._noise(np.array(x), rng)))
+            return read_only(f_S), saturated
+        std, res, (lo, hi) = self._std, self.config.resolution_n, self._range
+        if std is not None:
+            z = rng.standard_normal(3).tolist()
+            x = (x[0] + std[0] * z[0], x[1] + std[1] * z[1], x[2] + std[2] * z[2])
+        out, saturated = [], False
+        for v, low, high in zip(x, lo, hi, strict=True):
+            v = res * round(v / res)
+            saturated = saturated or v < low or v > high
+            out.append(min(max(v, low), high))
+        return read_only(out), saturated
 
     def read(self, data: mujoco.MjData, rng: np.random.Generator) -> Force3:
         """Advance the sensor to ``data.time`` and return its latest delivered reading.
@@ -178,6 +216,4 @@ class FingertipForceSensor(SampledSensor[FingertipForceConfig, tuple[FloatArray,
 
     def _force3(self, sample: Sample[tuple[FloatArray, bool]]) -> Force3:
         f_S, saturated = sample.value
-        return Force3(
-            t=sample.t, force_S=read_only(f_S), frame=self.config.site, saturated=saturated
-        )
+        return Force3(t=sample.t, force_S=f_S, frame=self.config.site, saturated=saturated)

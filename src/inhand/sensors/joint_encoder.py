@@ -17,7 +17,7 @@ from inhand.checks import check_fields
 from inhand.errors import ConfigError, SensorError
 from inhand.sensors.readings import JointState
 from inhand.sensors.sampled import SampledSensor, element_id
-from inhand.sensors.stages import GaussianNoise, Quantize, Sample, read_only
+from inhand.sensors.stages import GaussianNoise, Quantize, Sample
 
 __all__ = ["ALLEGRO_ENCODER_RESOLUTION_RAD", "JointEncoder", "JointEncoderConfig"]
 
@@ -78,17 +78,23 @@ class JointEncoder(SampledSensor[JointEncoderConfig, FloatArray]):
                 raise SensorError(f"joint {name!r} is not a hinge; encoders read hinge joints")
             adr.append(int(model.jnt_qposadr[j]))
         self.qpos_adr = np.asarray(adr, dtype=int)
+        contiguous = adr == list(range(adr[0], adr[0] + len(adr)))
+        self._span = slice(adr[0], adr[0] + len(adr)) if contiguous else None  # no index array
         super().__init__(config, model, rate_hz=config.rate_hz, delay_s=config.delay_s)
         self._noise = GaussianNoise(config.noise_std_rad)
         self._quantize = Quantize(config.resolution_rad)
 
     def ideal_q(self, data: mujoco.MjData) -> FloatArray:
         """Ground truth joint positions, rad, in the config's order."""
+        if self._span is not None:
+            return np.array(data.qpos[self._span], dtype=float)
         return np.asarray(data.qpos[self.qpos_adr], dtype=float)
 
     def _take(self, data: mujoco.MjData, rng: np.random.Generator) -> FloatArray:
         """One sample: true positions, noise, quantisation."""
-        return self._quantize(self._noise(self.ideal_q(data), rng))
+        q = self._quantize(self._noise(self.ideal_q(data), rng))
+        q.setflags(write=False)  # a new array of this sample's own: handed out as it is
+        return q
 
     def read(self, data: mujoco.MjData, rng: np.random.Generator) -> JointState:
         """Advance to ``data.time`` and return the latest delivered reading.
@@ -104,4 +110,4 @@ class JointEncoder(SampledSensor[JointEncoderConfig, FloatArray]):
         return self.reading(sample, self._joint_state)
 
     def _joint_state(self, sample: Sample[FloatArray]) -> JointState:
-        return JointState(t=sample.t, q=read_only(sample.value), names=self.config.joint_names)
+        return JointState(t=sample.t, q=sample.value, names=self.config.joint_names)

@@ -10,6 +10,7 @@ stage: it holds the samples taken but not yet delivered.
 from __future__ import annotations
 
 import difflib
+import math
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -99,8 +100,8 @@ class Quantize:
 
     def __call__(self, x: ArrayLike) -> FloatArray:
         """resolution * round(x / resolution), elementwise."""
-        res = self.resolution
-        return res * np.round(np.asarray(x, dtype=float) / res)
+        res = self.resolution  # rint: np.round's half-to-even, without its Python wrapper
+        return res * np.rint(np.asarray(x, dtype=float) / res)
 
 
 @dataclass(frozen=True)
@@ -161,6 +162,7 @@ class SampleAndDelay(Generic[T]):
     _t0: float | None = field(default=None, init=False, repr=False)
     _k: int = field(default=0, init=False, repr=False)
     _queue: deque[Sample[T]] = field(default_factory=deque, init=False, repr=False)
+    _next_t: float = field(default=-math.inf, init=False, repr=False)
 
     def __post_init__(self) -> None:
         check_fields(self, positive=("rate_hz",), non_negative=("delay_s",))
@@ -172,21 +174,21 @@ class SampleAndDelay(Generic[T]):
 
     def reset(self) -> None:
         """Forget every sample and the time grid."""
-        self._t0, self._k = None, 0
+        self._t0, self._k, self._next_t = None, 0, -math.inf
         self._queue.clear()
 
     def due(self, t: float) -> bool:
         """True when a sample must be taken at time ``t`` (s)."""
-        if self._t0 is None:
-            return True
-        return t + TIME_EPS_S >= self._t0 + self._k * self.period_s
+        return t + TIME_EPS_S >= self._next_t  # -inf before the first sample
 
     def record(self, t: float, value: T) -> None:
         """Store the sample taken at ``t`` and advance the grid past ``t``; call when ``due``."""
         if self._t0 is None:
             self._t0 = t
-        while self._t0 + self._k * self.period_s <= t + TIME_EPS_S:
+        period = self.period_s
+        while self._t0 + self._k * period <= t + TIME_EPS_S:
             self._k += 1
+        self._next_t = self._t0 + self._k * period  # the next grid time, as due() compares
         self._queue.append(Sample(t, value))
 
     def output(self, t: float) -> Sample[T] | None:

@@ -26,6 +26,7 @@ __all__ = ["SimPlant", "SimPlantConfig", "SimSensor", "SimulationFailure"]
 
 FloatArray = NDArray[np.float64]
 
+_sum = np.add.reduce  # without ndarray.sum's Python wrapper (the health check runs every step)
 _BAD_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQACC,
     mujoco.mjtWarning.mjWARN_BADQPOS,
@@ -144,6 +145,10 @@ class SimPlant:
         self._broken = False
         # views into data.warning, fetched once: indexing it anew costs ~1 us per warning
         self._warnings = [(w, self.data.warning[int(w)]) for w in _BAD_WARNINGS]
+        self._warning_counts = self.data.warning.number  # a live view of every warning's count
+        self._qpos, self._qvel = self.data.qpos, self.data.qvel  # views, fetched once
+        self._bad_warning = np.zeros(len(self._warning_counts))
+        self._bad_warning[[int(w) for w in _BAD_WARNINGS]] = 1.0
         self._peak_contact_n = 0.0
         self._latest: dict[str, Reading] = {}
         self._joints: JointState | None = None
@@ -316,12 +321,13 @@ class SimPlant:
 
     def _check_health(self) -> None:
         d = self.data
-        for w, stat in self._warnings:
-            if stat.number > 0:
-                raise SimulationFailure(
-                    f"MuJoCo warning {w.name} at t={d.time:.4f} s "
-                    f"(info {stat.lastinfo}); autoreset is disabled"
-                )
+        if float(self._warning_counts @ self._bad_warning) > 0.0:  # one product per step
+            for w, stat in self._warnings:
+                if stat.number > 0:
+                    raise SimulationFailure(
+                        f"MuJoCo warning {w.name} at t={d.time:.4f} s "
+                        f"(info {stat.lastinfo}); autoreset is disabled"
+                    )
         # a NaN or inf anywhere makes the sum non-finite (one reduction instead of four)
-        if not math.isfinite(float(d.qpos.sum()) + float(d.qvel.sum())):
+        if not math.isfinite(float(_sum(self._qpos)) + float(_sum(self._qvel))):
             raise SimulationFailure(f"the state became non-finite at t={d.time:.4f} s")

@@ -8,7 +8,18 @@ from collections.abc import Callable, Sequence
 import mujoco
 import numpy as np
 
-__all__ = ["bare_step_times_us", "step_with_times_us", "tick_beside_physics"]
+from inhand.errors import ConfigError
+
+__all__ = [
+    "StateTape",
+    "bare_step_times_us",
+    "replayed_step_us",
+    "step_with_times_us",
+    "tick_beside_physics",
+]
+
+_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+"""Everything mj_step reads: time, qpos, qvel, act, warm start, controls, applied forces."""
 
 
 def bare_step_times_us(
@@ -87,3 +98,50 @@ def _chunk_times_us(
         steps(d)
         out.append((time.perf_counter() - t0) / chunk * 1e6)
     return np.asarray(out)
+
+
+class StateTape:
+    """The integration states a closed loop passed through, one per control tick, to replay
+    its physics bare (:func:`replayed_step_us`).
+
+    Args:
+        model: the compiled model of the loop's world.
+    """
+
+    def __init__(self, model: mujoco.MjModel) -> None:
+        self.model = model
+        self._size = mujoco.mj_stateSize(model, _STATE)
+        self.states: list[np.ndarray] = []
+
+    def record(self, data: mujoco.MjData) -> None:
+        """Keep ``data``'s state now (call after the tick's command is written, before the
+        tick's physics steps)."""
+        state = np.empty(self._size)
+        mujoco.mj_getState(self.model, data, state, _STATE)
+        self.states.append(state)
+
+
+def replayed_step_us(tape: StateTape, substeps: int) -> float:
+    """Mean wall time per physics step (us) of the tape's physics, replayed bare.
+
+    From each recorded state (its controls included) ``substeps`` ``mj_step`` calls run on a
+    private data and are timed, the state restore not: the very physics steps of the closed
+    loop, with its contacts and its moving targets, but no sensors, estimation, controller or
+    safety layer. (Holding one state's controls instead lets the grasp settle, and a settled
+    contact solves in fewer iterations than a moving one.)
+
+    Raises:
+        ConfigError: an empty tape or ``substeps`` < 1.
+    """
+    if not tape.states or substeps < 1:
+        raise ConfigError(f"need recorded states and substeps >= 1, got {len(tape.states)}, "
+                         f"{substeps}")  # fmt: skip
+    model, d = tape.model, mujoco.MjData(tape.model)
+    total = 0.0
+    for state in tape.states:
+        mujoco.mj_setState(model, d, state, _STATE)
+        t0 = time.perf_counter()
+        for _ in range(substeps):
+            mujoco.mj_step(model, d)
+        total += time.perf_counter() - t0
+    return total / (len(tape.states) * substeps) * 1e6
