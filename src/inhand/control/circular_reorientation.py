@@ -114,6 +114,9 @@ class CircularReorientation:
         self._c_W = np.zeros(3)
         self._progress = _Progress()
         self._last_step: tuple[float, FloatArray] = (math.nan, np.eye(4))
+        self._telemetry_keys = {  # per finger: its force and its force target, made once
+            f.name: (f"{f.name}_force_n", f"{f.name}_target_n") for f in hand.fingers
+        }
 
     @property
     def rotation_point_W(self) -> FloatArray:
@@ -163,7 +166,8 @@ class CircularReorientation:
         cfg, task, prog = self.config, self._task, self._progress
         stop = cfg.stopping
         tips = read_fingertips(self.hand, observation, min_force_n=cfg.min_contact_force_n)
-        telemetry: dict[str, float] = {f"{n}_force_n": t.contact.force_n for n, t in tips.items()}
+        keys = self._telemetry_keys
+        telemetry: dict[str, float] = {keys[n][0]: t.contact.force_n for n, t in tips.items()}
         lost = [n for n, t in tips.items() if not t.contact.valid]
 
         self._update_odometry(observation, tips)
@@ -259,7 +263,8 @@ class CircularReorientation:
         keep = keep_grasp(keeping, self.hand, self._q_cmd, tips, push_W,
                           centroid_ref_W=self._progress.centroid_ref_W)  # fmt: skip
         for f in self.hand.fingers:
-            telemetry[f"{f.name}_target_n"] = keep.targets_n.get(f.name, keeping.f_desired_n)
+            target_key = self._telemetry_keys[f.name][1]
+            telemetry[target_key] = keep.targets_n.get(f.name, keeping.f_desired_n)
             if f.name in keep.push_m:  # p_f* = p_f + delta z + a
                 move = keep.push_m[f.name] * push_W[f.name] + keep.anchor_W
                 self._plans[f.name].X_WL[:3, 3] += move

@@ -62,6 +62,9 @@ class SafetyVerdict:
     clamped: bool = False
 
 
+_min, _max = np.minimum, np.maximum
+
+
 class SafetyFilter:
     """Filters commands tick by tick; holds only the last good command as state."""
 
@@ -72,6 +75,10 @@ class SafetyFilter:
             raise ConfigError(f"initial command must be a finite ({len(config.q_lower)},) vector")
         self._last = np.clip(q0, config.q_lower, config.q_upper)
 
+    def _hold(self, fault: str) -> SafetyVerdict:
+        """The verdict that holds the last command, with the fault that made it."""
+        return SafetyVerdict(Command(q_target=self._last.copy()), fault=fault)
+
     @property
     def last_command(self) -> FloatArray:
         """The last command let through, rad."""
@@ -81,19 +88,17 @@ class SafetyFilter:
         """Check one command against the observation it was computed from."""
         cfg = self.config
         q = np.asarray(command.q_target, dtype=float)
-        hold = Command(q_target=self._last.copy())
         if q.shape != self._last.shape:
-            return SafetyVerdict(
-                hold, fault=f"command of shape {q.shape}, expected {self._last.shape}"
-            )
-        if not np.all(np.isfinite(q)):
-            return SafetyVerdict(hold, fault="non-finite joint target")
+            return self._hold(f"command of shape {q.shape}, expected {self._last.shape}")
+        if not np.isfinite(q).all():
+            return self._hold("non-finite joint target")
         age = observation.t - observation.joints.t
         if not observation.joints.valid or age > cfg.stale_after_s:
-            return SafetyVerdict(hold, fault=f"stale joint reading ({age * 1e3:.1f} ms old)")
-        q_clamped = np.clip(q, cfg.q_lower, cfg.q_upper)
-        dq = np.clip(q_clamped - self._last, -cfg.max_step_rad, cfg.max_step_rad)
-        q_safe = self._last + dq
-        clamped = bool(np.any(np.abs(q_safe - q) > 1e-12))
+            return self._hold(f"stale joint reading ({age * 1e3:.1f} ms old)")
+        # np.clip's arithmetic on finite values, as ufuncs (this runs every tick)
+        q_clamped = _min(_max(q, cfg.q_lower), cfg.q_upper)
+        step = cfg.max_step_rad
+        q_safe = self._last + _min(_max(q_clamped - self._last, -step), step)
+        clamped = bool((np.abs(q_safe - q) > 1e-12).any())
         self._last = q_safe
         return SafetyVerdict(Command(q_target=q_safe.copy()), clamped=clamped)
