@@ -13,6 +13,13 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
 from inhand.errors import ConfigError
+from inhand.spatial.float_rotations import (
+    Vec,
+    mul_transpose_floats,
+    rotation_angle_floats,
+    so3_exp_floats,
+    so3_log_floats,
+)
 
 __all__ = [
     "axis_angle_to_matrix",
@@ -60,48 +67,23 @@ def skew(v: ArrayLike) -> FloatArray:
 def so3_exp(omega: ArrayLike) -> FloatArray:
     """Rotation matrix exp([omega]x) of a rotation vector omega (rad), by Rodrigues' formula."""
     x, y, z = np.asarray(omega, dtype=float).reshape(3).tolist()  # floats: a per-tick call
-    xx, yy, zz, xy, xz, yz = x * x, y * y, z * z, x * y, x * z, y * z
-    theta = math.sqrt(xx + yy + zz)
-    if theta < 1e-8:
-        a, b = 1.0, 0.5
-    else:
-        a, b = math.sin(theta) / theta, (1.0 - math.cos(theta)) / (theta * theta)
-    # I + a K + b K^2, K = [omega]x and K^2 = omega omega^T - |omega|^2 I
-    return np.array(
-        [
-            [1.0 - b * (yy + zz), b * xy - a * z, b * xz + a * y],
-            [b * xy + a * z, 1.0 - b * (xx + zz), b * yz - a * x],
-            [b * xz - a * y, b * yz + a * x, 1.0 - b * (xx + yy)],
-        ]
-    )
+    return np.array(so3_exp_floats(x, y, z))
 
 
 def so3_log(R: ArrayLike) -> FloatArray:
     """Rotation vector (rad) of a rotation matrix; the inverse of :func:`so3_exp`.
 
-    theta / (2 sin theta) vee(R - R^T), with its series near 0; scipy's quaternion route near pi.
+    theta / (2 sin theta) vee(R - R^T), with its series near 0; scipy's quaternion route near pi
+    (:func:`~inhand.spatial.float_rotations.so3_log_floats`).
     """
-    M = np.asarray(R, dtype=float)
-    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = M.tolist()  # floats: a per-tick call
-    vx, vy, vz = 0.5 * (m21 - m12), 0.5 * (m02 - m20), 0.5 * (m10 - m01)
-    s = math.sqrt(vx * vx + vy * vy + vz * vz)
-    c = 0.5 * (m00 + m11 + m22 - 1.0)
-    theta = math.atan2(s, c)
-    if theta > math.pi - 1e-3:
-        return np.asarray(Rotation.from_matrix(M).as_rotvec(), dtype=float)
-    k = 1.0 + theta * theta / 6.0 if theta < 1e-6 else theta / s
-    return np.array([k * vx, k * vy, k * vz])
+    return np.array(so3_log_floats(np.asarray(R, dtype=float).tolist()))
 
 
 def axis_angle_to_matrix(axis: ArrayLike, angle: float) -> FloatArray:
     """Rotation matrix R(u, angle) about the unit axis u by ``angle`` rad (right-hand rule)."""
-    if isinstance(axis, np.ndarray) and axis.shape == (3,):  # the per-tick case, in floats
-        x, y, z = axis.tolist()
-        n = math.sqrt(x * x + y * y + z * z)
-        if math.isfinite(n) and n >= 1e-9:
-            a = float(angle)
-            return so3_exp((x / n * a, y / n * a, z / n * a))
-    return so3_exp(normalize_axis(axis) * float(angle))
+    x, y, z = _unit_floats(axis)
+    a = float(angle)
+    return np.array(so3_exp_floats(x * a, y * a, z * a))
 
 
 def rotation_angle(R: ArrayLike) -> float:
@@ -110,10 +92,7 @@ def rotation_angle(R: ArrayLike) -> float:
     Computed as atan2(sin, cos) from the skew and trace parts of R, which stays accurate to
     machine precision near 0 (where arccos of the trace loses half the digits) and near pi.
     """
-    M = np.asarray(R, dtype=float)
-    s = 0.5 * float(np.linalg.norm([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]]))
-    c = 0.5 * (float(np.trace(M)) - 1.0)
-    return float(np.arctan2(s, c))
+    return rotation_angle_floats(np.asarray(R, dtype=float).tolist())
 
 
 def quat_to_matrix(quat_wxyz: ArrayLike) -> FloatArray:
@@ -150,28 +129,40 @@ def swing_twist(R: ArrayLike, axis: ArrayLike) -> tuple[float, float]:
         (twist_angle, swing_angle) in rad: the signed twist about the unit axis in (-pi, pi] and
         the unsigned swing angle (the off-axis part) in [0, pi].
     """
-    u = normalize_axis(axis)
+    ux, uy, uz = _unit_floats(axis)
     M = np.asarray(R, dtype=float)
-    one_plus_trace = 1.0 + float(M[0, 0] + M[1, 1] + M[2, 2])  # 4 w^2 of R's quaternion
+    rows = M.tolist()  # floats: a per-tick call
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = rows
+    one_plus_trace = 1.0 + (m00 + m11 + m22)  # 4 w^2 of R's quaternion
     if one_plus_trace > _FAST_TWIST_MIN:
         # q = (w, v) with w > 0: 4 w v = vee(R - R^T), so twist = 2 atan2(v.u, w) =
         # 2 atan2(vee(R - R^T).u, 4 w^2): the quaternion form's value to ~1e-14 while w^2 >= 0.01
         # (rotation angle <= 168 deg); near a half turn both parts vanish, so use the quaternion
-        vee_u = (M[2, 1] - M[1, 2]) * u[0] + (M[0, 2] - M[2, 0]) * u[1] + (M[1, 0] - M[0, 1]) * u[2]
-        twist = 2.0 * math.atan2(float(vee_u), one_plus_trace)
+        vee_u = (m21 - m12) * ux + (m02 - m20) * uy + (m10 - m01) * uz
+        twist = 2.0 * math.atan2(vee_u, one_plus_trace)
     else:
         q = matrix_to_quat(M)
         w, v = q[0], q[1:]
-        proj = float(np.dot(v, u))
+        proj = float(np.dot(v, (ux, uy, uz)))
         norm = float(np.hypot(w, proj))
         if norm < _EPS:  # a 180 deg swing exactly: the twist is undefined, take zero
             return 0.0, float(np.pi)
         tw, tp = w / norm, proj / norm
         twist = 2.0 * float(np.arctan2(tp, tw))
-    if twist > np.pi:
-        twist -= 2.0 * np.pi
-    elif twist <= -np.pi:
-        twist += 2.0 * np.pi
-    R_twist = axis_angle_to_matrix(u, twist)
-    R_swing = M @ R_twist.T
-    return twist, rotation_angle(R_swing)
+    if twist > math.pi:
+        twist -= 2.0 * math.pi
+    elif twist <= -math.pi:
+        twist += 2.0 * math.pi
+    R_twist = so3_exp_floats(ux * twist, uy * twist, uz * twist)
+    return twist, rotation_angle_floats(mul_transpose_floats(rows, R_twist))  # R_swing = R R_t^T
+
+
+def _unit_floats(axis: ArrayLike) -> Vec:
+    """:func:`normalize_axis` as floats, without numpy calls for a good (3,) array."""
+    if isinstance(axis, np.ndarray) and axis.shape == (3,):
+        x, y, z = axis.tolist()
+        n = math.sqrt(x * x + y * y + z * z)
+        if math.isfinite(n) and n >= 1e-9:
+            return x / n, y / n, z / n
+    x, y, z = normalize_axis(axis).tolist()
+    return x, y, z
