@@ -9,6 +9,7 @@ from inhand.spatial import (
     rotations,
     se2,
     transforms,
+    twist_fit,
     wrench,
 )
 
@@ -18,5 +19,6 @@ __all__ = [
     "rotations",
     "se2",
     "transforms",
+    "twist_fit",
     "wrench",
 ]
