@@ -7,22 +7,32 @@ finger's material velocity there (FACTS, "The s1 method in MuJoCo", touch odomet
 
 with v_O the velocity of the object point at p_ref and omega its angular velocity, both in W.
 Stacked, A x = b with A_i = [I, -[r_i]x], r_i = p_i - p_ref, x = (v_O, omega): 3k equations, six
-unknowns, solved by least squares. Three non-collinear contacts determine the twist; two leave
-the rotation about the line through them unobservable (rank 5) and the minimum-norm solution sets
-that spin to zero when p_ref is on that line (choose p_ref near the contacts); one contact gives
-rank 3. The residual is the part of the fingertip velocities no rigid motion explains: slip.
-It tracked true slip (r ~ 0.9) in the prototype, a usable slip alarm.
+unknowns, solved by least squares: in plain floats by splitting off the contacts' centroid
+(:func:`~inhand.spatial.twist_fit.rigid_twist_floats`, a 3x3 solve) when three or more contacts
+are well spread and the rank is surely 6, by numpy's minimum-norm ``lstsq`` otherwise (the same
+minimiser to rounding where both apply). Three non-collinear contacts determine the twist;
+two leave the rotation about the line through them unobservable (rank 5) and the minimum-norm
+solution sets that spin to zero when p_ref is on that line (choose p_ref near the contacts); one
+contact gives rank 3. The residual is the part of the fingertip velocities no rigid motion
+explains: slip. It tracked true slip (r ~ 0.9) in the prototype, a usable slip alarm.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from inhand.errors import ConfigError
-from inhand.spatial.rotations import so3_exp
+from inhand.spatial.float_rotations import (
+    matmul_floats,
+    nearest_rotation_floats,
+    so3_exp_floats,
+)
+from inhand.spatial.twist_fit import rigid_twist_floats
 
 __all__ = [
     "TouchOdometryState",
@@ -30,6 +40,7 @@ __all__ = [
     "initial_touch_odometry",
     "solve_object_twist",
     "update_touch_odometry",
+    "update_touch_odometry_floats",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -107,6 +118,15 @@ def solve_object_twist(
 
 def _twist(P: FloatArray, V: FloatArray, p_ref: FloatArray, w: FloatArray) -> TwistEstimate:
     """:func:`solve_object_twist` on checked input (finite, shapes alike, weights >= 0)."""
+    fast = rigid_twist_floats(P.tolist(), V.tolist(), p_ref.tolist(), w.tolist(), rcond=RCOND)
+    if fast is None:
+        return _lstsq_twist(P, V, p_ref, w)
+    v_O, omega, rms = fast
+    return TwistEstimate(v_W=np.array(v_O), omega_W=np.array(omega), residual_rms_m_s=rms, rank=6)
+
+
+def _lstsq_twist(P: FloatArray, V: FloatArray, p_ref: FloatArray, w: FloatArray) -> TwistEstimate:
+    """The twist by numpy's minimum-norm ``lstsq`` of the stacked 3k x 6 system (any rank)."""
     k = P.shape[0]
     A = _twist_matrix(P - p_ref)
     b = V.reshape(-1)
@@ -162,7 +182,8 @@ def update_touch_odometry(
 
     Contacts whose point or velocity is not finite are dropped. With fewer than two valid
     contacts the rotation is not updated (``updated=False``) and no slip is added; time still
-    advances. With two or more, slip_m grows by residual_rms_m_s * dt.
+    advances. With two or more, slip_m grows by residual_rms_m_s * dt. R_WO is brought back to
+    the nearest rotation after each step (one Newton polar step, so rounding does not drift).
 
     Args:
         state: the previous state.
@@ -175,8 +196,7 @@ def update_touch_odometry(
     Raises:
         ConfigError: dt <= 0 or inconsistent shapes.
     """
-    if not (np.isfinite(dt) and dt > 0.0):
-        raise ConfigError(f"dt must be finite and > 0 s, got {dt!r}")
+    _check_dt(dt)
     P, V = _points("p_W", np.reshape(p_W, (-1, 3))), _points("v_W", np.reshape(v_W, (-1, 3)))
     if P.shape != V.shape:
         raise ConfigError(f"p_W and v_W must have the same shape, got {P.shape} and {V.shape}")
@@ -185,22 +205,99 @@ def update_touch_odometry(
     if w is not None:
         ok &= np.isfinite(w) & (w > 0.0)
     n = int(np.count_nonzero(ok))
-    t = state.t + dt
     if n < 2:
-        return TouchOdometryState(R_WO=state.R_WO.copy(), slip_m=state.slip_m, n_contacts=n, t=t)
-    p_ref = np.asarray(p_ref_W, dtype=float).reshape(-1)
-    if p_ref.shape != (3,) or not np.all(np.isfinite(p_ref)):
+        return _not_updated(state, n, dt)
+    return _advance(
+        state, P[ok].tolist(), V[ok].tolist(), _ref(p_ref_W), None if w is None else w[ok], dt
+    )
+
+
+def update_touch_odometry_floats(
+    state: TouchOdometryState,
+    p_W: Sequence[Sequence[float]],
+    v_W: Sequence[Sequence[float]],
+    p_ref_W: ArrayLike,
+    dt: float,
+) -> TouchOdometryState:
+    """:func:`update_touch_odometry` (unweighted) on contacts given as float triples.
+
+    The per-tick form of the same step and the same numbers, without the array checks: ``p_W``
+    and ``v_W`` are k points (m) and velocities (m/s) in W as (x, y, z) float triples.
+
+    Raises:
+        ConfigError: dt <= 0, p_W and v_W of different lengths, or an entry not a triple.
+    """
+    _check_dt(dt)
+    if len(p_W) != len(v_W):
+        raise ConfigError(f"p_W and v_W must be as long, got {len(p_W)} and {len(v_W)}")
+    P, V = [], []
+    try:
+        for (px, py, pz), (vx, vy, vz) in zip(p_W, v_W, strict=True):
+            # a finite sum has finite terms; an infinite one may be an overflow: check each
+            if math.isfinite(px + py + pz + vx + vy + vz) or all(
+                map(math.isfinite, (px, py, pz, vx, vy, vz))
+            ):
+                P.append((px, py, pz))
+                V.append((vx, vy, vz))
+    except (TypeError, ValueError):
+        raise ConfigError("p_W and v_W must be sequences of (x, y, z) floats") from None
+    if len(P) < 2:
+        return _not_updated(state, len(P), dt)
+    return _advance(state, P, V, _ref(p_ref_W), None, dt)
+
+
+def _check_dt(dt: float) -> None:
+    try:
+        good = math.isfinite(dt) and dt > 0.0
+    except TypeError:
+        good = False
+    if not good:
+        raise ConfigError(f"dt must be finite and > 0 s, got {dt!r}")
+
+
+def _ref(p_ref_W: ArrayLike) -> list[float]:
+    """The reference point as three finite floats."""
+    a = p_ref_W if isinstance(p_ref_W, np.ndarray) else np.asarray(p_ref_W, dtype=float)
+    p: list[float] = a.astype(float, copy=False).reshape(-1).tolist()
+    if len(p) != 3 or not all(map(math.isfinite, p)):
         raise ConfigError(f"p_ref_W must be a finite 3-vector, got {p_ref_W!r}")
-    tw = _twist(P[ok], V[ok], p_ref, np.ones(n) if w is None else w[ok])  # checked above
-    R = so3_exp(tw.omega_W * dt) @ state.R_WO
-    U, _, Vt = np.linalg.svd(R)  # re-orthonormalise against drift over many steps
+    return p
+
+
+def _not_updated(state: TouchOdometryState, n: int, dt: float) -> TouchOdometryState:
+    """Fewer than two contacts: the rotation and slip stay, time advances."""
     return TouchOdometryState(
-        R_WO=U @ Vt,
-        slip_m=state.slip_m + tw.residual_rms_m_s * dt,
+        R_WO=state.R_WO.copy(), slip_m=state.slip_m, n_contacts=n, t=state.t + dt
+    )
+
+
+def _advance(
+    state: TouchOdometryState,
+    P: Sequence[Sequence[float]],
+    V: Sequence[Sequence[float]],
+    p_ref: list[float],
+    w: FloatArray | None,
+    dt: float,
+) -> TouchOdometryState:
+    """The step on k >= 2 finite contacts (weights > 0 or None)."""
+    n = len(P)
+    fast = rigid_twist_floats(P, V, p_ref, None if w is None else w.tolist(), rcond=RCOND)
+    if fast is not None:
+        _, (wx, wy, wz), rms = fast
+        rank = 6
+    else:
+        tw = _lstsq_twist(np.array(P), np.array(V), np.array(p_ref),
+                          np.ones(n) if w is None else w)  # fmt: skip
+        (wx, wy, wz), rms, rank = tw.omega_W.tolist(), tw.residual_rms_m_s, tw.rank
+    turn = so3_exp_floats(wx * dt, wy * dt, wz * dt)
+    R = nearest_rotation_floats(matmul_floats(turn, state.R_WO.tolist()))
+    return TouchOdometryState(
+        R_WO=np.array(R),
+        slip_m=state.slip_m + rms * dt,
         n_contacts=n,
-        residual_rms_m_s=tw.residual_rms_m_s,
-        t=t,
+        residual_rms_m_s=rms,
+        t=state.t + dt,
         updated=True,
-        rank=tw.rank,
-        omega_W=tw.omega_W,
+        rank=rank,
+        omega_W=np.array((wx, wy, wz)),
     )
