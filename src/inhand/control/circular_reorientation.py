@@ -45,11 +45,12 @@ from inhand.errors import ConfigError
 from inhand.estimation.touch_odometry import (
     TouchOdometryState,
     initial_touch_odometry,
-    update_touch_odometry,
+    update_touch_odometry_floats,
 )
 from inhand.kinematics.chain import forward_kinematics, point_jacobian_floats
 from inhand.kinematics.finger_ik import IkResult, prepare_finger_ik, solve_finger_ik
 from inhand.kinematics.hand import FingerKind, HandKinematics
+from inhand.spatial.float_rotations import mul_transpose_floats, so3_exp_floats, so3_log_floats
 from inhand.spatial.rotations import axis_angle_to_matrix, so3_log, swing_twist
 from inhand.spatial.transforms import apply, make, rotation_about_line
 
@@ -275,25 +276,28 @@ class CircularReorientation:
         """The axis and angle of this tick's rotation step, or a terminal status."""
         cfg, task, prog = self.config, self._task, self._progress
         assert task is not None
-        step = np.radians(cfg.speed.step_deg)
+        step = math.radians(cfg.speed.step_deg)
         if cfg.speed.ramp_s > 0:
             step *= min(1.0, prog.ticks * cfg.control_dt / cfg.speed.ramp_s)
-        sign = float(np.sign(task.angle_rad))
         if cfg.feedback is FeedbackMode.NONE:
+            sign = float(np.sign(task.angle_rad))
             remaining = abs(task.angle_rad) - abs(prog.commanded_rad)
             if remaining <= 1e-12:
                 return task.axis_W, 0.0, Status.DONE
             return task.axis_W, sign * min(step, remaining), None
-        R_goal = axis_angle_to_matrix(task.axis_W, task.angle_rad)
-        e_W = so3_log(R_goal @ prog.odometry.R_WO.T)  # rotation still to go, {W}
-        e = float(np.linalg.norm(e_W))
-        if e <= np.radians(cfg.stopping.done_tolerance_deg):
+        ux, uy, uz = task.axis_W.tolist()  # a unit vector (ReorientTask normalises it)
+        a = task.angle_rad
+        R_goal = so3_exp_floats(ux * a, uy * a, uz * a)
+        # the rotation still to go, {W}: log(R_goal R_WO^T)
+        ex, ey, ez = so3_log_floats(mul_transpose_floats(R_goal, prog.odometry.R_WO.tolist()))
+        e = math.sqrt(ex * ex + ey * ey + ez * ez)
+        if e <= math.radians(cfg.stopping.done_tolerance_deg):
             return task.axis_W, 0.0, Status.DONE
         bound = cfg.stopping.command_bound
         if bound is not None and abs(prog.commanded_rad) >= bound * abs(task.angle_rad):
             return task.axis_W, 0.0, Status.DONE
         step *= self._ramp_down(e)
-        return e_W / e, min(step, e), None
+        return np.array((ex / e, ey / e, ez / e)), min(step, e), None
 
     def _ramp_down(self, remaining_rad: float) -> float:
         """Fraction of the full step near the goal: linear in the rotation still to go.
@@ -389,7 +393,7 @@ class CircularReorientation:
         """Touch odometry: object twist from the fingertips' material velocities at the contacts."""
         prog, cfg = self._progress, self.config
         q = np.asarray(observation.joints.q, dtype=float)
-        q_prev = prog.q_prev if prog.q_prev is not None else q
+        dq_all = [0.0] * q.shape[0] if prog.q_prev is None else (q - prog.q_prev).tolist()
         prog.q_prev = q.copy()
         points, velocities = [], []
         dt = cfg.control_dt
@@ -397,22 +401,19 @@ class CircularReorientation:
             tip = tips[f.name]
             if not tip.contact.valid:
                 continue
-            q_f = finger_q(f, q)
-            dq = (q_f - finger_q(f, q_prev)).tolist()
             px, py, pz = tip.contact.p_L.tolist()
             vx = vy = vz = 0.0  # J dq / dt, J the contact point's Jacobian, in floats
-            for (jx, jy, jz), d in zip(
-                point_jacobian_floats(f.chain, q_f, (px, py, pz)), dq, strict=True
+            for (jx, jy, jz), i in zip(
+                point_jacobian_floats(f.chain, finger_q(f, q), (px, py, pz)),
+                f.joint_indices,
+                strict=True,
             ):
+                d = dq_all[i]
                 vx, vy, vz = vx + jx * d, vy + jy * d, vz + jz * d
-            points.append(tip.p_W)
+            points.append(tip.p_W.tolist())
             velocities.append((vx / dt, vy / dt, vz / dt))
-        prog.odometry = update_touch_odometry(
-            prog.odometry,
-            np.array(points).reshape(-1, 3),
-            np.array(velocities).reshape(-1, 3),
-            self._c_W,
-            cfg.control_dt,
+        prog.odometry = update_touch_odometry_floats(
+            prog.odometry, points, velocities, self._c_W, cfg.control_dt
         )
 
 
