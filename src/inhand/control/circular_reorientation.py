@@ -308,10 +308,10 @@ class CircularReorientation:
         """
         cfg, task = self.config, self._task
         assert task is not None
-        zone = min(np.radians(cfg.speed.ramp_down_deg), _RAMP_DOWN_SHARE * abs(task.angle_rad))
+        zone = min(math.radians(cfg.speed.ramp_down_deg), _RAMP_DOWN_SHARE * abs(task.angle_rad))
         if zone <= 0:
             return 1.0
-        return float(np.clip(remaining_rad / zone, cfg.speed.ramp_down_floor, 1.0))
+        return min(max(remaining_rad / zone, cfg.speed.ramp_down_floor), 1.0)  # np.clip's order
 
     def _solve(
         self, axis_W: FloatArray, theta: float, normals_W: dict[str, FloatArray]
