@@ -1,7 +1,8 @@
 """Rotations: axis-angle, SO(3) exp/log, quaternions (wxyz), swing-twist.
 
 Quaternions are wxyz (MuJoCo's order) everywhere in inhand; conversions to scipy use
-``scalar_first=True``. All functions are pure numpy.
+``scalar_first=True``. All functions are pure: numpy arrays in and out, computed on the plain
+floats of :mod:`inhand.spatial.float_rotations` where a small matrix is per-tick work.
 """
 
 from __future__ import annotations
