@@ -232,13 +232,14 @@ def update_touch_odometry_floats(
         raise ConfigError(f"p_W and v_W must be as long, got {len(p_W)} and {len(v_W)}")
     P, V = [], []
     try:
-        for (px, py, pz), (vx, vy, vz) in zip(p_W, v_W, strict=True):
+        for p, v in zip(p_W, v_W, strict=True):
+            (px, py, pz), (vx, vy, vz) = p, v
             # a finite sum has finite terms; an infinite one may be an overflow: check each
             if math.isfinite(px + py + pz + vx + vy + vz) or all(
                 map(math.isfinite, (px, py, pz, vx, vy, vz))
             ):
-                P.append((px, py, pz))
-                V.append((vx, vy, vz))
+                P.append(p)
+                V.append(v)
     except (TypeError, ValueError):
         raise ConfigError("p_W and v_W must be sequences of (x, y, z) floats") from None
     if len(P) < 2:
@@ -257,8 +258,10 @@ def _check_dt(dt: float) -> None:
 
 def _ref(p_ref_W: ArrayLike) -> list[float]:
     """The reference point as three finite floats."""
-    a = p_ref_W if isinstance(p_ref_W, np.ndarray) else np.asarray(p_ref_W, dtype=float)
-    p: list[float] = a.astype(float, copy=False).reshape(-1).tolist()
+    if isinstance(p_ref_W, np.ndarray) and p_ref_W.shape == (3,):
+        p: list[float] = p_ref_W.tolist()
+    else:
+        p = np.asarray(p_ref_W, dtype=float).reshape(-1).tolist()
     if len(p) != 3 or not all(map(math.isfinite, p)):
         raise ConfigError(f"p_ref_W must be a finite 3-vector, got {p_ref_W!r}")
     return p
