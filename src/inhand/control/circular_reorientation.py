@@ -51,7 +51,7 @@ from inhand.kinematics.chain import forward_kinematics, point_jacobian_floats
 from inhand.kinematics.finger_ik import IkResult, prepare_finger_ik, solve_finger_ik
 from inhand.kinematics.hand import FingerKind, HandKinematics
 from inhand.spatial.float_rotations import mul_transpose_floats, so3_exp_floats, so3_log_floats
-from inhand.spatial.rotations import axis_angle_to_matrix, so3_log, swing_twist
+from inhand.spatial.rotations import axis_angle_to_matrix, swing_twist
 from inhand.spatial.transforms import apply, make, rotation_about_line
 
 __all__ = [
@@ -390,9 +390,11 @@ class CircularReorientation:
             plan = self._plans[f.name]
             X_new = forward_kinematics(f.chain, q_f)
             if learn:
-                turn = so3_log(_times_transpose(X_new, plan.X_WL)) / theta
-                n = math.sqrt(float(turn @ turn))
-                plan.tip_turn_W = turn * min(1.0, _TIP_TURN_MAX / n) if n > 0 else turn
+                x, y, z = so3_log_floats(_times_transpose(X_new, plan.X_WL))
+                x, y, z = x / theta, y / theta, z / theta
+                n = math.sqrt(x * x + y * y + z * z)
+                bound = min(1.0, _TIP_TURN_MAX / n) if n > 0 else 1.0
+                plan.tip_turn_W = np.array([x * bound, y * bound, z * bound])
             plan.X_WL = X_new
 
     def _hold(self) -> Command:
