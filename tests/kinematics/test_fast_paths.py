@@ -146,7 +146,7 @@ def test_the_batched_search_equals_the_branch_by_branch_one(name: str) -> None:
         centre = tuple(rng.uniform(-math.pi, math.pi, size=2).tolist())
         window = float(rng.choice([0.3, math.pi]))
         got, ref = (
-            fik._search(st, t_W, p_L, centre, window),
+            fik._search_grid(st, t_W, p_L, centre, window),
             _reference_search(st, t_W, p_L, centre, window),
         )
         for a, b in zip(got, ref, strict=True):
@@ -155,6 +155,107 @@ def test_the_batched_search_equals_the_branch_by_branch_one(name: str) -> None:
                 np.testing.assert_array_equal(a, b)
         found += got[0] is not None
     assert found > 10  # the comparison covered solutions, not only misses
+
+
+def _same(a, b) -> bool:
+    """Both None, or arrays equal bit for bit."""
+    if a is None or b is None:
+        return a is None and b is None
+    return a.shape == b.shape and a.tobytes() == b.tobytes()
+
+
+def _search_cases(finger, rng, n):
+    """(t_W, p_L, centre, window) near and beyond the finger's reach, centres anywhere or near
+    the phi / q0 of the configuration the target came from."""
+    chain, lead = finger.chain, int(finger.kind is fik.FingerKind.THUMB)
+    for _ in range(n):
+        q = rng.uniform(chain.lower, chain.upper)
+        p_L = finger.tip_center_L + rng.normal(scale=0.004, size=3)
+        X = forward_kinematics(chain, q)
+        t_W = X[:3, :3] @ p_L + X[:3, 3] + rng.normal(scale=rng.choice([0.0, 0.003, 0.01, 0.04]))
+        own = float(q[0]) if lead else float(np.sum(q[1:]))
+        c = own + rng.normal(scale=0.3, size=2) if rng.random() < 0.5 else rng.uniform(-4, 4, 2)
+        centre = (float(c[0]), float(c[0] if lead else c[1]))
+        yield t_W, p_L.tolist(), centre, float(rng.choice([0.01, 0.3, 1.0, math.pi]))
+
+
+@pytest.mark.parametrize("ranks", [(1, 0), (1, 24), (fik._RANKS, fik._SURVIVORS)])
+@pytest.mark.parametrize("name", ["index", "ring", "thumb"])
+def test_the_nearest_first_search_equals_the_full_grid_bit_for_bit(
+    name: str, ranks: tuple[int, int], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The search as it answers (nearest candidates first, in floats, for a FINGER) against the
+    full-grid search and the branch-by-branch reference: the same solution bit for bit, and
+    without one the same nearest-to-feasible candidate (with one, it is not wanted)."""
+    finger = allegro_kinematics().finger(name)
+    st = fik._structure(finger.chain, finger.kind)
+    monkeypatch.setattr(fik, "_RANKS", ranks[0])
+    monkeypatch.setattr(fik, "_SURVIVORS", ranks[1])
+    grid_calls = []
+    full_grid = fik._search_grid
+    monkeypatch.setattr(fik, "_search_grid", lambda *a: grid_calls.append(1) or full_grid(*a))
+    hits = misses = 0
+    for t_W, p_L, centre, window in _search_cases(finger, np.random.default_rng(9), 150):
+        got = fik._search(st, t_W, p_L, centre, window)
+        want, ref = (
+            full_grid(st, t_W, p_L, centre, window),
+            _reference_search(st, t_W, p_L, centre, window),
+        )
+        assert _same(got[0], want[0]) and _same(want[0], ref[0])
+        if got[0] is None:
+            assert _same(got[1], want[1]) and _same(want[1], ref[1])
+        hits, misses = hits + (got[0] is not None), misses + (got[0] is None)
+    assert hits > 30 and misses > 15  # both outcomes were compared
+    if st.lead:
+        assert len(grid_calls) == 150  # a THUMB's search is the full grid's
+    else:
+        assert misses <= len(grid_calls) <= 150 - 20  # the grid answered only some of the hits
+
+
+@pytest.mark.parametrize("name", ["index", "thumb"])
+def test_the_float_branches_equal_the_batched_ones_bit_for_bit(name: str) -> None:
+    """The nearest-first search takes a FINGER's candidates from the float branches where the
+    full grid takes them from the batched ones: equal bit for bit (numpy's elementwise
+    functions as the scalar ones), per branch and per plane side; and the per-branch forms
+    (:func:`_branch`, the in-limit test) as the all-branch float form."""
+    finger = allegro_kinematics().finger(name)
+    st = fik._structure(finger.chain, finger.kind)
+    rng = np.random.default_rng(12)
+    for t_W, p_L, centre, _ in _search_cases(finger, rng, 60):
+        t_f = tuple(t_W.tolist())
+        s = rng.uniform(-3.0, 3.0, size=(2, 9))
+        grids = [s[0], s[0]] if st.lead else [s[0], s[1]]
+        batched, excess = fik._branches_batched(st, t_W, p_L, grids)
+        for j in range(9):
+            par = float(s[0, j]) if st.lead else (float(s[0, j]), float(s[1, j]))
+            branches = fik._branches_f(st, t_f, p_L, par)
+            for k, a, e in branches:
+                ref_v = fik._violation(fik._SCALAR, st, a, e)
+                v, a_k = fik._branch(st, t_f, p_L, par if st.lead else par[k // 2], k)
+                assert (v, a_k) == (ref_v, a)
+                assert all(
+                    math.copysign(1, x) == math.copysign(1, y)
+                    for x, y in zip(v, ref_v, strict=True)
+                )
+                if not st.lead:  # the float and batched forms of a FINGER's branch
+                    assert [x[k, j] for x in batched] == a and excess[k, j] == e
+            assert fik._in_limits(st, t_f, p_L, par) == _reference_in_limits(st, t_f, p_L, par)
+        if not st.lead:  # the search's plane work per side as the float branches' own
+            plane = fik._finger_plane(st, t_f, p_L)
+            for k, a, e in fik._branches_f(st, t_f, p_L, centre):
+                ((e3, a_k),) = fik._finger_side(st, p_L, plane, k // 2, centre[k // 2], [k])
+                assert (e3, a_k) == (1e3 * e, a)
+
+
+def _reference_in_limits(st, t_W, p_L, s):
+    """The in-limit solutions as they were written before the plane work was shared."""
+    out, lo_hi = [], list(zip(st.lo, st.hi, strict=True))
+    for _, a, excess in fik._branches_f(st, t_W, p_L, s):
+        if 1e3 * excess <= fik._TOL and all(
+            lo - fik._TOL <= x <= hi + fik._TOL for x, (lo, hi) in zip(a, lo_hi, strict=True)
+        ):
+            out.append([min(max(x, lo), hi) for x, (lo, hi) in zip(a, lo_hi, strict=True)])
+    return out
 
 
 @pytest.mark.parametrize("name", ["index", "thumb"])

@@ -41,7 +41,9 @@ if TYPE_CHECKING:
 __all__ = ["ClosedFormFingerIk", "IkResult", "prepare_finger_ik", "solve_finger_ik"]
 
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
 Vec = tuple[float, ...]  # a 3-vector as floats
+_Plane = tuple[float, float, list[tuple[float, float, float, float]]]  # see _finger_plane
 _TOL = 1e-9  # rad a closed-form angle may pass a limit (it is then clipped onto it)
 _COARSE = 128  # search candidates spread over the parameter's range
 _NEAR = np.outer(0.004 * 2.0 ** np.arange(10), [-1.0, 1.0]).ravel()  # rad from the centre
@@ -64,6 +66,8 @@ class _Structure:
     upper: FloatArray
     lo: list[float]
     hi: list[float]
+    lo_tol: list[float]  # lo - _TOL, hi + _TOL: where a closed-form angle counts as in limits
+    hi_tol: list[float]
     M: FloatArray  # (3, 3, 3)
     v: FloatArray  # (3, 3)
     a_W0: FloatArray  # THUMB: the leading joint's axis in {W}
@@ -73,6 +77,7 @@ class _Structure:
     table_p: FloatArray  # (n, 3)
     Mf: tuple[tuple[float, ...], ...]  # M as three row-major 9-tuples (the float hot path)
     vf: tuple[tuple[float, ...], ...]  # v as three 3-tuples
+    coarse: FloatArray  # (_COARSE,) the search's candidates spread over the parameter's range
 
 
 _CACHE: dict[tuple[int, FingerKind], tuple[SerialChain, _Structure]] = {}
@@ -107,12 +112,19 @@ def _structure(chain: SerialChain, kind: FingerKind) -> _Structure:
     st = _Structure(
         lead=lead, d0=offsets[0], links=tuple(offsets[1:]), lower=lower, upper=upper,
         lo=lower.tolist(), hi=upper.tolist(), M=M, v=v,
+        lo_tol=[x - _TOL for x in lower.tolist()], hi_tol=[x + _TOL for x in upper.tolist()],
         a_W0=X_W0[:3, :3] @ u, p_W0=X_W0[:3, 3].copy(),
         table=table, table_R=X[:, :3, :3], table_p=X[:, :3, 3],
         Mf=tuple(tuple(Mk.ravel().tolist()) for Mk in M), vf=tuple(tuple(vk.tolist()) for vk in v),
+        coarse=np.linspace(*_range(lead, lower.tolist(), upper.tolist()), _COARSE),
     )  # fmt: skip
     _CACHE[(id(chain), kind)] = (chain, st)
     return st
+
+
+def _range(lead: int, lo: list[float], hi: list[float]) -> tuple[float, float]:
+    """The search parameter's range: q0's limits (THUMB), or the sums of the flexion limits."""
+    return (lo[0], hi[0]) if lead else (sum(lo[1:]), sum(hi[1:]))
 
 
 def _wrap(a: Any) -> Any:
@@ -157,10 +169,10 @@ def _in_plane(st: _Structure, q0: float, t_W: Vec) -> Vec:
 
 
 def _branches_f(
-    st: _Structure, t_W: Vec, p_L: Any, s: Any, only: int | None = None
+    st: _Structure, t_W: Vec, p_L: Any, s: Any, only: int | None = None, in_plane: bool = False
 ) -> list[tuple[int, list[float], float]]:
     """Branches k = 2 side + elbow of the closed form at the float parameter s (all four, or
-    ``only``).
+    ``only``; with ``in_plane``, those of a side whose plane angle is within its limits).
 
     ``s`` is (phi on side +, phi on side -) for a FINGER, q0 for a THUMB. Returns per branch
     (k, angles of the finger, excess): the branch exists where excess <= 0 (out-of-range cos of
@@ -181,6 +193,8 @@ def _branches_f(
     for i in (0, 1) if only is None else (only // 2,):
         xP = (1.0 - 2.0 * i) * x_abs
         theta = (heading - atan2(py, xP) + pi) % tau - pi
+        if in_plane and not st.lo_tol[lead] <= theta <= st.hi_tol[lead]:
+            continue
         wx, wz = xP, tz
         if not lead:
             c, sn = cos(s[i]), sin(s[i])
@@ -209,32 +223,217 @@ def _violation(xp: Any, st: _Structure, angles: Any, excess: Any) -> list[Any]:
 
 def _branch(st: _Structure, t_W: Vec, p_L: Any, s: float, k: int) -> Any:
     """Branch k at the float parameter s: (its constraints, its angles)."""
-    ((_, a, excess),) = _branches_f(st, t_W, p_L, s if st.lead else (s, s), k)
-    return _violation(_SCALAR, st, a, excess), a
+    return _branch_fn(st, t_W, p_L, k)(s)
 
 
-def _in_limits(st: _Structure, t_W: Vec, p_L: Any, s: Any) -> list[list[float]]:
-    """The in-limit solutions (dof,) of all branches at the float parameter s, clipped onto the
-    limits (the hot path: :func:`_violation`'s test, short-circuited)."""
-    out = []
-    lo_hi = list(zip(st.lo, st.hi, strict=True))
-    for _, a, excess in _branches_f(st, t_W, p_L, s):
-        if 1e3 * excess <= _TOL and all(
-            lo - _TOL <= x <= hi + _TOL for x, (lo, hi) in zip(a, lo_hi, strict=True)
-        ):
-            out.append([min(max(x, lo), hi) for x, (lo, hi) in zip(a, lo_hi, strict=True)])
+def _branch_fn(st: _Structure, t_W: Vec, p_L: Any, k: int, plane: _Plane | None = None) -> Any:
+    """Branch k as a function of the float parameter s, s -> (its constraints, its angles):
+    :func:`_branch` with a FINGER's plane work (:func:`_finger_plane`, or ``plane``) done once."""
+    if st.lead:
+
+        def thumb(s: float) -> Any:
+            ((_, a, excess),) = _branches_f(st, t_W, p_L, s, k)
+            return _violation(_SCALAR, st, a, excess), a
+
+        return thumb
+    pl = _finger_plane(st, t_W, p_L) if plane is None else plane
+    side, rows = k // 2, [k]
+    v0 = pl[2][side][3]
+
+    def finger(s: float) -> Any:
+        ((e3, a),) = _finger_side(st, p_L, pl, side, s, rows)
+        return _constraints(st, e3, v0, a), a
+
+    return finger
+
+
+def _finger_plane(st: _Structure, t_W: Vec, p_L: Any) -> _Plane:
+    """A FINGER's target in its plane, which phi does not move: tz (from the first flexion
+    axis), the plane offset's discriminant and per side (xP, the plane angle before and after
+    wrapping, its constraint), in :func:`_branches_f`'s arithmetic."""
+    tx, ty, tz = _in_plane(st, 0.0, t_W)
+    py = p_L[1]
+    disc = tx * tx + ty * ty - py * py
+    x_abs, heading = math.sqrt(max(disc, 0.0)), math.atan2(ty, tx)
+    lo, hi, pi = st.lo[0], st.hi[0], math.pi
+    sides = []
+    for sign in (1.0, -1.0):
+        xP = sign * x_abs
+        raw = heading - math.atan2(py, xP)
+        theta = (raw + pi) % (2.0 * pi) - pi
+        sides.append((xP, raw, theta, max(lo - theta, theta - hi)))
+    return tz - st.d0, disc, sides
+
+
+def _finger_side(
+    st: _Structure, p_L: Any, plane: _Plane, side: int, s: float, rows: list[int]
+) -> list[tuple[float, list[float]]]:
+    """A FINGER's branches ``rows`` of one side at phi = s, from its :func:`_finger_plane`: per
+    row (1e3 x its reach excess, its angles), the arithmetic of :func:`_branches_f` (and so of
+    :func:`_branches_batched`: a test holds them equal)."""
+    tz, disc, sides = plane
+    xP, theta = sides[side][0], sides[side][2]
+    (px, _, pz), (l1, l2) = p_L, st.links
+    atan2, cos, sin, pi, tau = math.atan2, math.cos, math.sin, math.pi, 2.0 * math.pi
+    c, sn = cos(s), sin(s)
+    wx, wz = xP - (px * c + pz * sn), tz - (pz * c - px * sn)
+    cos2 = (wx * wx + wz * wz - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+    e3 = 1e3 * max(abs(cos2) - 1.0, -disc)
+    b_abs, reach, out = math.acos(min(max(cos2, -1.0), 1.0)), atan2(wx, wz), []
+    for k in rows:
+        b = (1.0 - 2.0 * (k % 2)) * b_abs
+        a1 = (reach - atan2(l2 * sin(b), l1 + l2 * cos(b)) + pi) % tau - pi
+        out.append((e3, [theta, a1, b, (s - a1 - b + pi) % tau - pi]))
     return out
 
 
+def _constraints(st: _Structure, e3: float, v0: float, a: list[float]) -> list[float]:
+    """:func:`_violation` on floats, of a FINGER branch: 1e3 x excess, then per joint
+    max(lo - x, x - hi), spelt out (as max: the first unless the second exceeds it)."""
+    (_, lo1, lo2, lo3), (_, hi1, hi2, hi3), (_, a1, b, a3) = st.lo, st.hi, a
+    u1, w1, u2, w2, u3, w3 = lo1 - a1, a1 - hi1, lo2 - b, b - hi2, lo3 - a3, a3 - hi3
+    return [e3, v0, w1 if w1 > u1 else u1, w2 if w2 > u2 else u2, w3 if w3 > u3 else u3]
+
+
+def _in_limits(
+    st: _Structure, t_W: Vec, p_L: Any, s: Any, plane: _Plane | None = None
+) -> list[list[float]]:
+    """The in-limit solutions (dof,) of all branches at the float parameter s, clipped onto the
+    limits (the hot path: :func:`_violation`'s test, short-circuited; a FINGER's branches from
+    its :func:`_finger_plane`, or ``plane``)."""
+    (l0, l1, l2, l3), (h0, h1, h2, h3) = st.lo_tol, st.hi_tol
+    if st.lead:
+        rows = [(1e3 * excess, a) for _, a, excess in _branches_f(st, t_W, p_L, s, in_plane=True)]
+    else:  # a side whose plane angle is out of limits has no solution
+        pl = _finger_plane(st, t_W, p_L) if plane is None else plane
+        rows = []
+        for i in (0, 1):
+            if l0 <= pl[2][i][2] <= h0:
+                rows += _finger_side(st, p_L, pl, i, s[i], [2 * i, 2 * i + 1])
+    out = []
+    for e3, a in rows:
+        x0, x1, x2, x3 = a
+        if e3 <= _TOL and l0 <= x0 <= h0 and l1 <= x1 <= h1 and l2 <= x2 <= h2 and l3 <= x3 <= h3:
+            out.append(_clip_f(a, st.lo, st.hi))
+    return out
+
+
+def _clip_f(x: Any, lo: list[float], hi: list[float]) -> list[float]:
+    """min(max(x, lo), hi) per entry, spelt out (as max and min: the first unless passed)."""
+    out = []
+    for v, a, b in zip(x, lo, hi, strict=True):
+        m = a if a > v else v
+        out.append(b if b < m else m)
+    return out
+
+
+_RANKS = 4  # FINGER search: candidates per side tried nearest-first, in floats, for every branch
+_SURVIVORS = 24  # then at most as many per branch passing its reach and elbow test, else the grid
+
+
 def _search(st: _Structure, t_W: FloatArray, p_L: Any, centre: Any, window: float) -> Any:
+    """:func:`_search_grid`'s solution, for a FINGER without the full grid where it can.
+
+    A branch's pick is its feasible candidate nearest the centre (the first on ties), so the
+    candidates are tried in that order (:func:`_nearest_feasible`). The full grid answers when
+    that cannot tell a pick cheaply, and when no branch has a pick (its candidate nearest to
+    feasible is then wanted).
+
+    Returns (the solution or None, the candidate nearest to feasible, clipped; None with a
+    solution).
+    """
+    if st.lead:
+        return _search_grid(st, t_W, p_L, centre, window)
+    t_f = _vec3(t_W)
+    plane = _finger_plane(st, t_f, p_L)
+    cen, n = np.array(centre)[:, None], len(st.coarse)  # (2, 1)
+    grid = np.empty((2, n + len(_NEAR)))  # _search_grid's candidates, side by side
+    grid[:, :n], grid[:, n:] = st.coarse, cen + _NEAR
+    to_c = _wrap(cen - grid)
+    dist = np.abs(to_c)
+    inside = (dist <= window).sum(axis=1).tolist()  # per side: sorted, they lead
+    order = [o[:m] for o, m in zip(dist.argsort(axis=1, kind="stable"), inside, strict=True)]
+    picks = _nearest_feasible(st, p_L, plane, grid, order)
+    if picks is None or not any(picks):
+        return _search_grid(st, t_W, p_L, centre, window)
+    best: Any = None
+    score = math.inf
+    for k, pick in enumerate(picks):
+        if pick is not None:
+            j, v, q = pick
+            a, branch = grid.item(k // 2, j), _branch_fn(st, t_f, p_L, k, plane)
+            x, q = _to_boundary(st, t_f, p_L, k, a, a + to_c.item(k // 2, j), q, branch, v)
+            if abs(_wrap(centre[k // 2] - x)) < score:
+                best, score = q, abs(_wrap(centre[k // 2] - x))
+    return np.clip(best, st.lower, st.upper), None
+
+
+def _nearest_feasible(
+    st: _Structure, p_L: Any, plane: _Plane, grid: FloatArray, order: list[IntArray]
+) -> list[Any] | None:
+    """Per FINGER branch its first feasible candidate in ``order`` (its side's): (its index,
+    constraints, angles), or None where it has none; None where that was not told cheaply.
+
+    A side whose plane angle is out of limits has none (phi does not move it); the first
+    _RANKS candidates are tried for every branch, then those passing the branch's reach and
+    elbow-limit tests (:func:`_reach_and_elbow`) if no more than _SURVIVORS do.
+    """
+    todo = [1e3 * -plane[1] <= _TOL and plane[2][k // 2][3] <= _TOL for k in range(4)]
+    picks: list[Any] = [None] * 4
+    for i in (0, 1):
+        head, rows = order[i][:_RANKS].tolist(), [k for k in (2 * i, 2 * i + 1) if todo[k]]
+        for j in head:
+            if not rows:
+                break
+            for k, v, q in _finger_rows(st, p_L, plane, i, grid.item(i, j), rows):
+                if max(v) <= _TOL:
+                    picks[k] = (j, v, q)
+            rows = [k for k in rows if picks[k] is None]
+        rest = order[i][_RANKS:]
+        for k in rows:
+            tail = rest[_reach_and_elbow(st, p_L, plane, i, grid[i], k)[rest]].tolist()
+            if len(tail) > _SURVIVORS:
+                return None
+            for j in tail:
+                ((_, v, q),) = _finger_rows(st, p_L, plane, i, grid.item(i, j), [k])
+                if max(v) <= _TOL:
+                    picks[k] = (j, v, q)
+                    break
+    return picks
+
+
+def _finger_rows(
+    st: _Structure, p_L: Any, plane: _Plane, side: int, s: float, rows: list[int]
+) -> list[tuple[int, list[float], list[float]]]:
+    """(k, constraints, angles) of a FINGER's branches ``rows`` of one side at phi = s."""
+    v0, found = plane[2][side][3], _finger_side(st, p_L, plane, side, s, rows)
+    return [(k, _constraints(st, e3, v0, a), a) for k, (e3, a) in zip(rows, found, strict=True)]
+
+
+def _reach_and_elbow(
+    st: _Structure, p_L: Any, plane: _Plane, side: int, s: FloatArray, k: int
+) -> NDArray[np.bool_]:
+    """Where FINGER branch k of a side passes the reach and elbow-limit constraints at the
+    candidates s (n,): :func:`_branches_batched`'s arithmetic, so a candidate failing here
+    fails there."""
+    tz, disc, sides = plane
+    (px, _, pz), (l1, l2), xP = p_L, st.links, sides[side][0]
+    c, sn = np.cos(s), np.sin(s)
+    wx, wz = xP - (px * c + pz * sn), tz - (pz * c - px * sn)
+    cos2 = (wx * wx + wz * wz - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+    b = (1.0 - 2.0 * (k % 2)) * np.arccos(np.clip(cos2, -1.0, 1.0))
+    ok = 1e3 * np.maximum(np.abs(cos2) - 1.0, -disc) <= _TOL
+    return ok & (st.lo[2] - b <= _TOL) & (b - st.hi[2] <= _TOL)
+
+
+def _search_grid(st: _Structure, t_W: FloatArray, p_L: Any, centre: Any, window: float) -> Any:
     """The in-limit solution whose parameter (phi per side for a FINGER, q0 for a THUMB) is
     nearest ``centre`` within ``window``: candidates spread over the range and at geometric
     distances from the centre, then, per branch, regula falsi to the feasible boundary.
 
     Returns (the solution or None, the candidate nearest to feasible, clipped: an LM start).
     """
-    lo, hi = (st.lo[0], st.hi[0]) if st.lead else (sum(st.lo[1:]), sum(st.hi[1:]))
-    grids = [np.concatenate([np.linspace(lo, hi, _COARSE), c + _NEAR]) for c in centre]
+    grids = [np.concatenate([st.coarse, c + _NEAR]) for c in centre]
     n, t_f = len(grids[0]), _vec3(t_W)
     branches = _branches_batched(st, t_W, p_L, grids)  # (4, n) per angle: branch k = row k
     side = [0, 0, 1, 1]
@@ -295,16 +494,28 @@ def _branches_batched(
     return [theta, a1, b, _wrap(s - a1 - b)], excess
 
 
-def _to_boundary(st: _Structure, t_W: Any, p_L: Any, k: int, a: float, b: float, q: Any) -> Any:
+def _to_boundary(
+    st: _Structure,
+    t_W: Any,
+    p_L: Any,
+    k: int,
+    a: float,
+    b: float,
+    q: Any,
+    branch: Any = None,
+    va: Any = None,
+) -> Any:
     """Regula falsi (Illinois) on branch k from a feasible a toward an infeasible b: the
-    feasible parameter nearest b found and its angles."""
-    va, vb = _branch(st, t_W, p_L, a, k)[0], _branch(st, t_W, p_L, b, k)[0]
+    feasible parameter nearest b found and its angles (given: :func:`_branch_fn`'s ``branch``
+    and the constraints ``va`` at a, else they are found)."""
+    branch = _branch_fn(st, t_W, p_L, k) if branch is None else branch
+    va, vb = branch(a)[0] if va is None else va, branch(b)[0]
     j = _argmax(vb)  # the binding constraint
     fa, fb, last = va[j], vb[j], 0
     for _ in range(30):
         x = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)
         x = x if min(a, b) < x < max(a, b) else 0.5 * (a + b)
-        vx, qx = _branch(st, t_W, p_L, x, k)
+        vx, qx = branch(x)
         if max(vx) <= _TOL:
             a, va, q = x, vx, qx
             if max(vx) >= -_TOL:
@@ -365,15 +576,15 @@ def _point_jacobian(st: _Structure, q: FloatArray, p_L: Any) -> tuple[FloatArray
 def _point_f(st: _Structure, q: list[float], p_L: Any) -> Vec:
     """p_W of p_L at q (floats): :func:`_point_jacobian`'s point without its Jacobian."""
     (px, py, pz), x, z, c = p_L, 0.0, st.d0, 0.0
-    flex = q[st.lead + 1 :]
-    for k, a in enumerate(flex):
+    cos, sin = math.cos, math.sin
+    *flex, last = q[st.lead + 1 :]
+    for length, a in zip(st.links, flex, strict=True):
         c += a
-        cc, sc = math.cos(c), math.sin(c)
-        if k < len(flex) - 1:
-            x, z = x + st.links[k] * sc, z + st.links[k] * cc
-        else:
-            x, z = x + px * cc + pz * sc, z + pz * cc - px * sc
-    ct, stt = math.cos(q[st.lead]), math.sin(q[st.lead])
+        x, z = x + length * sin(c), z + length * cos(c)
+    c += last
+    cc, sc = cos(c), sin(c)
+    x, z = x + px * cc + pz * sc, z + pz * cc - px * sc
+    ct, stt = cos(q[st.lead]), sin(q[st.lead])
     x_P, y_P = ct * x - stt * py, stt * x + ct * py
     R, o = _plane_f(st, q[0] if st.lead else 0.0)
     return (
@@ -421,15 +632,20 @@ def _least_error(st: _Structure, starts: list[Any], t_W: FloatArray, p_L: FloatA
     return q
 
 
-def _phi_of(st: _Structure, z_W: Vec, lead: float, theta: float, default: float) -> float:
-    """In-plane angle of the direction z_W in the working plane (default if normal to it)."""
+def _z_in_plane(st: _Structure, z_W: Vec, lead: float) -> Vec:
+    """The direction z_W ({W}, floats) in the plane frame P at the leading angle lead."""
     R = _plane_f(st, lead)[0]
     zx, zy, zz = z_W
-    z_P = (
+    return (
         R[0] * zx + R[3] * zy + R[6] * zz,
         R[1] * zx + R[4] * zy + R[7] * zz,
         R[2] * zx + R[5] * zy + R[8] * zz,
     )
+
+
+def _phi_of(z_P: Vec, theta: float, default: float) -> float:
+    """In-plane angle of the direction z_P (in P, :func:`_z_in_plane`) in the working plane at
+    the plane angle theta (default if normal to it)."""
     x = math.cos(theta) * z_P[0] + math.sin(theta) * z_P[1]
     return math.atan2(x, z_P[2]) if math.hypot(x, z_P[2]) > 1e-9 else default
 
@@ -546,8 +762,7 @@ def _closed_form(
     """:func:`solve_finger_ik` on a chain's reduced form."""
     t_f = _floats(p_W_target, 3, "p_W_target")
     pl = list(_floats(p_L, 3, "p_L"))
-    ql = [min(max(x, lo), hi) for x, lo, hi in
-          zip(_floats(q_current, len(st.lo), "q_current"), st.lo, st.hi, strict=True)]  # fmt: skip
+    ql = _clip_f(_floats(q_current, len(st.lo), "q_current"), st.lo, st.hi)
     z_f = None if z_W_target is None else _floats(z_W_target, 3, "z_W_target")
     if z_f is not None and not z_f[0] * z_f[0] + z_f[1] * z_f[1] + z_f[2] * z_f[2] > 1e-24:
         raise ConfigError(f"z_W_target must be non-zero, got {z_W_target!r}")
@@ -555,32 +770,33 @@ def _closed_form(
         raise ConfigError(f"need tol_m > 0 and orientation_window_rad >= 0, got {tol_m!r}, "
                           f"{orientation_window_rad!r}")  # fmt: skip
     phi_cur = sum(ql[st.lead + 1 :])
-    centre = (ql[0], ql[0]) if st.lead else (phi_cur, phi_cur)
-    if z_f is not None and not st.lead:  # the wanted phi depends on the branch's plane side
-        tx, ty, _ = _in_plane(st, 0.0, t_f)
-        x_abs = math.sqrt(max(tx * tx + ty * ty - pl[1] * pl[1], 0.0))
-        plane = [math.atan2(ty, tx) - math.atan2(pl[1], sd * x_abs) for sd in (1.0, -1.0)]
-        centre = (
-            _phi_of(st, z_f, 0.0, plane[0], phi_cur),
-            _phi_of(st, z_f, 0.0, plane[1], phi_cur),
-        )
-    found = _in_limits(st, t_f, pl, centre[0] if st.lead else centre)
+    z_P = None if z_f is None or st.lead else _z_in_plane(st, z_f, 0.0)  # a FINGER's P is fixed
+    if st.lead:
+        centre = (ql[0], ql[0])
+        found = _in_limits(st, t_f, pl, ql[0])
+    else:
+        plane = _finger_plane(st, t_f, pl)
+        centre = (phi_cur, phi_cur)
+        if z_P is not None:  # the wanted phi depends on the branch's plane side
+            centre = (_phi_of(z_P, plane[2][0][1], phi_cur), _phi_of(z_P, plane[2][1][1], phi_cur))
+        found = _in_limits(st, t_f, pl, centre, plane)
     if found:
-        best = min(found, key=lambda x: sum((a - b) * (a - b) for a, b in zip(x, ql, strict=True)))
-        q = np.array(best)
+        qf = found[0] if len(found) == 1 else min(found, key=lambda x: sum(
+            (a - b) * (a - b) for a, b in zip(x, ql, strict=True)))  # fmt: skip
+        q = np.array(qf)
     else:  # the search (arrays from here on: a slower, rarer path)
         t_W, p, q_cur = np.array(t_f), np.array(pl), np.array(ql)
         hit, miss = _search(st, t_W, pl, centre, orientation_window_rad)
         if hit is None:  # least error; if exact, slide to the phi / q0 the candidates missed
             hit = _slide(st, t_f, pl, _least_error(st, [q_cur, miss], t_W, p), centre)
         q = hit
-    qf = q.tolist()
+        qf = q.tolist()
     err = math.dist(_point_f(st, qf, pl), t_f)
     ori = 0.0
     if z_f is not None:
-        lead, theta = (qf[0] if st.lead else 0.0), qf[st.lead]
+        z_q = z_P if z_P is not None else _z_in_plane(st, z_f, qf[0])  # THUMB: P moves with q0
         phi = sum(qf[st.lead + 1 :])
-        ori = abs(_wrap(phi - _phi_of(st, z_f, lead, theta, phi)))
+        ori = abs(_wrap(phi - _phi_of(z_q, qf[st.lead], phi)))
     return IkResult(q=q, reachable=err < tol_m, position_error_m=err, orientation_error_rad=ori)
 
 
