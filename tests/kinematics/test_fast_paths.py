@@ -247,6 +247,36 @@ def test_the_float_branches_equal_the_batched_ones_bit_for_bit(name: str) -> Non
                 assert (e3, a_k) == (1e3 * e, a)
 
 
+def _reference_point(st, q, p_L):
+    """p_W of p_L at q as it was written before the loop over the links was unrolled."""
+    (px, py, pz), x, z, c = p_L, 0.0, st.d0, 0.0
+    flex = q[st.lead + 1 :]
+    for k, a in enumerate(flex):
+        c += a
+        cc, sc = math.cos(c), math.sin(c)
+        if k < len(flex) - 1:
+            x, z = x + st.links[k] * sc, z + st.links[k] * cc
+        else:
+            x, z = x + px * cc + pz * sc, z + pz * cc - px * sc
+    ct, stt = math.cos(q[st.lead]), math.sin(q[st.lead])
+    x_P, y_P = ct * x - stt * py, stt * x + ct * py
+    R, o = fik._plane_f(st, q[0] if st.lead else 0.0)
+    return tuple(R[3 * i] * x_P + R[3 * i + 1] * y_P + R[3 * i + 2] * z + o[i] for i in range(3))
+
+
+@pytest.mark.parametrize("name", ["index", "thumb"])
+def test_the_float_point_and_clip_equal_their_written_out_forms(name: str) -> None:
+    finger = allegro_kinematics().finger(name)
+    st = fik._structure(finger.chain, finger.kind)
+    rng = np.random.default_rng(13)
+    for _ in range(200):
+        q = rng.uniform(st.lower - 0.3, st.upper + 0.3).tolist()
+        p_L = rng.normal(scale=0.02, size=3).tolist()
+        assert fik._point_f(st, q, p_L) == _reference_point(st, q, p_L)
+        want = [min(max(x, lo), hi) for x, lo, hi in zip(q, st.lo, st.hi, strict=True)]
+        assert fik._clip_f(q, st.lo, st.hi) == want
+
+
 def _reference_in_limits(st, t_W, p_L, s):
     """The in-limit solutions as they were written before the plane work was shared."""
     out, lo_hi = [], list(zip(st.lo, st.hi, strict=True))

@@ -700,10 +700,10 @@ def solve_finger_ik(
     falls). THUMB: q0 held, plane joint + planar 2R for the position; if that fails, the
     nearest q0 that works; ``z_W_target`` only enters the reported orientation error. Of several
     solutions the one nearest q_current wins. Cost on one core (measured 2026-12-17 on the
-    development VM, docs/performance.md): ~40-55 us when the wanted phi / q0 works, ~0.4 ms
-    with the search, a few ms when out of reach. The
-    search can miss a feasible phi / q0 window narrower than its candidate spacing (~0.04 rad)
-    and then takes a farther one.
+    development VM, docs/performance.md): ~25 us when the wanted phi / q0 works, ~0.1 ms with
+    a FINGER's search (~0.4 ms with a THUMB's, or where the nearest feasible phi is far), a
+    few ms when out of reach. The search can miss a feasible phi / q0 window narrower than its
+    candidate spacing (~0.04 rad) and then takes a farther one.
 
     Args:
         finger: the finger (kind FINGER or THUMB; a GENERIC one is solved by its own
