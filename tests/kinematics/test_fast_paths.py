@@ -159,10 +159,33 @@ def test_the_batched_search_equals_the_branch_by_branch_one(name: str) -> None:
     assert found > 10  # the comparison covered solutions, not only misses
 
 
+def _numpy_is_libm() -> bool:
+    """Whether numpy's float64 sqrt, sin, cos, arccos and arctan2 give Python's ``math``
+    results bit for bit here. They do where numpy uses its scalar loops (no AVX-512 on the
+    development VM); its SIMD versions elsewhere may differ in the last bit, and then the
+    nearest-first search (floats) and the full grid (numpy) agree only to rounding."""
+    rng = np.random.default_rng(0)
+    x, y, u = rng.uniform(-4, 4, 4096), rng.uniform(-4, 4, 4096), rng.uniform(-1, 1, 4096)
+    xs, ys, us = x.tolist(), y.tolist(), u.tolist()
+    return (
+        np.arctan2(x, y).tolist() == [math.atan2(a, b) for a, b in zip(xs, ys, strict=True)]
+        and np.arccos(u).tolist() == [math.acos(v) for v in us]
+        and np.sin(x).tolist() == [math.sin(v) for v in xs]
+        and np.cos(x).tolist() == [math.cos(v) for v in xs]
+        and np.sqrt(np.abs(x)).tolist() == [math.sqrt(abs(v)) for v in xs]
+    )
+
+
+NUMPY_IS_LIBM = _numpy_is_libm()
+
+
 def _same(a, b) -> bool:
-    """Both None, or arrays equal bit for bit."""
+    """Both None, or arrays equal bit for bit (to 1e-12 where numpy's functions are not
+    libm's, see :func:`_numpy_is_libm`)."""
     if a is None or b is None:
         return a is None and b is None
+    if not NUMPY_IS_LIBM:
+        return a.shape == b.shape and bool(np.allclose(a, b, rtol=0, atol=1e-12))
     return a.shape == b.shape and a.tobytes() == b.tobytes()
 
 
@@ -240,7 +263,11 @@ def test_the_float_branches_equal_the_batched_ones_bit_for_bit(name: str) -> Non
                     for x, y in zip(v, ref_v, strict=True)
                 )
                 if not st.lead:  # the float and batched forms of a FINGER's branch
-                    assert [x[k, j] for x in batched] == a and excess[k, j] == e
+                    got = [float(x[k, j]) for x in batched] + [float(excess[k, j])]
+                    if NUMPY_IS_LIBM:
+                        assert got == [*a, e]
+                    else:
+                        assert got == pytest.approx([*a, e], rel=0, abs=1e-12)
             assert fik._in_limits(st, t_f, p_L, par) == _reference_in_limits(st, t_f, p_L, par)
         if not st.lead:  # the search's plane work per side as the float branches' own
             plane = fik._finger_plane(st, t_f, p_L)

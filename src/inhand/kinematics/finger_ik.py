@@ -339,6 +339,12 @@ def _search(st: _Structure, t_W: FloatArray, p_L: Any, centre: Any, window: floa
     that cannot tell a pick cheaply, and when no branch has a pick (its candidate nearest to
     feasible is then wanted).
 
+    The candidates are evaluated in plain floats (``math``) here and as numpy arrays in the
+    full grid: the two give the same solution bit for bit where numpy's float64 sin, cos,
+    arccos and arctan2 are libm's (its scalar loops, as on the development VM); with numpy's
+    AVX-512 versions they may differ in the last bit, and a candidate exactly at a limit may
+    then be judged differently (tests/kinematics/test_fast_paths.py checks which holds).
+
     Returns (the solution or None, the candidate nearest to feasible, clipped; None with a
     solution).
     """
