@@ -120,3 +120,20 @@ def test_config_validation(kw: dict[str, object], pattern: str) -> None:
     base: dict[str, object] = {"joint_names": NAMES}
     with pytest.raises(ConfigError, match=pattern):
         JointEncoderConfig(**(base | kw))  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("order", [NAMES, ("j2", "j0", "j1")], ids=["contiguous", "shuffled"])
+def test_the_in_place_sample_equals_the_stage_pipeline(order: tuple[str, ...]) -> None:
+    """Issue 13: a noiseless encoder quantises in place on its own copy of qpos; the numbers
+    are the stages' (noise skipped, then Quantize) bit for bit, and qpos is left alone."""
+    model = _model()
+    data = mujoco.MjData(model)
+    enc = JointEncoder(JointEncoderConfig(joint_names=order, rate_hz=1000.0), model)
+    rng = np.random.default_rng(4)
+    for _ in range(50):
+        data.qpos[:] = rng.uniform(-3.0, 3.0, model.nq)
+        before = data.qpos.copy()
+        got = enc._take(data, rng)
+        want = enc._quantize(enc._noise(enc.ideal_q(data), rng))
+        assert got.tobytes() == want.tobytes() and not got.flags.writeable
+        np.testing.assert_array_equal(data.qpos, before)

@@ -263,12 +263,16 @@ class CircularReorientation:
         push_W = {f.name: self._push_axis(f.name, tips[f.name]) for f in self.hand.fingers}
         keep = keep_grasp(keeping, self.hand, self._q_cmd, tips, push_W,
                           centroid_ref_W=self._progress.centroid_ref_W)  # fmt: skip
+        ax, ay, az = keep.anchor_W.tolist()
         for f in self.hand.fingers:
             target_key = self._telemetry_keys[f.name][1]
             telemetry[target_key] = keep.targets_n.get(f.name, keeping.f_desired_n)
-            if f.name in keep.push_m:  # p_f* = p_f + delta z + a
-                move = keep.push_m[f.name] * push_W[f.name] + keep.anchor_W
-                self._plans[f.name].X_WL[:3, 3] += move
+            if f.name in keep.push_m:  # p_f* = p_f + delta z + a, in floats
+                d, X = keep.push_m[f.name], self._plans[f.name].X_WL
+                nx, ny, nz = push_W[f.name].tolist()
+                X[0, 3] += d * nx + ax
+                X[1, 3] += d * ny + ay
+                X[2, 3] += d * nz + az
         return push_W
 
     def _push_axis(self, finger: str, tip: FingertipState) -> FloatArray:

@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 from inhand.control.interface import Observation
 from inhand.estimation.fingertip_contact import (
     FingertipContact,
-    contact_from_force_L,
+    contact_from_force_floats,
     estimate_fingertip_contact,
     estimate_fingertip_contact_tactile,
 )
@@ -64,7 +64,10 @@ class FingertipState:
 
 def _finite3(a: FloatArray) -> tuple[float, float, float] | None:
     """The three values of a finite 3-vector, None for any other shape or a non-finite one."""
-    x = np.asarray(a, dtype=float).reshape(-1).tolist()
+    if isinstance(a, np.ndarray) and a.shape == (3,) and a.dtype == np.float64:
+        x = a.tolist()  # the per-tick case: a reading's own float array
+    else:
+        x = np.asarray(a, dtype=float).reshape(-1).tolist()
     if len(x) != 3 or not math.isfinite(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]):
         return None
     return x[0], x[1], x[2]
@@ -81,7 +84,7 @@ def _force_tip(
     finger: FingerKinematics,
     R: tuple[float, ...],
     o: tuple[float, float, float],
-    force_S: FloatArray,
+    f_S: tuple[float, float, float],
     valid: bool,
     min_force_n: float,
 ) -> FingertipState:
@@ -91,22 +94,26 @@ def _force_tip(
     :func:`~inhand.estimation.fingertip_contact.estimate_fingertip_contact`'s (a test holds
     them equal), without re-validating the hand's geometry every tick.
     """
-    contact = contact_from_force_L(
-        force_S, valid, finger.tip_center_L, finger.tip_radius, min_force_n
+    ok, magnitude, (x, y, z), (nx, ny, nz) = contact_from_force_floats(
+        f_S, valid, finger.tip_center_L.tolist(), finger.tip_radius, min_force_n
     )
-    x, y, z = (contact.p_L if contact.valid else finger.tip_center_L).tolist()
     p_W = np.array(
         [R[0] * x + R[1] * y + R[2] * z + o[0], R[3] * x + R[4] * y + R[5] * z + o[1],
          R[6] * x + R[7] * y + R[8] * z + o[2]]
     )  # fmt: skip
-    if contact.valid:
-        nx, ny, nz = contact.normal_L.tolist()
+    if ok:
         normal_W = np.array(
             [R[0] * nx + R[1] * ny + R[2] * nz, R[3] * nx + R[4] * ny + R[5] * nz,
              R[6] * nx + R[7] * ny + R[8] * nz]
         )  # fmt: skip
+        contact = FingertipContact(
+            True, magnitude, np.array([x, y, z]), np.array([nx, ny, nz]), np.array(f_S)
+        )
     else:
         normal_W = np.zeros(3)
+        contact = FingertipContact(
+            False, magnitude, finger.tip_center_L.copy(), np.zeros(3), np.array(f_S)
+        )
     return FingertipState(contact=contact, X_WL=_pose(R, o), p_W=p_W, normal_W=normal_W)
 
 
@@ -156,10 +163,11 @@ def read_fingertips(
     for finger in hand.fingers:
         reading = observation.readings.get(finger.sensor)
         R, o = link_pose_floats(finger.chain, finger_q(finger, q))
-        if isinstance(reading, Force3) and _finite3(reading.force_S) is not None:
-            f_S = np.array(reading.force_S, dtype=float)
-            out[finger.name] = _force_tip(finger, R, o, f_S, reading.valid, min_force_n)
-            continue
+        if isinstance(reading, Force3):
+            f_S = _finite3(reading.force_S)
+            if f_S is not None:
+                out[finger.name] = _force_tip(finger, R, o, f_S, reading.valid, min_force_n)
+                continue
         X_WL = _pose(R, o)
         if isinstance(reading, TactileImage):
             contact = estimate_fingertip_contact_tactile(

@@ -144,7 +144,9 @@ def tip_centroid(hand: HandKinematics, tips: Mapping[str, FingertipState]) -> Fl
 
 def centroid_hold(centroid_W: FloatArray, reference_W: FloatArray, gain: float) -> FloatArray:
     """a = -g (c - c_ref): the common move of every commanded fingertip, {W}, m."""
-    return -gain * (np.asarray(centroid_W, dtype=float) - np.asarray(reference_W, dtype=float))
+    cx, cy, cz = np.asarray(centroid_W, dtype=float).tolist()  # floats: this runs every tick
+    rx, ry, rz = np.asarray(reference_W, dtype=float).tolist()
+    return np.array([-gain * (cx - rx), -gain * (cy - ry), -gain * (cz - rz)])
 
 
 def keep_grasp(

@@ -31,6 +31,7 @@ from inhand.spatial.transforms import apply
 __all__ = [
     "FingertipContact",
     "contact_from_force_L",
+    "contact_from_force_floats",
     "estimate_fingertip_contact",
     "estimate_fingertip_contact_tactile",
 ]
@@ -97,14 +98,31 @@ def contact_from_force_L(
     The per-tick kernel: it checks neither the geometry nor the force (callers with a
     validated hand model and a finite reading use it; everyone else the checked function).
     """
-    fx, fy, fz = f_L.tolist()  # plain floats: this runs per finger on every tick
-    magnitude = math.sqrt(fx * fx + fy * fy + fz * fz)
-    if not valid or magnitude < max(min_force_n, 1e-12):
+    fx, fy, fz = f_L.tolist()
+    ok, magnitude, p_L, n_L = contact_from_force_floats(
+        (fx, fy, fz), valid, center_L.tolist(), radius, min_force_n
+    )
+    if not ok:
         return FingertipContact(False, magnitude, center_L.copy(), np.zeros(3), f_L)
+    return FingertipContact(True, magnitude, np.array(p_L), np.array(n_L), f_L)
+
+
+def contact_from_force_floats(
+    f_L: tuple[float, float, float],
+    valid: bool,
+    center_L: list[float],
+    radius: float,
+    min_force_n: float,
+) -> tuple[bool, float, tuple[float, float, float], tuple[float, float, float]]:
+    """:func:`contact_from_force_L` in plain floats: (valid, |f| (N), p_L (m), n_L); p_L is
+    the dome centre and n_L zero when not valid."""
+    fx, fy, fz = f_L
+    magnitude = math.sqrt(fx * fx + fy * fy + fz * fz)
+    cx, cy, cz = center_L
+    if not valid or magnitude < max(min_force_n, 1e-12):
+        return False, magnitude, (cx, cy, cz), (0.0, 0.0, 0.0)
     nx, ny, nz = -fx / magnitude, -fy / magnitude, -fz / magnitude
-    cx, cy, cz = center_L.tolist()
-    p_L = np.array([cx + radius * nx, cy + radius * ny, cz + radius * nz])
-    return FingertipContact(True, magnitude, p_L, np.array([nx, ny, nz]), f_L)
+    return True, magnitude, (cx + radius * nx, cy + radius * ny, cz + radius * nz), (nx, ny, nz)
 
 
 def estimate_fingertip_contact_tactile(

@@ -93,13 +93,24 @@ def _force_on_geom_W(
     model: mujoco.MjModel, data: mujoco.MjData, geom_id: int
 ) -> tuple[float, float, float]:
     """:func:`contact_force_on_geom_W` in plain floats (the per-sample path)."""
-    fx = fy = fz = 0.0
-    for g1, g2, (x, y, z) in _active_contact_forces(model, data):
-        if g2 == geom_id:
-            fx, fy, fz = fx + x, fy + y, fz + z
-        elif g1 == geom_id:
-            fx, fy, fz = fx - x, fy - y, fz - z
-    return fx, fy, fz
+    return _forces_by_geom(model, data).get(geom_id, (0.0, 0.0, 0.0))
+
+
+def _forces_by_geom(model: mujoco.MjModel, data: mujoco.MjData) -> dict[int, Vec]:
+    """The total contact force on every geom in an active contact, N, in W (summed in
+    contact order, as :func:`contact_force_on_geom_W` sums them), once per state."""
+    forces = _active_contact_forces(model, data)  # the same tuple while the state is the same
+    last = _last_sums[0]
+    if last[0] is forces:
+        return last[1]
+    sums: dict[int, Vec] = {}
+    for g1, g2, (x, y, z) in forces:
+        a = sums.get(g2, (0.0, 0.0, 0.0))
+        sums[g2] = (a[0] + x, a[1] + y, a[2] + z)
+        b = sums.get(g1, (0.0, 0.0, 0.0))
+        sums[g1] = (b[0] - x, b[1] - y, b[2] - z)
+    _last_sums[0] = (forces, sums)
+    return sums
 
 
 Vec = tuple[float, float, float]
@@ -109,6 +120,8 @@ the float path (Python's ``round``) cannot do."""
 _last_forces: list[tuple[Any, tuple[tuple[int, int, Vec], ...]]] = [(None, ())]
 """The last state's active contact forces, (its key, the forces), swapped whole: every
 fingertip sensor sampling the same state shares one pass over the contacts."""
+_last_sums: list[tuple[Any, dict[int, Vec]]] = [(None, {})]
+"""The per-geom sums of the last forces, keyed by that very tuple of forces."""
 
 
 def _active_contact_forces(

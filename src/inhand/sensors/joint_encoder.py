@@ -83,6 +83,8 @@ class JointEncoder(SampledSensor[JointEncoderConfig, FloatArray]):
         super().__init__(config, model, rate_hz=config.rate_hz, delay_s=config.delay_s)
         self._noise = GaussianNoise(config.noise_std_rad)
         self._quantize = Quantize(config.resolution_rad)
+        self._silent = config.noise_std_rad == 0.0
+        self._resolution = float(config.resolution_rad)
 
     def ideal_q(self, data: mujoco.MjData) -> FloatArray:
         """Ground truth joint positions, rad, in the config's order."""
@@ -91,8 +93,20 @@ class JointEncoder(SampledSensor[JointEncoderConfig, FloatArray]):
         return np.asarray(data.qpos[self.qpos_adr], dtype=float)
 
     def _take(self, data: mujoco.MjData, rng: np.random.Generator) -> FloatArray:
-        """One sample: true positions, noise, quantisation."""
-        q = self._quantize(self._noise(self.ideal_q(data), rng))
+        """One sample: true positions, noise, quantisation.
+
+        Noiseless encoders (the default) skip the noise stage, and the quantiser's arithmetic,
+        res * rint(q / res), runs in place on the sample's own array (this runs every physics
+        step); a test holds it equal to the stages.
+        """
+        q = self.ideal_q(data)
+        if self._silent:
+            res = self._resolution
+            np.divide(q, res, out=q)
+            np.rint(q, out=q)
+            np.multiply(q, res, out=q)
+        else:
+            q = self._quantize(self._noise(q, rng))
         q.setflags(write=False)  # a new array of this sample's own: handed out as it is
         return q
 
