@@ -47,7 +47,7 @@ from inhand.estimation.touch_odometry import (
     initial_touch_odometry,
     update_touch_odometry_floats,
 )
-from inhand.kinematics.chain import forward_kinematics, point_jacobian_floats
+from inhand.kinematics.chain import forward_kinematics, link_pose_floats, point_jacobian_floats
 from inhand.kinematics.finger_ik import IkResult, prepare_finger_ik, solve_finger_ik
 from inhand.kinematics.hand import FingerKind, HandKinematics
 from inhand.spatial.float_rotations import mul_transpose_floats, so3_exp_floats, so3_log_floats
@@ -280,8 +280,11 @@ class CircularReorientation:
         plan, push = self._plans[finger], self.config.push
         if push is PushDirection.CONTACT_NORMAL and tip.contact.valid:
             return tip.normal_W
-        if push is PushDirection.CARRIED_NORMAL:
-            return self._progress.R_cmd_W @ plan.normal0_W
+        if push is PushDirection.CARRIED_NORMAL:  # R_cmd n0, in floats
+            (r0, r1, r2), (r3, r4, r5), (r6, r7, r8) = self._progress.R_cmd_W.tolist()
+            x, y, z = plan.normal0_W.tolist()
+            return np.array([r0 * x + r1 * y + r2 * z, r3 * x + r4 * y + r5 * z,
+                             r6 * x + r7 * y + r8 * z])  # fmt: skip
         return (plan.X_WL @ plan.X_LF)[:3, 2]
 
     def _next_step(self) -> tuple[FloatArray, float, Status | None]:
@@ -347,9 +350,10 @@ class CircularReorientation:
         for f in self.hand.fingers:
             plan = self._plans[f.name]
             q_f = finger_q(f, self._q_cmd)
+            X_rows = plan.X_WL.tolist()
             z_W = None
             if tip_turn is not None and f.kind is FingerKind.FINGER:
-                z_W = _turned_z(tip_turn, plan.X_WL)  # turn the tip by kappa theta about the axis
+                z_W = _turned_z(tip_turn, X_rows)  # turn the tip by kappa theta about the axis
             if not self.config.rolling_compensation:
                 p_f_L = plan.X_LF[:3, 3]
                 out[f.name] = solve_finger_ik(
@@ -357,7 +361,7 @@ class CircularReorientation:
                 )
                 continue
             target = _rolling_target(
-                T_rows, plan.X_WL, f.tip_center_L, f.tip_radius, normals_W[f.name],
+                T_rows, X_rows, f.tip_center_L, f.tip_radius, normals_W[f.name],
                 theta, plan.tip_turn_W,  # the dome's turn, predicted from the last step
             )  # fmt: skip
             out[f.name] = solve_finger_ik(
@@ -392,14 +396,17 @@ class CircularReorientation:
             q_f = solutions[f.name].q
             set_finger_q(f, self._q_cmd, q_f)
             plan = self._plans[f.name]
-            X_new = forward_kinematics(f.chain, q_f)
+            R, o = link_pose_floats(f.chain, q_f)
             if learn:
-                x, y, z = so3_log_floats(_times_transpose(X_new, plan.X_WL))
+                x, y, z = so3_log_floats(_times_transpose(R, plan.X_WL))
                 x, y, z = x / theta, y / theta, z / theta
                 n = math.sqrt(x * x + y * y + z * z)
                 bound = min(1.0, _TIP_TURN_MAX / n) if n > 0 else 1.0
                 plan.tip_turn_W = np.array([x * bound, y * bound, z * bound])
-            plan.X_WL = X_new
+            plan.X_WL = np.array(
+                [[R[0], R[1], R[2], o[0]], [R[3], R[4], R[5], o[1]], [R[6], R[7], R[8], o[2]],
+                 [0.0, 0.0, 0.0, 1.0]]
+            )  # fmt: skip
 
     def _hold(self) -> Command:
         return Command(q_target=self._q_cmd.copy())
@@ -434,7 +441,7 @@ class CircularReorientation:
 
 def _rolling_target(
     T: list[list[float]],
-    X_WL: FloatArray,
+    X_WL: list[list[float]],
     c_L: FloatArray,
     radius: float,
     n_W: FloatArray,
@@ -442,8 +449,9 @@ def _rolling_target(
     tip_turn_W: FloatArray,
 ) -> FloatArray:
     """The dome centre's target p_o + T p_c - p_c - dphi x r n (:meth:`CircularReorientation.
-    _solve`), p_o = X_WL c_L, p_c = p_o + r n and dphi = theta ``tip_turn_W``, in floats."""
-    (r0, r1, r2, ox), (r3, r4, r5, oy), (r6, r7, r8, oz), _ = X_WL.tolist()
+    _solve`), p_o = X_WL c_L (X_WL's rows), p_c = p_o + r n and dphi = theta ``tip_turn_W``,
+    in floats."""
+    (r0, r1, r2, ox), (r3, r4, r5, oy), (r6, r7, r8, oz), _ = X_WL
     cx, cy, cz = c_L.tolist()
     nx, ny, nz = n_W.tolist()
     rx, ry, rz = radius * nx, radius * ny, radius * nz
@@ -463,18 +471,20 @@ def _rolling_target(
     )
 
 
-def _turned_z(R: list[list[float]], X_WL: FloatArray) -> FloatArray:
-    """R z with z the third column of X_WL's rotation, in floats (per finger and tick)."""
-    (_, _, z0, _), (_, _, z1, _), (_, _, z2, _), _ = X_WL.tolist()
+def _turned_z(R: list[list[float]], X_WL: list[list[float]]) -> FloatArray:
+    """R z with z the third column of X_WL's rotation (its rows), in floats (per finger and
+    tick)."""
+    (_, _, z0, _), (_, _, z1, _), (_, _, z2, _), _ = X_WL
     (a0, a1, a2), (a3, a4, a5), (a6, a7, a8) = R
     return np.array(
         [a0 * z0 + a1 * z1 + a2 * z2, a3 * z0 + a4 * z1 + a5 * z2, a6 * z0 + a7 * z1 + a8 * z2]
     )
 
 
-def _times_transpose(X_a: FloatArray, X_b: FloatArray) -> list[list[float]]:
-    """R_a R_b^T of the rotations of two 4x4 poses, in floats (a per-tick, per-finger call)."""
-    (a0, a1, a2, _), (a3, a4, a5, _), (a6, a7, a8, _), _ = X_a.tolist()
+def _times_transpose(R_a: tuple[float, ...], X_b: FloatArray) -> list[list[float]]:
+    """R_a R_b^T for a rotation R_a (9 floats, row-major) and the rotation of a 4x4 pose X_b,
+    in floats (a per-tick, per-finger call)."""
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = R_a
     (b0, b1, b2, _), (b3, b4, b5, _), (b6, b7, b8, _), _ = X_b.tolist()
     return [
         [a0 * b0 + a1 * b1 + a2 * b2, a0 * b3 + a1 * b4 + a2 * b5, a0 * b6 + a1 * b7 + a2 * b8],
