@@ -7,9 +7,11 @@ import cProfile
 import io
 import pstats
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import MappingProxyType
+from typing import ClassVar
 
 import mujoco
 import numpy as np
@@ -93,6 +95,7 @@ def bench_reorient(
     substeps = round(config.control_dt / world.plant.physics_dt)
     replayed = replayed_step_us(tape[0], substeps)
     ticks = np.asarray(outcome.rotate_tick_wall_s) * 1e6
+    cpu = np.asarray(outcome.rotate_tick_cpu_s) * 1e6  # the tick's own CPU time, same ticks
     closed = rot_wall / n_phys * 1e6
     return {
         "bare_step_us": float(np.median(bare)),
@@ -105,6 +108,8 @@ def bench_reorient(
         ),
         "controller_tick_p50_us": float(np.percentile(ticks, 50)),
         "controller_tick_p99_us": float(np.percentile(ticks, 99)),
+        "controller_tick_cpu_p50_us": float(np.percentile(cpu, 50)),
+        "controller_tick_cpu_p99_us": float(np.percentile(cpu, 99)),
         "real_time_factor": float(rot_sim / rot_wall),
         "physics_dt_s": world.plant.physics_dt,
         "control_dt_s": config.control_dt,
@@ -145,6 +150,15 @@ class ReorientBench(Experiment[ReorientBenchConfig]):
     name = "reorient"
     summary = "s1 closed loop vs the bare physics step; controller tick p50 / p99"
     kind = "benchmark"
+    metric_descriptions: ClassVar[Mapping[str, str]] = MappingProxyType(
+        {
+            "bare_step_us": "the rotation's first state stepped with its commands held",
+            "bare_replay_step_us": "the rotation's own physics steps replayed bare",
+            "closed_over_replay_ratio": "closed loop per step over its own physics replayed",
+            "overhead_ratio": "closed loop per step over the held-commands bare step",
+            "controller_tick_cpu_p99_us": "the tick's own CPU time (not other processes')",
+        }
+    )
 
     def add_arguments(self, parser: argparse.ArgumentParser) -> None:
         parser.add_argument(

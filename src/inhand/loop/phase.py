@@ -53,6 +53,9 @@ class PhaseResult:
         failure: why the plant could not go on ("" if it could).
         timed_out: True when the phase ran to its duration without a terminal status.
         tick_wall_s: controller wall time per tick (controller + safety), s.
+        tick_cpu_s: the same ticks' CPU time of this thread, s: the controller's own cost,
+            without the time the operating system gave other processes (on a shared machine
+            the wall time's tail is mostly that).
     """
 
     status: ControlStatus
@@ -60,6 +63,7 @@ class PhaseResult:
     failure: str = ""
     timed_out: bool = False
     tick_wall_s: list[float] = field(default_factory=list)
+    tick_cpu_s: list[float] = field(default_factory=list)
 
 
 def run_phase(
@@ -89,12 +93,14 @@ def run_phase(
     n_ticks = max(1, round(duration_s / control_dt))
     status = ControlStatus(code=Status.OK)
     walls: list[float] = []
+    cpus: list[float] = []
     for tick in range(n_ticks):
         obs = plant.read()
-        t0 = time.perf_counter()
+        c0, t0 = time.thread_time(), time.perf_counter()
         command, status = controller.step(obs)
         verdict = safety.filter(command, obs)
         wall = time.perf_counter() - t0
+        cpus.append(time.thread_time() - c0)
         walls.append(wall)
         if verdict.fault:
             status = ControlStatus(code=Status.FAULT, reason=f"safety: {verdict.fault}")
@@ -102,11 +108,13 @@ def run_phase(
         if on_tick is not None:
             on_tick(TickRecord(obs, verdict.command, status, verdict.fault, wall))
         if status.code.is_terminal or (until is not None and until(status)):
-            return PhaseResult(status, tick + 1, tick_wall_s=walls)
+            return PhaseResult(status, tick + 1, tick_wall_s=walls, tick_cpu_s=cpus)
         try:
             plant.step(n_sub)
         except PlantFailure as exc:
-            return PhaseResult(status, tick + 1, failure=str(exc), tick_wall_s=walls)
+            return PhaseResult(
+                status, tick + 1, failure=str(exc), tick_wall_s=walls, tick_cpu_s=cpus
+            )
         if progress is not None:
             progress(control_dt)
-    return PhaseResult(status, n_ticks, timed_out=True, tick_wall_s=walls)
+    return PhaseResult(status, n_ticks, timed_out=True, tick_wall_s=walls, tick_cpu_s=cpus)

@@ -45,6 +45,8 @@ class TrialOutcome:
     metrics: ReorientMetrics | None
     world: ReorientWorld
     rotate_tick_wall_s: list[float]
+    rotate_tick_cpu_s: list[float] = dataclasses.field(default_factory=list)
+    """The rotation's ticks' thread CPU time, s (:attr:`PhaseResult.tick_cpu_s`)."""
     error: Exception | None = None
     """An unexpected exception inside the trial (its rows and result are kept)."""
     procedure_failure: str = ""
@@ -80,6 +82,7 @@ class _Trial:
         self.phase = ""
         self.R_PO_0 = np.eye(3)
         self.tick_walls: list[float] = []
+        self.tick_cpus: list[float] = []
         self.grasp_settled = False
         self.grasp = GraspAcquisition(config.grasp, world.hand)
         self.reorient = CircularReorientation(config.controller, world.hand)
@@ -109,6 +112,7 @@ class _Trial:
         )
         if phase == "rotate":
             self.tick_walls.extend(result.tick_wall_s)
+            self.tick_cpus.extend(result.tick_cpu_s)
         return result
 
     def _record(self, tick: TickRecord) -> None:
@@ -222,6 +226,7 @@ def _outcome(
         metrics=metrics,
         world=trial.world,
         rotate_tick_wall_s=trial.tick_walls,
+        rotate_tick_cpu_s=trial.tick_cpus,
         error=error,
         procedure_failure=failure,
     )
