@@ -43,6 +43,7 @@ def _readings() -> dict[str, Reading]:
             taxel_p_P=r((3, 5, 3)),
             taxel_n_P=r((3, 5, 3)),
             saturated=True,
+            shear_P=r((3, 5, 3)),
         ),
         "marker": PoseMeasurement(
             t=1 / 3, p_AB=r(3), quat_AB=np.array([1.0, 0, 0, 0]), frame="obj", reference="cam"
@@ -201,8 +202,9 @@ def test_a_wrong_array_spec_is_refused() -> None:
 def test_messages_check_their_fields() -> None:
     with pytest.raises(TransportError, match="finite"):
         m.CommandMessage(q_target=np.array([0.0, np.nan]))
-    with pytest.raises(TransportError, match="version 3"):
-        m.ReadRequest(seq=1, version=3)
+    other = m.SCHEMA_VERSION + 1
+    with pytest.raises(TransportError, match=f"version {other}"):
+        m.ReadRequest(seq=1, version=other)
     with pytest.raises(TransportError, match="n_steps"):
         m.StepRequest(seq=1, n_steps=0)
     with pytest.raises(TransportError, match="not a message type"):

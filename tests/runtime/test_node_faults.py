@@ -26,7 +26,7 @@ from runtime_nodes import (
 
 from inhand.runtime.codec import encode
 from inhand.runtime.latency import DelayedBus, LatencyModel
-from inhand.runtime.messages import AckReply, Heartbeat, StreamSample
+from inhand.runtime.messages import SCHEMA_VERSION, AckReply, Heartbeat, StreamSample
 from inhand.runtime.node_config import NodeConfig, PeerWatch, StreamInput
 from inhand.runtime.streams import InprocBus, ZenohBus, ZenohBusConfig
 from inhand.runtime.transport import free_loopback_port
@@ -156,7 +156,7 @@ def test_bad_payloads_are_rejected_and_counted_and_the_node_keeps_running(
     payloads = [
         b"\x00garbage",
         good[:-5],
-        good.replace(b'"v":2', b'"v":7', 1),  # wrong schema version
+        good.replace(f'"v":{SCHEMA_VERSION}'.encode(), b'"v":7', 1),  # wrong schema version
         good.replace(b"StreamSample", b"StreamSampel", 1),  # unknown type
         encode(StreamSample(seq=1, stream="dome/f1", t=0.0, values=np.zeros(3)), "intruder"),
         encode(AckReply(seq=1, t=0.0), "sensor"),  # not a stream message

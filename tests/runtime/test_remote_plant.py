@@ -94,7 +94,7 @@ def test_bad_messages_are_rejected_counted_and_never_reach_the_plant(
     server = PlantServer(plant=world.plant, channel=server_ch)
     t0, q0 = world.plant.time, world.plant.read().q_command
     good = encode(m.StepRequest(seq=1, n_steps=3))
-    wrong_version = good.replace(b'"v":2', b'"v":9', 1)
+    wrong_version = good.replace(f'"v":{m.SCHEMA_VERSION}'.encode(), b'"v":9', 1)
     unknown = good.replace(b"StepRequest", b"StopRequest", 1)
     not_request = encode(m.AckReply(seq=1, t=0.0))
     nan_write = encode(

@@ -45,9 +45,10 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 """The message schema this build speaks; bump it on any change of a message's fields or of the
-frame (2: the frame names its sender; heartbeats and stream samples)."""
+frame (2: the frame names its sender; heartbeats and stream samples; 3: a tactile image's
+optional per-taxel shear, ``TactileImage.shear_P``)."""
 
 
 def _check_version(version: int) -> None:

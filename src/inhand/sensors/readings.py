@@ -108,7 +108,7 @@ class Wrench(Reading):
 
 @dataclass(frozen=True, kw_only=True)
 class TactileImage(Reading):
-    """A tactile array sample: one normal force per taxel.
+    """A tactile array sample: one normal force per taxel, and on a three-axis skin its shear.
 
     Attributes:
         force_n: per-taxel normal force, N, shape (rows, cols); row i, column j sits at
@@ -116,11 +116,17 @@ class TactileImage(Reading):
             frame P (x along columns, y along rows, z out of the sensing face).
         pitch_m: taxel spacing, m.
         frame: name of the pad frame P.
-        saturated: True when any taxel was clipped at its range.
+        saturated: True when any taxel was clipped at its range (either channel).
         taxel_p_P: optional per-taxel positions in P, m, shape (rows, cols, 3), for a curved
             array (a dome); None: the flat grid above.
         taxel_n_P: optional per-taxel outward unit normals in P, shape (rows, cols, 3); None:
             every normal is P's z.
+        shear_P: optional per-taxel tangential (friction) force the environment exerts on the
+            taxel, N, a 3-vector in P, shape (rows, cols, 3): the taxel's share of the
+            contact's friction, tangential to the contact (not projected into the taxel's own
+            tangent plane), so over a contact region it sums to the contact's tangential force
+            as ``force_n`` sums to its normal force (:mod:`inhand.sensors.taxel_shear`). Zero
+            where ``force_n`` is zero. None: a pressure-only array (no shear channel).
     """
 
     force_n: FloatArray
@@ -129,6 +135,7 @@ class TactileImage(Reading):
     saturated: bool = False
     taxel_p_P: FloatArray | None = None
     taxel_n_P: FloatArray | None = None
+    shear_P: FloatArray | None = None
 
 
 @dataclass(frozen=True, kw_only=True)

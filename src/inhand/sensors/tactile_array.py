@@ -27,6 +27,14 @@ Pipeline, one sample:
 4. noise (Gaussian, per taxel) -> threshold (below ``threshold_n`` reads 0; the foam cannot
    report a negative force) -> saturate at ``range_n`` -> quantise -> sample at ``rate_hz`` and
    deliver ``delay_s`` later (:mod:`inhand.sensors.stages`).
+5. **shear** (optional, ``TactileArrayConfig.shear``; :mod:`inhand.sensors.taxel_shear`): a
+   three-axis skin also reports each taxel's tangential force, its share f_t / F of the pad
+   contacts' friction T (the solver's tangential force, ``mj_contactForce`` components 2-3),
+   as a 3-vector in P. The shares are the normal image of stages 1-3 (same footprint weights,
+   same spreading), so the taxels' shear sums to T exactly as their normal forces sum to F.
+   Then its own noise, contact gate, range and quantisation, in the same sample. Off (None)
+   by default: s2's pad is a piezoresistive pressure array; the reorientation experiment's
+   taxel domes switch it on. An image without it carries ``shear_P=None``.
 
 The same class reads a flat pad (``plate`` skin, taxel centres on the regular grid of
 :class:`~inhand.sensors.readings.TactileImage`, any number of skin vertices per taxel) and a dome
@@ -53,6 +61,7 @@ from inhand.sensors.readings import TactileImage
 from inhand.sensors.sampled import SampledSensor, element_id
 from inhand.sensors.skin_area import grid_vertex_areas_m2
 from inhand.sensors.stages import GaussianNoise, Quantize, Sample, Saturate, read_only
+from inhand.sensors.taxel_shear import TaxelShear, TaxelShearConfig, ideal_taxel_shear
 
 __all__ = [
     "DEFAULT_SPREADING_WIDTH_TAXELS",
@@ -100,6 +109,9 @@ class TactileArrayConfig:
             2.5 noise std).
         range_n: per-taxel measuring range, N (our choice: 4 N); above it the taxel clips.
         resolution_n: quantisation step, N (12-bit ADC over range_n: ~1 mN).
+        shear: the per-taxel shear channel of a three-axis skin
+            (:class:`~inhand.sensors.taxel_shear.TaxelShearConfig`, module docstring stage 5);
+            None (default): a pressure-only array, whose images carry ``shear_P=None``.
     """
 
     name: str
@@ -114,8 +126,13 @@ class TactileArrayConfig:
     threshold_n: float = 0.005
     range_n: float = 4.0
     resolution_n: float = 4.0 / 4096
+    shear: TaxelShearConfig | None = None
 
     def __post_init__(self) -> None:
+        if self.shear is not None and not isinstance(self.shear, TaxelShearConfig):
+            raise ConfigError(
+                f"TactileArrayConfig.shear must be a TaxelShearConfig or None, got {self.shear!r}"
+            )
         if not self.name:
             raise ConfigError("TactileArrayConfig.name must be a non-empty mount name")
         check_int(self, "rows", minimum=1)
@@ -199,7 +216,11 @@ def _pose(pos: FloatArray, quat: FloatArray) -> tuple[FloatArray, FloatArray]:
     return R.reshape(3, 3), np.asarray(pos, dtype=float)
 
 
-class TactileArraySensor(SampledSensor[TactileArrayConfig, tuple[FloatArray, bool]]):
+_Taken = tuple[FloatArray, FloatArray | None, bool]
+"""One sample: the normal image, the shear image (None without the channel), saturated."""
+
+
+class TactileArraySensor(SampledSensor[TactileArrayConfig, _Taken]):
     """A tactile array on a compiled model; stateful only through its sample queue.
 
     Args:
@@ -277,6 +298,7 @@ class TactileArraySensor(SampledSensor[TactileArrayConfig, tuple[FloatArray, boo
         self._threshold = Threshold(config.threshold_n)
         self._saturate = Saturate(-np.inf, config.range_n)
         self._quantize = Quantize(config.resolution_n)
+        self._shear = None if config.shear is None else TaxelShear(config.shear)
 
     def depths_m(self, data: mujoco.MjData) -> FloatArray:
         """MuJoCo's raw per-vertex penetration depths, m, shape (n_vertices,)."""
@@ -285,35 +307,61 @@ class TactileArraySensor(SampledSensor[TactileArrayConfig, tuple[FloatArray, boo
 
     def contacts(self, data: mujoco.MjData) -> tuple[FloatArray, FloatArray]:
         """The pad geom's active contacts: positions in P (k, 3), m, and normal forces (k,), N."""
+        p_P, f_n, _ = self.contact_forces(data)
+        return p_P, f_n
+
+    def contact_forces(self, data: mujoco.MjData) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The pad geom's active contacts: positions in P (k, 3), m, normal forces (k,), N,
+        and the total tangential force (friction) they exert on the pad, N, in P, (3,)."""
         ncon = data.ncon
         if ncon == 0:
-            return np.zeros((0, 3)), np.zeros(0)
+            return np.zeros((0, 3)), np.zeros(0), np.zeros(3)
         c = data.contact
         g1, g2 = np.asarray(c.geom1[:ncon]), np.asarray(c.geom2[:ncon])
         efc = np.asarray(c.efc_address[:ncon])
         idx = np.flatnonzero(((g1 == self.pad_geom_id) | (g2 == self.pad_geom_id)) & (efc >= 0))
         buf = np.zeros(6)
         f = np.zeros(len(idx))
+        t_W = np.zeros(3)
+        frames = np.asarray(c.frame[:ncon])
         for n, i in enumerate(idx):
             mujoco.mj_contactForce(self._model, data, int(i), buf)
             f[n] = max(buf[0], 0.0)
+            # frame rows: normal (geom1 -> geom2), tangents; the force is geom1's on geom2
+            sign = 1.0 if g2[i] == self.pad_geom_id else -1.0
+            t_W += sign * (buf[1] * frames[i, 3:6] + buf[2] * frames[i, 6:9])
         R_WP = np.asarray(data.site_xmat[self.site_id]).reshape(3, 3)
         p_WP = np.asarray(data.site_xpos[self.site_id])
         p_P = (np.asarray(c.pos[:ncon])[idx] - p_WP) @ R_WP
-        return p_P, f
+        return p_P, f, t_W @ R_WP
 
     def normal_force_n(self, data: mujoco.MjData) -> float:
         """Ground truth: the solver's total normal force on the pad geom, N."""
         return float(np.sum(self.contacts(data)[1]))
 
+    def tangential_force_P(self, data: mujoco.MjData) -> FloatArray:
+        """Ground truth: the solver's total tangential force (friction) on the pad geom, N, in P."""
+        return self.contact_forces(data)[2]
+
     def ideal_force_n(self, data: mujoco.MjData) -> FloatArray:
         """The noiseless per-taxel normal force, N, shape (rows, cols); sums to
         :meth:`normal_force_n` (module docstring, stages 1-3)."""
-        p_P, f_c = self.contacts(data)
+        return self._ideal(data)[0]
+
+    def ideal_shear_P(self, data: mujoco.MjData) -> FloatArray:
+        """The noiseless per-taxel shear, N, in P, shape (rows, cols, 3); sums to
+        :meth:`tangential_force_P` (module docstring, stage 5; computed with or without a
+        shear channel configured)."""
+        force_n, tangential_P = self._ideal(data)
+        return ideal_taxel_shear(force_n, tangential_P)
+
+    def _ideal(self, data: mujoco.MjData) -> tuple[FloatArray, FloatArray]:
+        """(the noiseless normal image, N, (rows, cols); the pad's tangential force, N, in P)."""
+        p_P, f_c, t_P = self.contact_forces(data)
         total = float(np.sum(f_c))
         shape = (self.config.rows, self.config.cols)
         if total <= 0.0:
-            return np.zeros(shape)
+            return np.zeros(shape), np.zeros(3)
         depth = self.depths_m(data)
         lit = np.flatnonzero(depth > 0.0)
         if lit.size:  # Winkler: pressure ~ depth, a vertex's force ~ pressure x its area
@@ -322,30 +370,46 @@ class TactileArraySensor(SampledSensor[TactileArrayConfig, tuple[FloatArray, boo
             img = w @ self._vertex_weights[lit]
         else:  # footprint below the vertex spacing: the solver's contact points
             img = self._spread(p_P, f_c)
-        return np.asarray(img, dtype=float).reshape(shape)
+        return np.asarray(img, dtype=float).reshape(shape), t_P
 
     def read(self, data: mujoco.MjData, rng: np.random.Generator) -> TactileImage:
         """Advance the sensor to ``data.time`` and return its latest delivered image.
 
-        Call once per physics step. Noise is drawn from ``rng`` only when a sample is taken.
-        Before the first sample is delivered the image is ``valid=False`` and zero.
+        Call once per physics step. Noise is drawn from ``rng`` only when a sample is taken
+        (the normal channel's first, then the shear channel's). Before the first sample is
+        delivered the image is ``valid=False`` and zero.
         """
         t = float(data.time)
         sample = self.poll(t, self._take, data, rng)
-        shape = (self.config.rows, self.config.cols)
         if sample is None:
-            return self._image(t, np.zeros(shape), False, valid=False)
+            shape = (self.config.rows, self.config.cols)
+            shear = None if self._shear is None else np.zeros((*shape, 3))
+            return self._image(t, np.zeros(shape), shear, False, valid=False)
         return self.reading(sample, self._delivered)
 
-    def _delivered(self, sample: Sample[tuple[FloatArray, bool]]) -> TactileImage:
-        img, saturated = sample.value
-        return self._image(sample.t, read_only(img), saturated, valid=True)
+    def _delivered(self, sample: Sample[_Taken]) -> TactileImage:
+        img, shear, saturated = sample.value
+        shear_P = None if shear is None else read_only(shear)
+        return self._image(sample.t, read_only(img), shear_P, saturated, valid=True)
 
-    def _take(self, data: mujoco.MjData, rng: np.random.Generator) -> tuple[FloatArray, bool]:
-        f, saturated = self._saturate(self._threshold(self._noise(self.ideal_force_n(data), rng)))
-        return self._quantize(f), saturated
+    def _take(self, data: mujoco.MjData, rng: np.random.Generator) -> _Taken:
+        ideal, tangential_P = self._ideal(data)
+        f, saturated = self._saturate(self._threshold(self._noise(ideal, rng)))
+        f = self._quantize(f)
+        if self._shear is None:
+            return f, None, saturated
+        shear, shear_saturated = self._shear(ideal_taxel_shear(ideal, tangential_P), f, rng)
+        return f, shear, saturated or shear_saturated
 
-    def _image(self, t: float, f: FloatArray, saturated: bool, *, valid: bool) -> TactileImage:
+    def _image(
+        self,
+        t: float,
+        f: FloatArray,
+        shear_P: FloatArray | None,
+        saturated: bool,
+        *,
+        valid: bool,
+    ) -> TactileImage:
         return TactileImage(
             t=t,
             valid=valid,
@@ -355,4 +419,5 @@ class TactileArraySensor(SampledSensor[TactileArrayConfig, tuple[FloatArray, boo
             saturated=saturated,
             taxel_p_P=self.taxel_p_P,
             taxel_n_P=self.taxel_n_P,
+            shear_P=shear_P,
         )
