@@ -3,7 +3,10 @@
 Each finger's reading (key ``finger.sensor``) is either a three-axis force (:class:`Force3`,
 ``estimate_fingertip_contact``) or a taxel dome's image (:class:`TactileImage`,
 ``estimate_fingertip_contact_tactile``, both in :mod:`inhand.estimation.fingertip_contact`),
-so the controllers run unchanged on either sensor. Both sensor frames sit at the dome centre
+so the controllers run unchanged on either sensor. A dome image with a shear channel (a
+three-axis skin) gives the total force on the tip, friction included, as the force sensor does;
+its contact point and normal come from that force's direction by default
+(:data:`TACTILE_POINT`). Both sensor frames sit at the dome centre
 ``finger.tip_center_L`` with the distal link's orientation (the hand's kinematic model; the taxel
 layout is the array's calibration data, carried in its image).
 
@@ -22,6 +25,7 @@ from numpy.typing import NDArray
 from inhand.control.interface import Observation
 from inhand.estimation.fingertip_contact import (
     FingertipContact,
+    TactilePoint,
     contact_from_force_L,
     estimate_fingertip_contact,
     estimate_fingertip_contact_tactile,
@@ -32,6 +36,8 @@ from inhand.sensors.readings import Force3, TactileImage
 from inhand.spatial.transforms import make
 
 __all__ = [
+    "TACTILE_GROW_THRESHOLD_N",
+    "TACTILE_POINT",
     "TACTILE_THRESHOLD_N",
     "FingertipState",
     "finger_q",
@@ -43,6 +49,17 @@ FloatArray = NDArray[np.float64]
 
 TACTILE_THRESHOLD_N = 0.01
 """Per-taxel blob threshold for taxel-dome readings, N (5x the arrays' 2 mN noise std)."""
+
+TACTILE_GROW_THRESHOLD_N = 0.004
+"""The blob's low (hysteresis) threshold, N: the region above :data:`TACTILE_THRESHOLD_N` is
+grown to the connected taxels above it (2x the noise std, under the arrays' 5 mN reporting
+threshold: every reported taxel of the contact; the threshold alone dropped 2-4 % of the force
+in the s1 grasp, docs/sensing.md)."""
+
+TACTILE_POINT: TactilePoint = "force"
+"""Where a shear-sensing dome's contact point and normal come from: the total force's direction,
+as from the three-axis force sensor the s1 controller was tuned with (docs/sensing.md,
+"Tactile fingertips on the s1 experiment", has the measurements behind the choice)."""
 
 
 @dataclass(frozen=True)
@@ -141,6 +158,8 @@ def read_fingertips(
     *,
     min_force_n: float,
     tactile_threshold_n: float = TACTILE_THRESHOLD_N,
+    tactile_point: TactilePoint = TACTILE_POINT,
+    tactile_grow_threshold_n: float | None = TACTILE_GROW_THRESHOLD_N,
 ) -> dict[str, FingertipState]:
     """Contact point, normal and force of every finger from its reading and the encoders.
 
@@ -150,6 +169,11 @@ def read_fingertips(
             other or a missing one counts as no contact) and joint encoders.
         min_force_n: contact force below which a finger has no contact, N.
         tactile_threshold_n: per-taxel blob threshold for tactile images, N.
+        tactile_point: with a shear channel, the contact point and normal from the force
+            direction (``"force"``) or the blob centroid (``"centroid"``)
+            (:func:`~inhand.estimation.fingertip_contact.estimate_fingertip_contact_tactile`).
+        tactile_grow_threshold_n: the blob's low (hysteresis) threshold for tactile images, N;
+            None: the blob is the region above ``tactile_threshold_n`` alone.
     """
     q = observation.joints.q
     out: dict[str, FingertipState] = {}
@@ -169,6 +193,8 @@ def read_fingertips(
                 X_LP=make(p=finger.tip_center_L),
                 threshold_n=tactile_threshold_n,
                 min_force_n=min_force_n,
+                point=tactile_point,
+                grow_threshold_n=tactile_grow_threshold_n,
             )
         else:  # no reading, another kind, or a non-finite force: no contact
             contact = estimate_fingertip_contact(

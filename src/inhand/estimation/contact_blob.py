@@ -5,7 +5,9 @@ the largest one R (the others are noise or spurious contacts) and compute s2 Eq.
 
     f = sum_{ij in R} f_ij          c = f^-1 sum_{ij in R} f_ij c_ij
 
-with c_ij the taxel coordinates on the sensor surface (pad frame P). The averaging over a
+with c_ij the taxel coordinates on the sensor surface (pad frame P). On an image with a shear
+channel (``TactileImage.shear_P``, a three-axis skin) the region's tangential force is summed
+the same way, s = sum_{ij in R} s_ij (a 3-vector in P). The averaging over a
 region that the foam spreads across several taxels gives a sub-taxel contact position (s2
 Fig. 3). :func:`blob_point_W` maps c to 3D through the pad pose X_WP that the robot computes
 from its joint encoders and forward kinematics (W: the robot's reference frame).
@@ -46,6 +48,9 @@ class ContactBlob:
         mask: R as a boolean image, shape (rows, cols).
         t: time of the image, s.
         frame: name of P.
+        shear_P: total tangential (friction) force over R, N, in P, shape (3,): the sum of the
+            image's per-taxel shear over R; zeros when not valid; None when the image has no
+            shear channel.
     """
 
     valid: bool
@@ -56,6 +61,7 @@ class ContactBlob:
     mask: BoolArray = field(default_factory=lambda: np.zeros((0, 0), dtype=bool))
     t: float = 0.0
     frame: str = ""
+    shear_P: FloatArray | None = None
 
 
 def taxel_coordinates_P(image: TactileImage) -> FloatArray:
@@ -71,7 +77,11 @@ def taxel_coordinates_P(image: TactileImage) -> FloatArray:
 
 
 def estimate_contact_blob(
-    image: TactileImage, *, threshold_n: float, connectivity: Literal[4, 8] = 8
+    image: TactileImage,
+    *,
+    threshold_n: float,
+    connectivity: Literal[4, 8] = 8,
+    grow_threshold_n: float | None = None,
 ) -> ContactBlob:
     """The largest connected contact region and its force and centroid (s2 Eq. 1).
 
@@ -80,6 +90,10 @@ def estimate_contact_blob(
         threshold_n: binarisation threshold per taxel, N (>= 0; taxels with f_ij > threshold
             belong to a region).
         connectivity: 4 (edge neighbours) or 8 (also diagonal neighbours, the default).
+        grow_threshold_n: None (default): R is the region above ``threshold_n``. A number below
+            it, N (>= 0): hysteresis thresholding, R grown to every taxel above this low
+            threshold connected to it (the foam's tails of the same contact, which the
+            threshold would drop: about 2 % of the force on the s1 taxel domes).
 
     Returns:
         The blob; ``valid=False`` when the image is invalid or nothing exceeds the threshold.
@@ -87,11 +101,18 @@ def estimate_contact_blob(
 
     Raises:
         ConfigError: a bad threshold or connectivity.
-        SensorError: an image that is not a 2D grid, whose taxel positions do not match its
-            grid, or that is marked valid but holds non-finite values.
+        SensorError: an image that is not a 2D grid, whose taxel positions or shear do not
+            match its grid, or that is marked valid but holds non-finite values.
     """
     if not (math.isfinite(threshold_n) and threshold_n >= 0.0):
         raise ConfigError(f"threshold_n must be finite and >= 0 N, got {threshold_n}")
+    if grow_threshold_n is not None and not (
+        math.isfinite(grow_threshold_n) and 0.0 <= grow_threshold_n <= threshold_n
+    ):
+        raise ConfigError(
+            f"grow_threshold_n must be None or finite in [0, threshold_n = {threshold_n}] N, "
+            f"got {grow_threshold_n}"
+        )
     if connectivity not in (4, 8):
         raise ConfigError(f"connectivity must be 4 or 8, got {connectivity!r}")
     f = np.asarray(image.force_n, dtype=float)
@@ -108,6 +129,7 @@ def estimate_contact_blob(
             f"tactile image {image.frame!r} is marked valid but holds "
             f"{int(np.sum(~np.isfinite(f)))} non-finite taxel values"
         )
+    shear = _checked_shear(image, f)
     dim = coords.shape[-1]
     empty = ContactBlob(
         valid=False,
@@ -117,6 +139,7 @@ def estimate_contact_blob(
         mask=np.zeros(f.shape, dtype=bool),
         t=image.t,
         frame=image.frame,
+        shear_P=None if shear is None else np.zeros(3),
     )
     if not image.valid or f.size == 0:
         return empty
@@ -129,6 +152,9 @@ def estimate_contact_blob(
     forces = np.asarray(ndimage.sum_labels(f, labels, index))
     best = int(np.lexsort((forces, sizes))[-1]) + 1  # largest area, then largest force
     mask = labels == best
+    if grow_threshold_n is not None:  # hysteresis: the taxels above the low threshold it touches
+        grown, _ = ndimage.label(f > grow_threshold_n, structure=structure)
+        mask = np.isin(grown, np.unique(grown[mask]))
     force = float(f[mask].sum())
     centroid = (f[mask] @ coords[mask]) / force
     return ContactBlob(
@@ -140,7 +166,26 @@ def estimate_contact_blob(
         mask=mask,
         t=image.t,
         frame=image.frame,
+        shear_P=None if shear is None else np.asarray(shear[mask].sum(axis=0), dtype=float),
     )
+
+
+def _checked_shear(image: TactileImage, f: FloatArray) -> FloatArray | None:
+    """The image's shear channel, (rows, cols, 3), N, checked against its grid; None without."""
+    if image.shear_P is None:
+        return None
+    shear = np.asarray(image.shear_P, dtype=float)
+    if shear.shape != (*f.shape, 3):
+        raise SensorError(
+            f"tactile image {image.frame!r}: shear of shape {shear.shape} does not match its "
+            f"{f.shape[0]} x {f.shape[1]} grid (expected {(*f.shape, 3)})"
+        )
+    if image.valid and not np.all(np.isfinite(shear)):
+        raise SensorError(
+            f"tactile image {image.frame!r} is marked valid but holds "
+            f"{int(np.sum(~np.isfinite(shear)))} non-finite shear values"
+        )
+    return shear
 
 
 def blob_point_W(blob: ContactBlob, X_WP: ArrayLike) -> FloatArray:

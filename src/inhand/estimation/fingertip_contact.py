@@ -13,12 +13,18 @@ true normal by the angle atan(|f_t| / f_n) <= atan(mu). The estimated point then
 r * atan(mu) along the surface from the true one (e.g. 10 mm for r = 13.7 mm, mu = 1), in the
 direction opposite to the friction the object exerts on the tip. Under pure squeezing (no
 tangential load) the estimate is exact. A 6-axis sensor would remove the bias.
+
+A taxel dome with a shear channel (a three-axis skin) measures the same total force, as the
+sum of its taxels' normal and shear forces; :func:`estimate_fingertip_contact_tactile` then
+offers either point: the force direction's (the same estimate as above) or the blob
+centroid's (no friction-cone bias).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -30,12 +36,17 @@ from inhand.spatial.transforms import apply
 
 __all__ = [
     "FingertipContact",
+    "TactilePoint",
     "contact_from_force_L",
     "estimate_fingertip_contact",
     "estimate_fingertip_contact_tactile",
 ]
 
 FloatArray = NDArray[np.float64]
+
+TactilePoint = Literal["force", "centroid"]
+"""Where a taxel dome's contact point and normal come from when it senses shear
+(:func:`estimate_fingertip_contact_tactile`): the total force's direction or the blob centroid."""
 
 
 @dataclass(frozen=True)
@@ -115,6 +126,8 @@ def estimate_fingertip_contact_tactile(
     X_LP: ArrayLike | None = None,
     threshold_n: float,
     min_force_n: float = 0.3,
+    point: TactilePoint = "force",
+    grow_threshold_n: float | None = None,
 ) -> FingertipContact:
     """Contact point, normal and force on a spherical fingertip from a taxel dome's image.
 
@@ -122,16 +135,27 @@ def estimate_fingertip_contact_tactile(
     gives the total normal force f and the force-weighted centroid c of the taxel positions.
     c lies slightly inside the dome (a mean of surface points), so it is projected radially::
 
-        n = (c_L - centre) / |c_L - centre|      (outward contact normal)
-        p = centre + r n
-        f_L = -f n                               (force on the fingertip, pressing inward)
+        n_c = (c_L - centre) / |c_L - centre|    (outward normal at the blob)
+        f_L = -f n_c + s_L                       (force on the fingertip, pressing inward)
 
-    A tactile array measures pressure only: f is the normal force and the estimate carries no
-    friction. Unlike the 3-axis reading, whose direction tilts by the friction angle, the point
-    has no friction-cone bias. For a footprint symmetric about the true contact, with each
-    taxel reporting the load over its own area, the projected centroid is the true point up to
-    the sampling error (well under the taxel spacing); a footprint cut by the array's rim pulls
-    it towards the pole.
+    with s_L the blob's summed shear (``TactileImage.shear_P``) on a three-axis skin, zero on a
+    pressure-only array. With shear, f_L is the total force on the tip (normal plus friction)
+    as a three-axis force sensor measures it, and the reported magnitude |f_L| includes the
+    friction as that sensor's does. The point and normal then come from ``point``:
+
+    - ``"force"`` (default): the force direction, p = centre - r f_L/|f_L|, n = -f_L/|f_L|, as
+      :func:`estimate_fingertip_contact` makes them from a three-axis reading (the same
+      numbers for the same force): friction tilts them by atan(|s| / f) towards the friction
+      cone's rim, the estimate the s1 controller's push axis, force balance and frames were
+      tuned with.
+    - ``"centroid"``: p = centre + r n_c, n = n_c: the blob's own point, without the
+      friction-cone bias. For a footprint symmetric about the true contact, with each taxel
+      reporting the load over its own area, the projected centroid is the true point up to
+      the sampling error (well under the taxel spacing); a footprint cut by the array's rim
+      pulls it towards the pole.
+
+    Without a shear channel both give the centroid's point and normal and f_L = -f n_c (a
+    pressure array senses no friction: its force is the normal force only).
 
     Args:
         image: the taxel dome's image, with per-taxel positions ``taxel_p_P`` in its frame P.
@@ -139,17 +163,22 @@ def estimate_fingertip_contact_tactile(
         radius: dome radius, m, > 0.
         X_LP: pose of the array frame P in L, 4x4 (identity when None).
         threshold_n: per-taxel threshold of the blob, N, >= 0 (taxels above it form regions).
-        min_force_n: blob force below which there is no usable contact, N, >= 0.
+        min_force_n: contact force below which there is no usable contact, N, >= 0 (|f_L|).
+        point: where the contact point and normal come from with shear (above).
+        grow_threshold_n: None, or the blob's low threshold, N: the region is grown to the
+            connected taxels above it (hysteresis; see ``estimate_contact_blob``).
 
     Returns:
-        The estimate; ``valid=False`` (never NaN) for an invalid image, no blob, a blob force
-        below ``min_force_n`` or a centroid at the dome centre.
+        The estimate; ``valid=False`` (never NaN) for an invalid image, non-finite values, no
+        blob, a force below ``min_force_n`` or a centroid at the dome centre.
 
     Raises:
-        ConfigError: bad geometry or thresholds, or an image without per-taxel positions (a
-            flat pad is not a fingertip dome).
+        ConfigError: bad geometry, thresholds or ``point``, or an image without per-taxel
+            positions (a flat pad is not a fingertip dome).
     """
     c_L, X = _check_geometry(center_L, radius, min_force_n, X_LP, "X_LP")
+    if point not in ("force", "centroid"):
+        raise ConfigError(f"point must be 'force' or 'centroid', got {point!r}")
     if image.taxel_p_P is None:
         raise ConfigError(
             f"image of {image.frame!r} has no per-taxel positions (a flat pad); "
@@ -158,18 +187,26 @@ def estimate_fingertip_contact_tactile(
     none = FingertipContact(False, 0.0, c_L.copy(), np.zeros(3), np.zeros(3))
     if not image.valid or not np.all(np.isfinite(image.force_n)):
         return none
-    blob = estimate_contact_blob(image, threshold_n=threshold_n)
+    if image.shear_P is not None and not np.all(np.isfinite(image.shear_P)):
+        return none
+    blob = estimate_contact_blob(image, threshold_n=threshold_n, grow_threshold_n=grow_threshold_n)
     if not blob.valid:
         return none
-    force = float(blob.force_n)
     radial = apply(X, blob.centroid_P) - c_L
     length = float(np.linalg.norm(radial))
     if length < 1e-9 * radius:  # no direction: a symmetric image about the centre
-        return FingertipContact(False, force, c_L.copy(), np.zeros(3), np.zeros(3))
+        return FingertipContact(False, float(blob.force_n), c_L.copy(), np.zeros(3), np.zeros(3))
     n_L = radial / length
+    f_L = -float(blob.force_n) * n_L
+    if blob.shear_P is not None:
+        f_L = f_L + X[:3, :3] @ blob.shear_P
+        if point == "force":
+            return contact_from_force_L(f_L, True, c_L, radius, min_force_n)
+
+    force = float(np.linalg.norm(f_L))
     if force < max(min_force_n, 1e-12):
-        return FingertipContact(False, force, c_L.copy(), np.zeros(3), -force * n_L)
-    return FingertipContact(True, force, c_L + radius * n_L, n_L, -force * n_L)
+        return FingertipContact(False, force, c_L.copy(), np.zeros(3), f_L)
+    return FingertipContact(True, force, c_L + radius * n_L, n_L, f_L)
 
 
 def _check_geometry(
