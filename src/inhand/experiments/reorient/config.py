@@ -112,6 +112,10 @@ class ReorientExperimentConfig:
         tactile_rate_hz: taxel image rate, Hz, with ``fingertip_sensor="tactile"``. At most the
             physics rate; default 250 like the force sensor, so the two differ only in what they
             measure (the controller runs at 100 Hz).
+        tactile_shear: with ``fingertip_sensor="tactile"``: True (default) gives every taxel a
+            shear channel (a three-axis skin, :mod:`inhand.sensors.taxel_shear`), so the
+            fingertip estimate carries friction as the force sensor's does; False: a
+            pressure-only array (normal force per taxel only).
         video: write an MP4 (not with ``transport="zenoh"``: the scene is in another process).
         transport: where the plant runs (:func:`~inhand.runtime.plant_host.open_plant_host`):
             "local" (default, this process), "inproc" (behind an in-process plant server and
@@ -131,6 +135,7 @@ class ReorientExperimentConfig:
     grasp: GraspConfig = field(default_factory=GraspConfig)
     fingertip_sensor: FingertipSensor = "force"
     tactile_rate_hz: float = 250.0
+    tactile_shear: bool = True
     video: bool = False
     transport: Transport = "local"
 

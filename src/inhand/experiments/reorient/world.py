@@ -20,6 +20,7 @@ from inhand.models.registry import get_hand
 from inhand.runtime.hosted_plant import HostedPlant, PlantHost
 from inhand.runtime.plant_host import open_plant_host
 from inhand.sensors.tactile_array import FOAM_THICKNESS_M, TactileArrayConfig, TactileArraySensor
+from inhand.sensors.taxel_shear import TaxelShearConfig
 from inhand.sim.truth import Truth
 
 from .config import ReorientExperimentConfig
@@ -127,7 +128,8 @@ def _tactile_sensor(
     model: mujoco.MjModel,
 ) -> TactileArraySensor:
     """The taxel dome of ``finger``: the array's defaults (2 mN noise, 5 mN threshold, 4 N
-    range per taxel, 12-bit ADC, the assumed 3 mm foam) at ``config.tactile_rate_hz``."""
+    range per taxel, 12-bit ADC, the assumed 3 mm foam) at ``config.tactile_rate_hz``, with the
+    shear channel's defaults (5 mN noise, 2 N range) unless ``config.tactile_shear`` is off."""
     rows, cols = tips.resolution
     pitch = allegro.TIP_RADIUS * np.pi / (max(rows, cols) - 1)  # arc between taxels, m
     return TactileArraySensor(
@@ -138,6 +140,7 @@ def _tactile_sensor(
             pitch_m=pitch,
             rate_hz=config.tactile_rate_hz,
             spreading_width_taxels=FOAM_THICKNESS_M / pitch,
+            shear=TaxelShearConfig() if config.tactile_shear else None,
         ),
         model,
     )
