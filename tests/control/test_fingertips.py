@@ -1,5 +1,6 @@
 """read_fingertips on either fingertip sensor: a force dome and a taxel dome seeing the same
-normal contact give the same contact point, normal and force in the palm frame."""
+normal contact give the same contact point, normal and force in the palm frame; with shear
+the taxel dome gives the force dome's friction-tilted contact too."""
 
 from __future__ import annotations
 
@@ -17,8 +18,15 @@ Q = PREGRASP_POSE.copy()
 N_P = np.array([0.6, 0.0, 0.8])  # outward contact normal in the sensor frame (= L's axes)
 
 
-def _image(finger_radius: float, force_n: float, *, valid: bool = True) -> TactileImage:
-    """A 3 x 3 dome patch around N_P; only the centre taxel (at N_P) is pressed."""
+def _image(
+    finger_radius: float,
+    force_n: float,
+    *,
+    valid: bool = True,
+    shear_P: np.ndarray | None = None,
+) -> TactileImage:
+    """A 3 x 3 dome patch around N_P; only the centre taxel (at N_P) is pressed (and, given
+    ``shear_P``, carries that shear, N, in P)."""
     tangent_a = np.array([0.0, 1.0, 0.0])
     tangent_b = np.cross(N_P, tangent_a)
     p = np.zeros((3, 3, 3))
@@ -28,6 +36,10 @@ def _image(finger_radius: float, force_n: float, *, valid: bool = True) -> Tacti
             p[i, j] = finger_radius * d / np.linalg.norm(d)
     f = np.zeros((3, 3))
     f[1, 1] = force_n
+    shear = None
+    if shear_P is not None:
+        shear = np.zeros((3, 3, 3))
+        shear[1, 1] = shear_P
     return TactileImage(
         t=0.0,
         valid=valid,
@@ -35,6 +47,7 @@ def _image(finger_radius: float, force_n: float, *, valid: bool = True) -> Tacti
         pitch_m=0.004,
         taxel_p_P=p,
         taxel_n_P=p / finger_radius,
+        shear_P=shear,
     )
 
 
@@ -84,3 +97,28 @@ def test_weak_invalid_or_foreign_readings_are_no_contact() -> None:
     tips = read_fingertips(HAND, _observation(strong), min_force_n=0.3, tactile_threshold_n=6.0)
     assert not tips["index"].contact.valid
     assert read_fingertips(HAND, _observation(strong), min_force_n=0.3)["index"].contact.valid
+
+
+def test_a_shear_sensing_dome_gives_the_force_domes_friction_tilted_contact() -> None:
+    index, thumb = HAND.finger("index"), HAND.finger("thumb")
+    friction = np.array([0.0, 1.5, 0.0])  # tangential at N_P
+    f_L = -4.0 * N_P + friction
+    readings = {
+        index.sensor: Force3(t=0.0, force_S=f_L),
+        thumb.sensor: _image(thumb.tip_radius, 4.0, shear_P=friction),
+    }
+    tips = read_fingertips(HAND, _observation(readings), min_force_n=0.3)
+    n_L = -f_L / np.linalg.norm(f_L)
+    for finger in (index, thumb):
+        s = tips[finger.name]
+        X_WL = forward_kinematics(finger.chain, Q[list(finger.joint_indices)])
+        p_W = X_WL[:3, :3] @ (finger.tip_center_L + finger.tip_radius * n_L) + X_WL[:3, 3]
+        assert s.contact.force_n == pytest.approx(np.hypot(4.0, 1.5))
+        np.testing.assert_allclose(s.contact.force_L, f_L, atol=1e-12)
+        np.testing.assert_allclose(s.normal_W, X_WL[:3, :3] @ n_L, atol=1e-12)
+        np.testing.assert_allclose(s.p_W, p_W, atol=1e-12)
+    centroid = read_fingertips(
+        HAND, _observation(readings), min_force_n=0.3, tactile_point="centroid"
+    )["thumb"]
+    np.testing.assert_allclose(centroid.contact.normal_L, N_P, atol=1e-12)
+    np.testing.assert_allclose(centroid.contact.force_L, f_L, atol=1e-12)

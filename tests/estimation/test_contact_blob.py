@@ -85,3 +85,38 @@ def test_curved_array_centroid_is_three_dimensional() -> None:
     blob = estimate_contact_blob(_image(f, taxel_p_P=p), threshold_n=0.01)
     np.testing.assert_allclose(blob.centroid_P, [0.005, 0.0, 0.0075])
     np.testing.assert_allclose(blob_point_W(blob, np.eye(4)), [0.005, 0.0, 0.0075])
+
+
+def test_shear_is_summed_over_the_region_only() -> None:
+    f = np.zeros((8, 8))
+    f[2, 3], f[2, 4], f[3, 3] = 0.3, 0.1, 0.2  # the contact
+    f[6, 6], f[6, 7] = 0.9, 0.9  # spurious, smaller region
+    s = np.zeros((8, 8, 3))
+    s[2, 3], s[2, 4], s[3, 3] = [0.15, 0.0, 0.0], [0.05, 0.0, 0.0], [0.1, 0.02, 0.0]
+    s[6, 6], s[6, 7] = [0.0, 0.5, 0.0], [0.0, 0.5, 0.0]
+    blob = estimate_contact_blob(_image(f, shear_P=s), threshold_n=0.01)
+    np.testing.assert_allclose(blob.shear_P, [0.3, 0.02, 0.0], atol=1e-15)  # type: ignore[arg-type]
+    assert estimate_contact_blob(_image(f), threshold_n=0.01).shear_P is None
+    empty = estimate_contact_blob(_image(np.zeros((8, 8)), shear_P=s), threshold_n=0.01)
+    assert not empty.valid
+    np.testing.assert_array_equal(empty.shear_P, np.zeros(3))  # type: ignore[arg-type]
+    with pytest.raises(SensorError, match=r"shear of shape \(8, 8, 2\)"):
+        estimate_contact_blob(_image(f, shear_P=s[..., :2]), threshold_n=0.01)
+    bad = s.copy()
+    bad[0, 0, 0] = np.nan
+    with pytest.raises(SensorError, match="non-finite shear"):
+        estimate_contact_blob(_image(f, shear_P=bad), threshold_n=0.01)
+
+
+def test_hysteresis_grows_the_region_to_its_low_tails_only() -> None:
+    f = np.zeros((8, 8))
+    f[3, 3], f[3, 4] = 1.0, 0.5  # above the threshold
+    f[3, 2], f[4, 4], f[4, 5] = 0.006, 0.007, 0.006  # the contact's tails, under it
+    f[0, 7] = 0.008  # an isolated low taxel: not part of the contact
+    plain = estimate_contact_blob(_image(f), threshold_n=0.01)
+    assert plain.n_taxels == 2 and plain.force_n == pytest.approx(1.5)
+    grown = estimate_contact_blob(_image(f), threshold_n=0.01, grow_threshold_n=0.004)
+    assert grown.n_taxels == 5 and grown.force_n == pytest.approx(1.519)
+    assert not grown.mask[0, 7]
+    with pytest.raises(ConfigError, match="grow_threshold_n"):
+        estimate_contact_blob(_image(f), threshold_n=0.01, grow_threshold_n=0.02)

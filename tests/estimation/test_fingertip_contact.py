@@ -1,7 +1,10 @@
 """Fingertip contact from a 3-axis force (exact for normal forces, invalid below threshold) and
-from a taxel dome's image (blob force, centroid projected radially onto the dome)."""
+from a taxel dome's image (blob force, centroid projected radially onto the dome; with a shear
+channel the total force, and the point from its direction or the centroid)."""
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -249,3 +252,73 @@ def test_tactile_bad_arguments_raise() -> None:
     flat = TactileImage(t=0.0, force_n=f, pitch_m=0.005, frame="pad")
     with pytest.raises(ConfigError, match=r"'pad'.*taxel_p_P"):
         estimate_fingertip_contact_tactile(flat, center_L=C_L, radius=R_DOME, threshold_n=0.01)
+
+
+# -- taxel domes with shear (a three-axis skin) ------------------------------------------------
+
+
+def _sheared(n: int = 9) -> tuple[TactileImage, np.ndarray, np.ndarray]:
+    """A two-taxel contact (3 N + 1 N) with 1.2 N of friction shared 3:1, plus a spurious
+    rim taxel carrying its own shear; returns the image, the contact's normal part's direction
+    (the projected centroid) and its friction, in P."""
+    p_P = _dome_layout(n)
+    f = np.zeros((n, n))
+    s = np.zeros((n, n, 3))
+    f[4, 4], f[4, 5] = 3.0, 1.0
+    friction = np.array([0.0, 1.2, 0.0])
+    s[4, 4], s[4, 5] = 0.75 * friction, 0.25 * friction
+    f[0, 0], s[0, 0] = 0.5, [0.4, 0.0, 0.0]  # another region: ignored
+    mean = (3.0 * p_P[4, 4] + 1.0 * p_P[4, 5]) / 4.0
+    return _dome_image(f, p_P, shear_P=s), mean / np.linalg.norm(mean), friction
+
+
+def test_tactile_with_shear_gives_the_3axis_estimate_of_normal_plus_shear() -> None:
+    image, n_P, friction = _sheared()
+    R_LP = axis_angle_to_matrix([0.3, 1.0, -0.2], 0.9)
+    X_LP = make(R_LP, C_L)
+    f_L = R_LP @ (-4.0 * n_P + friction)  # the total force on the tip
+    c = estimate_fingertip_contact_tactile(
+        image, center_L=C_L, radius=R_DOME, X_LP=X_LP, threshold_n=0.01
+    )
+    ref = estimate_fingertip_contact(Force3(t=0.0, force_S=f_L), center_L=C_L, radius=R_DOME)
+    assert c.valid
+    assert c.force_n == pytest.approx(np.hypot(4.0, 1.2), rel=1e-12)  # friction included
+    for a, b in ((c.force_L, ref.force_L), (c.p_L, ref.p_L), (c.normal_L, ref.normal_L)):
+        np.testing.assert_allclose(a, b, atol=1e-12)
+    # tilted off the blob by the friction angle, as the force sensor's estimate is
+    tilt = np.degrees(np.arccos(c.normal_L @ (R_LP @ n_P)))
+    assert tilt == pytest.approx(np.degrees(np.arctan2(1.2, 4.0)), abs=1e-9)
+
+
+def test_tactile_centroid_option_keeps_the_blob_point_with_the_total_force() -> None:
+    image, n_P, friction = _sheared()
+    c = estimate_fingertip_contact_tactile(
+        image, center_L=C_L, radius=R_DOME, X_LP=make(p=C_L), threshold_n=0.01, point="centroid"
+    )
+    np.testing.assert_allclose(c.normal_L, n_P, atol=1e-12)
+    np.testing.assert_allclose(c.p_L, C_L + R_DOME * n_P, atol=1e-12)
+    np.testing.assert_allclose(c.force_L, -4.0 * n_P + friction, atol=1e-12)
+    assert c.force_n == pytest.approx(np.hypot(4.0, 1.2), rel=1e-12)
+    with pytest.raises(ConfigError, match="'force' or 'centroid'"):
+        estimate_fingertip_contact_tactile(
+            image,
+            center_L=C_L,
+            radius=R_DOME,
+            threshold_n=0.01,
+            point="peak",  # type: ignore[arg-type]
+        )
+
+
+def test_tactile_image_without_shear_is_the_pressure_estimate_in_either_mode() -> None:
+    image, n_P, _ = _sheared()
+    plain = replace(image, shear_P=None)
+    kw = {"center_L": C_L, "radius": R_DOME, "X_LP": make(p=C_L), "threshold_n": 0.01}
+    for point in ("force", "centroid"):
+        c = estimate_fingertip_contact_tactile(plain, **kw, point=point)  # type: ignore[arg-type]
+        assert c.valid and c.force_n == pytest.approx(4.0)
+        np.testing.assert_allclose(c.normal_L, n_P, atol=1e-12)
+        np.testing.assert_allclose(c.force_L, -4.0 * n_P, atol=1e-12)
+    bad = np.array(image.shear_P)
+    bad[4, 4, 1] = np.inf
+    c = estimate_fingertip_contact_tactile(replace(image, shear_P=bad), **kw)  # type: ignore[arg-type]
+    assert not c.valid and np.all(np.isfinite(c.force_L))

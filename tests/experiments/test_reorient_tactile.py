@@ -1,5 +1,6 @@
 """The reorient experiment with tactile fingertips, short: the grasp, the force loop and the
-rotation run on taxel-dome readings, and those readings agree with the simulator's contacts."""
+rotation run on taxel-dome readings (normal and shear), and those readings agree with the
+simulator's contacts."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from inhand.experiments.reorient.config import ReorientExperimentConfig
 from inhand.experiments.reorient.run import TrialOutcome, run_trial
 from inhand.experiments.reorient.world import ReorientWorld
 from inhand.models.hands.allegro import tip_geom_name
+from inhand.sensors.fingertip_force import contact_force_on_geom_W
 from inhand.sensors.readings import TactileImage
 
 CONFIG = ReorientExperimentConfig(
@@ -25,11 +27,12 @@ FINGERS = ("index", "middle", "ring", "thumb")
 
 class _Probe:
     """Every 5th control tick of the rotation: per finger, the estimate from the readings and
-    the simulator's own normal force and force-weighted contact point (palm frame)."""
+    the simulator's own contact force (normal and friction) and force-weighted contact point
+    (palm frame)."""
 
     def __init__(self) -> None:
-        self.rows: list[tuple[str, float, float, float, float]] = []  # finger, t s, est N,
-        # true normal N, point error m
+        # finger, t s, est |f| N, true |f| N, force direction error deg, centroid point error m
+        self.rows: list[tuple[str, float, float, float, float, float]] = []
         self.readings: list[object] = []
         self.world: ReorientWorld | None = None
         self.rotating = False
@@ -52,6 +55,7 @@ class _Probe:
         obs = plant.read()
         self.readings.extend(obs.readings.values())
         tips = read_fingertips(self.world.hand, obs, min_force_n=0.3)
+        at_blob = read_fingertips(self.world.hand, obs, min_force_n=0.3, tactile_point="centroid")
         palm = m.body("palm").id
         R_WP, p_WP = d.xmat[palm].reshape(3, 3), d.xpos[palm]
         c6 = np.zeros(6)
@@ -67,8 +71,14 @@ class _Probe:
             if sum(forces) < 1.0 or not tips[name].contact.valid:
                 continue
             p_true = np.average(points, axis=0, weights=forces)
-            err = float(np.linalg.norm(tips[name].p_W - p_true))
-            self.rows.append((name, d.time, tips[name].contact.force_n, float(sum(forces)), err))
+            err = float(np.linalg.norm(at_blob[name].p_W - p_true))
+            f_true = contact_force_on_geom_W(m, d, pad) @ R_WP  # on the pad, palm frame
+            tip = tips[name]
+            f_est = tip.X_WL[:3, :3] @ tip.contact.force_L
+            cos = f_est @ f_true / np.linalg.norm(f_est) / np.linalg.norm(f_true)
+            angle = float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
+            n_f = float(np.linalg.norm(f_true))
+            self.rows.append((name, d.time, tip.contact.force_n, n_f, angle, err))
 
 
 @pytest.fixture(scope="module")
@@ -126,11 +136,14 @@ def test_tactile_estimates_match_the_simulated_contacts(
     assert len(probe.rows) > 20
     est = np.array([r[2] for r in probe.rows])
     true = np.array([r[3] for r in probe.rows])
-    err = np.array([r[4] for r in probe.rows])
-    # the blob force is the solver's normal force less the taxels under the blob threshold
+    angle = np.array([r[4] for r in probe.rows])
+    err = np.array([r[5] for r in probe.rows])
+    # with shear, the estimate is the total force on the tip (normal and friction), less the
+    # taxels under the arrays' 5 mN reporting threshold
     ratio = est / true
-    assert 0.85 < np.median(ratio) <= 1.02, np.median(ratio)
-    # the contact point to within a taxel spacing (4.1 mm on the 9 x 9 dome)
+    assert 0.95 < np.median(ratio) <= 1.02, np.median(ratio)
+    assert np.median(angle) < 5.0, np.median(angle)  # deg (17 without shear: the friction)
+    # the blob centroid's point to within a taxel spacing (4.1 mm on the 9 x 9 dome)
     assert np.median(err) < 0.003, np.median(err)
 
 
@@ -139,6 +152,7 @@ def test_results_echo_the_fingertip_sensor(probed: tuple[TrialOutcome, _Probe]) 
     doc = json.loads(json.dumps(outcome.result.to_dict()))
     assert doc["config"]["fingertip_sensor"] == "tactile"
     assert doc["config"]["tactile_rate_hz"] == 250.0
+    assert doc["config"]["tactile_shear"] is True
 
 
 def test_bad_fingertip_sensor_or_rate_is_refused() -> None:
