@@ -160,3 +160,5 @@ def test_bad_fingertip_sensor_or_rate_is_refused() -> None:
         ReorientExperimentConfig(fingertip_sensor="optical")  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match="tactile_rate_hz"):
         ReorientExperimentConfig(fingertip_sensor="tactile", tactile_rate_hz=0.0)
+    with pytest.raises(ConfigError, match="tactile_shear"):
+        ReorientExperimentConfig(fingertip_sensor="tactile", tactile_shear="yes")  # type: ignore[arg-type]

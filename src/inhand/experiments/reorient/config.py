@@ -161,6 +161,8 @@ class ReorientExperimentConfig:
             self,
             positive=("tactile_rate_hz", "rotation_time_limit_s"),
         )
+        if not isinstance(self.tactile_shear, bool):
+            raise ConfigError(f"tactile_shear must be true or false, got {self.tactile_shear!r}")
         if self.world.center_B is None or self.world.opening_m is None:
             raise ConfigError("world.center_B and world.opening_m must be set for a reorient trial")
         if self.fingertip_sensor not in FINGERTIP_SENSORS:
