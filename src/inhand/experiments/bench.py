@@ -54,57 +54,34 @@ def bench_reorient(
     there; the figures then carry the profiler's own cost.
     """
     config = config or ReorientExperimentConfig()
-    marks: dict[str, float] = {}
-    snapshot: dict[str, mujoco.MjData] = {}
-    profiler = cProfile.Profile() if profile_to is not None else None
-    tape: list[StateTape] = []  # the rotation's physics states, one per tick
-    rotating = [False]
-
-    def on_phase(phase: str, world: ReorientWorld) -> None:
-        if profiler is not None and phase == "hold":
-            profiler.disable()
-        marks[phase] = time.perf_counter()
-        marks[f"{phase}_sim"] = world.plant.time
-        rotating[0] = phase == "rotate"
-        if phase == "rotate":
-            d = mujoco.MjData(world.model)
-            mujoco.mj_copyData(d, world.model, world.plant.data)
-            snapshot["data"] = d
-            tape.append(StateTape(world.model))
-            if profiler is not None:
-                profiler.enable()
-
-    def on_tick(world: ReorientWorld) -> Callable[[], None]:
-        def record() -> None:  # after the tick's command is written, before its physics
-            if rotating[0]:
-                tape[0].record(world.plant.data)
-
-        return record
-
-    outcome = run_trial(config, phase_hook=on_phase, frame_hook=on_tick, record_rotation=False)
-    if profiler is not None and profile_to is not None:
-        profiler.disable()
-        _write_profile(profiler, profile_to)
-    if "rotate" not in marks or "hold" not in marks:
+    watch = _RotationWatch(cProfile.Profile() if profile_to is not None else None)
+    outcome = run_trial(
+        config, phase_hook=watch.on_phase, frame_hook=watch.on_tick, record_rotation=False
+    )
+    if watch.profiler is not None and profile_to is not None:
+        watch.profiler.disable()
+        _write_profile(watch.profiler, profile_to)
+    marks = watch.marks
+    if "rotate" not in marks or "hold" not in marks or watch.tape is None or watch.start is None:
         raise ConfigError(f"the benchmark trial never rotated: {outcome.result.failure_reason}")
     world = outcome.world
     rot_wall = marks["hold"] - marks["rotate"]
     rot_sim = marks["hold_sim"] - marks["rotate_sim"]
     n_phys = max(1, round(rot_sim / world.plant.physics_dt))
-    bare = bare_step_times_us(world.model, snapshot["data"], n_steps=min(5000, max(1000, n_phys)))
-    substeps = round(config.control_dt / world.plant.physics_dt)
-    replayed = replayed_step_us(tape[0], substeps)
+    bare = float(np.median(bare_step_times_us(
+        world.model, watch.start, n_steps=min(5000, max(1000, n_phys)))))  # fmt: skip
+    replayed = replayed_step_us(watch.tape, round(config.control_dt / world.plant.physics_dt))
     ticks = np.asarray(outcome.rotate_tick_wall_s) * 1e6
     cpu = np.asarray(outcome.rotate_tick_cpu_s) * 1e6  # the tick's own CPU time, same ticks
     closed = rot_wall / n_phys * 1e6
     return {
-        "bare_step_us": float(np.median(bare)),
+        "bare_step_us": bare,
         "bare_replay_step_us": replayed,
         "closed_loop_step_us": float(closed),
-        "overhead_ratio": float(closed / np.median(bare)),
+        "overhead_ratio": float(closed / bare),
         "closed_over_replay_ratio": float(closed / replayed),
         "tick_over_physics_ratio": float(
-            np.median(ticks) / (np.median(bare) * config.control_dt / world.plant.physics_dt)
+            np.median(ticks) / (bare * config.control_dt / world.plant.physics_dt)
         ),
         "controller_tick_p50_us": float(np.percentile(ticks, 50)),
         "controller_tick_p99_us": float(np.percentile(ticks, 99)),
@@ -115,6 +92,39 @@ def bench_reorient(
         "control_dt_s": config.control_dt,
         "rotation_sim_s": float(rot_sim),
     }
+
+
+class _RotationWatch:
+    """The trial's hooks for the benchmark: wall and simulated time as each phase starts, the
+    state at the rotation's start, the rotation's physics states (one per tick) and, when
+    profiling, the profiler switched on for the rotation only."""
+
+    def __init__(self, profiler: cProfile.Profile | None) -> None:
+        self.profiler = profiler
+        self.marks: dict[str, float] = {}
+        self.start: mujoco.MjData | None = None
+        self.tape: StateTape | None = None
+        self._rotating = False
+
+    def on_phase(self, phase: str, world: ReorientWorld) -> None:
+        if self.profiler is not None and phase == "hold":
+            self.profiler.disable()
+        self.marks[phase] = time.perf_counter()
+        self.marks[f"{phase}_sim"] = world.plant.time
+        self._rotating = phase == "rotate"
+        if phase == "rotate":
+            self.start = mujoco.MjData(world.model)
+            mujoco.mj_copyData(self.start, world.model, world.plant.data)
+            self.tape = StateTape(world.model)
+            if self.profiler is not None:
+                self.profiler.enable()
+
+    def on_tick(self, world: ReorientWorld) -> Callable[[], None]:
+        def record() -> None:  # after the tick's command is written, before its physics
+            if self._rotating and self.tape is not None:
+                self.tape.record(world.plant.data)
+
+        return record
 
 
 def _write_profile(profiler: cProfile.Profile, path: Path) -> None:
