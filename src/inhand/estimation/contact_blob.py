@@ -124,11 +124,7 @@ def estimate_contact_blob(
             f"tactile image {image.frame!r}: taxel positions of shape {coords.shape} do not "
             f"match its {f.shape[0]} x {f.shape[1]} grid"
         )
-    if image.valid and not np.all(np.isfinite(f)):
-        raise SensorError(
-            f"tactile image {image.frame!r} is marked valid but holds "
-            f"{int(np.sum(~np.isfinite(f)))} non-finite taxel values"
-        )
+    _finite_if_valid(image, f, "taxel")
     shear = _checked_shear(image, f)
     dim = coords.shape[-1]
     empty = ContactBlob(
@@ -180,12 +176,17 @@ def _checked_shear(image: TactileImage, f: FloatArray) -> FloatArray | None:
             f"tactile image {image.frame!r}: shear of shape {shear.shape} does not match its "
             f"{f.shape[0]} x {f.shape[1]} grid (expected {(*f.shape, 3)})"
         )
-    if image.valid and not np.all(np.isfinite(shear)):
+    _finite_if_valid(image, shear, "shear")
+    return shear
+
+
+def _finite_if_valid(image: TactileImage, values: FloatArray, what: str) -> None:
+    """SensorError when an image marked valid holds non-finite ``what`` values."""
+    if image.valid and not np.all(np.isfinite(values)):
         raise SensorError(
             f"tactile image {image.frame!r} is marked valid but holds "
-            f"{int(np.sum(~np.isfinite(shear)))} non-finite shear values"
+            f"{int(np.sum(~np.isfinite(values)))} non-finite {what} values"
         )
-    return shear
 
 
 def blob_point_W(blob: ContactBlob, X_WP: ArrayLike) -> FloatArray:
