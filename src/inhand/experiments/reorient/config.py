@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal, get_args
@@ -22,12 +23,23 @@ from inhand.spatial.rotations import normalize_axis
 
 __all__ = [
     "FINGERTIP_SENSORS",
+    "PALMS",
     "PAPER_CASES",
     "FingertipSensor",
+    "PalmMount",
     "ReorientExperimentConfig",
     "axis_label",
     "parse_axis",
 ]
+
+PalmMount = Literal["up", "side", "down"]
+"""How the hand is mounted: palm up (s1's photo and the default), sideways or down."""
+PALMS: tuple[str, ...] = get_args(PalmMount)
+_HAND_MOUNTS = {
+    "up": allegro.HandMount.PALM_UP,
+    "side": allegro.HandMount.SIDEWAYS,
+    "down": allegro.HandMount.PALM_DOWN,
+}
 
 FingertipSensor = Literal["force", "tactile"]
 """The fingertip sensing: "force" (3-axis force domes, s1) or "tactile" (taxel domes)."""
@@ -121,6 +133,9 @@ class ReorientExperimentConfig:
             "local" (default, this process), "inproc" (behind an in-process plant server and
             RemotePlant) or "zenoh" (a spawned plant process over zenoh on loopback). The
             controllers are the same; the metrics then carry the link's message latency.
+        palm: how the hand is mounted: "up" (default), "side" or "down"
+            (:attr:`hand_mount`); the controller works in the palm frame either way, gravity
+            is what changes.
     """
 
     axis_W: tuple[float, float, float] = (1.0, 0.0, 0.0)
@@ -138,6 +153,7 @@ class ReorientExperimentConfig:
     tactile_shear: bool = True
     video: bool = False
     transport: Transport = "local"
+    palm: PalmMount = "up"
 
     def __post_init__(self) -> None:
         normalize_axis(self.axis_W, name="axis")
@@ -171,6 +187,8 @@ class ReorientExperimentConfig:
                 f"{', '.join(FINGERTIP_SENSORS)}"
             )
         check_transport(self.transport)
+        if self.palm not in PALMS:
+            raise ConfigError(f"palm {self.palm!r} unknown; use one of {', '.join(PALMS)}")
         if self.video and self.transport == "zenoh":
             raise ConfigError(
                 "video needs the scene in this process: use transport 'local' or 'inproc', "
@@ -192,6 +210,26 @@ class ReorientExperimentConfig:
     def control_dt(self) -> float:
         """Control period of every phase, s (the controller's and the grasp's)."""
         return self.controller.control_dt
+
+    @property
+    def hand_mount(self) -> allegro.HandMount:
+        """The hand's mount pose in the world for :attr:`palm`."""
+        return _HAND_MOUNTS[self.palm]
+
+    @property
+    def rotation_speed_deg_s(self) -> float:
+        """The commanded rotation speed, deg/s: the controller's step per tick over the
+        control period (s1's 0.05 deg per 10 ms tick is 5 deg/s)."""
+        return self.controller.speed.step_deg / self.control_dt
+
+    def with_speed(self, deg_s: float) -> ReorientExperimentConfig:
+        """This config rotating at ``deg_s`` deg/s (the step per tick is speed x period)."""
+        if not (math.isfinite(deg_s) and deg_s > 0):
+            raise ConfigError(f"rotation speed must be a finite number > 0 deg/s, got {deg_s!r}")
+        speed = dataclasses.replace(self.controller.speed, step_deg=deg_s * self.control_dt)
+        return dataclasses.replace(
+            self, controller=dataclasses.replace(self.controller, speed=speed)
+        )
 
     def with_feedback(self, feedback: FeedbackMode) -> ReorientExperimentConfig:
         """This config with the controller's feedback set to ``feedback``."""

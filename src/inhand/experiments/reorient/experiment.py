@@ -18,10 +18,14 @@ from .estimate import trial_time_estimate_s
 from .metrics import trial_criteria
 from .options import (
     add_fingertip_sensor,
+    add_palm,
+    add_speed,
     add_transport,
     check_object,
     fingertip_sensor,
+    palm,
     parse_point,
+    speed,
     transport,
 )
 from .run import ReorientWorld, TrialOutcome, run_trial
@@ -108,9 +112,11 @@ class ReorientExperiment(Experiment[ReorientExperimentConfig]):
         p.add_argument("--video", action="store_true", help="also write an MP4 rendered offscreen")
         add_fingertip_sensor(p)
         add_transport(p)
+        add_palm(p)
+        add_speed(p)
 
     def config_from_args(self, args: argparse.Namespace) -> ReorientExperimentConfig:
-        return ReorientExperimentConfig(
+        config = ReorientExperimentConfig(
             axis_W=parse_axis(args.axis),
             angle_deg=args.angle,
             point_W=parse_point(args.point, reach_m=hand_reach_m()),
@@ -119,7 +125,10 @@ class ReorientExperiment(Experiment[ReorientExperimentConfig]):
             video=args.video,
             fingertip_sensor=fingertip_sensor(args.fingertip_sensor),
             transport=transport(args.transport),
+            palm=palm(args.palm),
         ).with_feedback(FeedbackMode(args.feedback))
+        deg_s = speed(args.speed)
+        return config if deg_s is None else config.with_speed(deg_s)
 
     def default_config(self) -> ReorientExperimentConfig:
         return ReorientExperimentConfig()

@@ -10,14 +10,18 @@ from inhand.experiments.values import parse_triple
 from inhand.models.objects import CATALOG
 from inhand.runtime.plant_host import TRANSPORTS, Transport, check_transport
 
-from .config import FINGERTIP_SENSORS, FingertipSensor
+from .config import FINGERTIP_SENSORS, PALMS, FingertipSensor, PalmMount
 
 __all__ = [
     "add_fingertip_sensor",
+    "add_palm",
+    "add_speed",
     "add_transport",
     "check_object",
     "fingertip_sensor",
+    "palm",
     "parse_point",
+    "speed",
     "transport",
 ]
 
@@ -83,3 +87,40 @@ def add_transport(p: argparse.ArgumentParser) -> None:
 def transport(text: str) -> Transport:
     """The option's value, checked."""
     return check_transport(text)
+
+
+def add_palm(p: argparse.ArgumentParser) -> None:
+    """The ``--palm`` option: how the hand is mounted (the controller is the same)."""
+    p.add_argument(
+        "--palm",
+        default="up",
+        metavar="{" + ",".join(PALMS) + "}",
+        help="the hand's mount: palm up (default, as in s1), side (palm vertical) or down",
+    )
+
+
+def palm(text: str) -> PalmMount:
+    """The option's value, checked."""
+    for name in ("up", "side", "down"):
+        if text == name:
+            return name
+    raise ConfigError(f"--palm {text!r} unknown; use one of {', '.join(PALMS)}")
+
+
+def add_speed(p: argparse.ArgumentParser) -> None:
+    """The ``--speed`` option: the commanded rotation speed, deg/s."""
+    p.add_argument(
+        "--speed",
+        type=float,
+        default=None,
+        metavar="DEG_S",
+        help="commanded rotation speed, deg/s (default: the controller's, 5 deg/s: s1's 0.05 "
+        "deg per 10 ms tick)",
+    )
+
+
+def speed(value: float | None) -> float | None:
+    """The option's value, checked: None (the default) or a finite speed > 0 deg/s."""
+    if value is not None and not (math.isfinite(value) and value > 0):
+        raise ConfigError(f"--speed {value!r} must be a finite number > 0 (deg/s)")
+    return value

@@ -26,8 +26,17 @@ from inhand.experiments.results import wilson_interval
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext, check_seed
 from inhand.runtime.plant_host import Transport
 
-from .config import FingertipSensor, ReorientExperimentConfig
-from .options import add_fingertip_sensor, add_transport, fingertip_sensor, transport
+from .config import FingertipSensor, PalmMount, ReorientExperimentConfig
+from .options import (
+    add_fingertip_sensor,
+    add_palm,
+    add_speed,
+    add_transport,
+    fingertip_sensor,
+    palm,
+    speed,
+    transport,
+)
 from .run import TrialOutcome, run_trial
 
 __all__ = [
@@ -55,6 +64,9 @@ class SuiteConfig:
         transport: where each trial's plant runs (:attr:`ReorientExperimentConfig.transport`).
         parallel: how many trials run at once, and where (a pool here, or Ray); the rows do
             not depend on it.
+        palm: the hand's mount for every trial (:attr:`ReorientExperimentConfig.palm`).
+        speed_deg_s: the commanded rotation speed of every trial, deg/s; None: the
+            controller's default (5 deg/s).
     """
 
     trials: int = 30
@@ -64,17 +76,22 @@ class SuiteConfig:
     fingertip_sensor: FingertipSensor = "force"
     transport: Transport = "local"
     parallel: ParallelConfig = field(default_factory=ParallelConfig)
+    palm: PalmMount = "up"
+    speed_deg_s: float | None = None
 
     def __post_init__(self) -> None:
         if not 1 <= self.trials <= 1000:
             raise ConfigError(f"trials must be between 1 and 1000, got {self.trials}")
         check_seed(self.seed)
-        # validates the angle, the sensor and the transport
-        ReorientExperimentConfig(
+        # validates the angle, the sensor, the transport, the palm and the speed
+        trial = ReorientExperimentConfig(
             angle_deg=self.angle_deg,
             fingertip_sensor=self.fingertip_sensor,
             transport=self.transport,
+            palm=self.palm,
         )
+        if self.speed_deg_s is not None:
+            trial.with_speed(self.speed_deg_s)
 
 
 def suite_trials(config: SuiteConfig) -> list[ReorientExperimentConfig]:
@@ -84,16 +101,17 @@ def suite_trials(config: SuiteConfig) -> list[ReorientExperimentConfig]:
     for i in range(config.trials):
         axis = rng.normal(size=3)
         axis /= np.linalg.norm(axis)
-        out.append(
-            ReorientExperimentConfig(
-                axis_W=(float(axis[0]), float(axis[1]), float(axis[2])),
-                angle_deg=config.angle_deg,
-                object_name="random",
-                seed=config.seed * 1000 + i,
-                fingertip_sensor=config.fingertip_sensor,
-                transport=config.transport,
-            )
+        trial = ReorientExperimentConfig(
+            axis_W=(float(axis[0]), float(axis[1]), float(axis[2])),
+            angle_deg=config.angle_deg,
+            object_name="random",
+            seed=config.seed * 1000 + i,
+            fingertip_sensor=config.fingertip_sensor,
+            transport=config.transport,
+            palm=config.palm,
         )
+        speed = config.speed_deg_s
+        out.append(trial if speed is None else trial.with_speed(speed))
     return out
 
 
@@ -192,6 +210,8 @@ class ReorientSuiteExperiment(Experiment[SuiteConfig]):
         p.add_argument("--angle", type=float, default=20.0, help="total rotation per trial, deg")
         add_fingertip_sensor(p)
         add_transport(p)
+        add_palm(p)
+        add_speed(p)
         add_parallel_arguments(p)
 
     def config_from_args(self, args: argparse.Namespace) -> SuiteConfig:
@@ -202,6 +222,8 @@ class ReorientSuiteExperiment(Experiment[SuiteConfig]):
             fingertip_sensor=fingertip_sensor(args.fingertip_sensor),
             transport=transport(args.transport),
             parallel=parallel_from_args(args),
+            palm=palm(args.palm),
+            speed_deg_s=speed(args.speed),
         )
 
     def default_config(self) -> SuiteConfig:
@@ -266,9 +288,11 @@ class ReorientSuiteExperiment(Experiment[SuiteConfig]):
         ]
 
     def headline(self, config: SuiteConfig) -> str:
+        speed = "" if config.speed_deg_s is None else f", {config.speed_deg_s:g} deg/s"
+        palm = "" if config.palm == "up" else f", palm {config.palm}"
         return (
             f"reorient-suite: {config.trials} random objects and axes, "
-            f"{config.angle_deg:g} deg, seed {config.seed}"
+            f"{config.angle_deg:g} deg{speed}{palm}, seed {config.seed}"
         )
 
 

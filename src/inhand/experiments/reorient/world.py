@@ -79,7 +79,9 @@ def trial_world(config: ReorientExperimentConfig) -> ReorientWorld:
     """The world of the trial ``config`` describes, its object and sensor noise drawn from
     ``config.seed`` (deterministic: every process builds the same world from the same config)."""
     _, sensor_seq = np.random.SeedSequence(config.seed).spawn(2)
-    return build_world(config, trial_object(config), np.random.default_rng(sensor_seq))
+    return build_world(
+        config, trial_object(config), np.random.default_rng(sensor_seq), config.hand_mount
+    )
 
 
 def trial_object(config: ReorientExperimentConfig) -> ObjectSpec:
