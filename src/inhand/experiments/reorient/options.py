@@ -54,14 +54,17 @@ def check_object(name: str, *, random_ok: bool = True) -> str:
     raise ConfigError(f"unknown object {name!r}; use {choices}")
 
 
+def _add_choice(p: argparse.ArgumentParser, flag: str, choices: tuple[str, ...], text: str) -> None:
+    """An option taking one of ``choices`` (the first the default), checked when parsed into
+    a config so the error names the bad value and the choices."""
+    p.add_argument(flag, default=choices[0], metavar="{" + ",".join(choices) + "}", help=text)
+
+
 def add_fingertip_sensor(p: argparse.ArgumentParser) -> None:
     """The ``--fingertip-sensor`` option shared by the three experiments."""
-    p.add_argument(
-        "--fingertip-sensor",
-        default="force",
-        metavar="{" + ",".join(FINGERTIP_SENSORS) + "}",
-        help="force: 3-axis force domes (s1, default); tactile: taxel domes read as a contact blob",
-    )
+    _add_choice(p, "--fingertip-sensor", FINGERTIP_SENSORS,
+                "force: 3-axis force domes (s1, default); tactile: taxel domes read as a contact "
+                "blob")  # fmt: skip
 
 
 def fingertip_sensor(text: str) -> FingertipSensor:
@@ -91,12 +94,8 @@ def transport(text: str) -> Transport:
 
 def add_palm(p: argparse.ArgumentParser) -> None:
     """The ``--palm`` option: how the hand is mounted (the controller is the same)."""
-    p.add_argument(
-        "--palm",
-        default="up",
-        metavar="{" + ",".join(PALMS) + "}",
-        help="the hand's mount: palm up (default, as in s1), side (palm vertical) or down",
-    )
+    text = "the hand's mount: palm up (default, as in s1), side (palm vertical) or down"
+    _add_choice(p, "--palm", PALMS, text)
 
 
 def palm(text: str) -> PalmMount:
