@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -51,7 +52,7 @@ from inhand.kinematics.chain import forward_kinematics, link_pose_floats, point_
 from inhand.kinematics.finger_ik import IkResult, prepare_finger_ik, solve_finger_ik
 from inhand.kinematics.hand import FingerKind, HandKinematics
 from inhand.spatial.float_rotations import mul_transpose_floats, so3_exp_floats, so3_log_floats
-from inhand.spatial.rotations import axis_angle_to_matrix, swing_twist
+from inhand.spatial.rotations import swing_twist
 from inhand.spatial.transforms import apply, make, rotation_about_line
 
 __all__ = [
@@ -341,11 +342,15 @@ class CircularReorientation:
         this equals the paper's rigid rotation of {F}; when a 4-DOF finger cannot turn its tip
         (FACTS: round fingertips roll), it keeps the contact from sliding.
         """
-        T = _rotation_about(axis_W, self._c_W, theta)
+        ux, uy, uz = axis_W.tolist()
+        n = math.sqrt(ux * ux + uy * uy + uz * uz)
+        ux, uy, uz = ux / n, uy / n, uz / n  # as axis_angle_to_matrix normalises it
+        T_rows = _rotation_rows(so3_exp_floats(ux * theta, uy * theta, uz * theta), self._c_W)
+        T = np.array(T_rows)
         self._last_step = (theta, T)  # the tick's move, if this step is the one committed
-        T_rows = T.tolist()
         kappa = self.config.orientation_weight
-        tip_turn = axis_angle_to_matrix(axis_W, kappa * theta).tolist() if kappa > 0 else None
+        b = kappa * theta
+        tip_turn = so3_exp_floats(ux * b, uy * b, uz * b) if kappa > 0 else None
         out = {}
         for f in self.hand.fingers:
             plan = self._plans[f.name]
@@ -471,7 +476,20 @@ def _rolling_target(
     )
 
 
-def _turned_z(R: list[list[float]], X_WL: list[list[float]]) -> FloatArray:
+def _rotation_rows(R: Any, c_W: FloatArray) -> list[list[float]]:
+    """The rows of T = [R, c - R c; 0 1], the rotation R about the point c (m, {W}), in floats:
+    :func:`~inhand.spatial.transforms.rotation_about_line`'s motion."""
+    (r0, r1, r2), (r3, r4, r5), (r6, r7, r8) = R
+    cx, cy, cz = c_W.tolist()
+    return [
+        [r0, r1, r2, cx - (r0 * cx + r1 * cy + r2 * cz)],
+        [r3, r4, r5, cy - (r3 * cx + r4 * cy + r5 * cz)],
+        [r6, r7, r8, cz - (r6 * cx + r7 * cy + r8 * cz)],
+        [0.0, 0.0, 0.0, 1.0],
+    ]
+
+
+def _turned_z(R: Any, X_WL: list[list[float]]) -> FloatArray:
     """R z with z the third column of X_WL's rotation (its rows), in floats (per finger and
     tick)."""
     (_, _, z0, _), (_, _, z1, _), (_, _, z2, _), _ = X_WL
