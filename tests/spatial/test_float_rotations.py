@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from inhand.errors import ConfigError
 from inhand.spatial.float_rotations import (
     matmul_floats,
     mul_transpose_floats,
@@ -16,7 +17,13 @@ from inhand.spatial.float_rotations import (
     so3_exp_floats,
     so3_log_floats,
 )
-from inhand.spatial.rotations import axis_angle_to_matrix, so3_exp, so3_log, swing_twist
+from inhand.spatial.rotations import (
+    axis_angle_to_matrix,
+    mean_rotation,
+    so3_exp,
+    so3_log,
+    swing_twist,
+)
 
 
 def _random_rotations(seed: int, n: int) -> np.ndarray:
@@ -101,3 +108,22 @@ def test_composed_rotations_do_not_drift_over_100k_steps() -> None:
     assert np.linalg.det(M) == pytest.approx(1.0, abs=1e-15)
     expected = so3_exp(np.array(w) * n)  # a constant turn integrates to its exponential
     np.testing.assert_allclose(M, expected, atol=1e-12)
+
+
+@pytest.mark.parametrize("spread_rad", [0.0, 0.01, 0.3, 1.5, 3.0])
+def test_mean_rotation_equals_scipys_chordal_mean(spread_rad: float) -> None:
+    """The mean from the summed matrices is scipy's quaternion mean (to rounding), for tight
+    windows and for rotations spread over half turns."""
+    rng = np.random.default_rng(int(spread_rad * 100))
+    for k in range(10):
+        base = Rotation.random(random_state=k)
+        rots = base * Rotation.from_rotvec(rng.normal(scale=spread_rad, size=(1 + 3 * k, 3)))
+        got, want = mean_rotation(rots.as_matrix()), rots.mean().as_matrix()
+        np.testing.assert_allclose(got, want, rtol=0, atol=5e-15 if spread_rad < 3 else 1e-9)
+        np.testing.assert_allclose(got @ got.T, np.eye(3), rtol=0, atol=1e-15)
+
+
+def test_mean_rotation_refuses_bad_input() -> None:
+    for bad in (np.zeros((0, 3, 3)), np.eye(3), np.full((2, 3, 3), np.nan)):
+        with pytest.raises(ConfigError, match="mean_rotation"):
+            mean_rotation(bad)

@@ -27,11 +27,11 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial.transform import Rotation
 
 from inhand.checks import check_fields, check_int
 from inhand.errors import ConfigError
 from inhand.sensors.readings import PoseMeasurement
+from inhand.spatial.rotations import mean_rotation
 from inhand.spatial.transforms import from_pos_quat, invert
 
 __all__ = ["GraspedPoseConfig", "GraspedPoseEstimate", "GraspedPoseFilter"]
@@ -92,7 +92,7 @@ class GraspedPoseEstimate:
 def _mean_pose(X: Sequence[FloatArray]) -> FloatArray:
     out = np.eye(4)
     out[:3, 3] = np.mean([x[:3, 3] for x in X], axis=0)
-    out[:3, :3] = Rotation.from_matrix(np.array([x[:3, :3] for x in X])).mean().as_matrix()
+    out[:3, :3] = mean_rotation(np.array([x[:3, :3] for x in X]))  # scipy's Rotation.mean
     return out
 
 

@@ -25,6 +25,7 @@ from inhand.spatial.float_rotations import (
 __all__ = [
     "axis_angle_to_matrix",
     "matrix_to_quat",
+    "mean_rotation",
     "normalize_axis",
     "orthonormal_basis",
     "quat_to_matrix",
@@ -167,3 +168,40 @@ def _unit_floats(axis: ArrayLike) -> Vec:
             return x / n, y / n, z / n
     x, y, z = normalize_axis(axis).tolist()
     return x, y, z
+
+
+def mean_rotation(R: ArrayLike) -> FloatArray:
+    """The chordal L2 mean of rotation matrices R (n, 3, 3): scipy's ``Rotation.mean``.
+
+    That mean is the principal eigenvector of K = sum_i q_i q_i^T over the rotations' unit
+    quaternions. Each entry of q q^T is linear in R (4 w^2 = 1 + tr R, 4 w x = R21 - R12,
+    4 x y = R01 + R10, ...), so K follows from the sum of the matrices alone: one sum and one
+    4x4 eigen-decomposition instead of n matrix-to-quaternion conversions (a per-tick call of
+    the s2 pose filter). Equal to scipy's to rounding (tests/spatial).
+
+    Raises:
+        ConfigError: not a non-empty (n, 3, 3) array of finite numbers.
+    """
+    M = np.asarray(R, dtype=float)
+    if M.ndim != 3 or M.shape[1:] != (3, 3) or M.shape[0] == 0 or not np.all(np.isfinite(M)):
+        raise ConfigError(f"mean_rotation needs (n, 3, 3) finite matrices, got {M.shape}")
+    n = float(M.shape[0])
+    (s00, s01, s02), (s10, s11, s12), (s20, s21, s22) = M.sum(axis=0).tolist()
+    t = s00 + s11 + s22
+    K = 0.25 * np.array(
+        [
+            [n + t, s21 - s12, s02 - s20, s10 - s01],
+            [s21 - s12, n + 2.0 * s00 - t, s01 + s10, s02 + s20],
+            [s02 - s20, s01 + s10, n + 2.0 * s11 - t, s12 + s21],
+            [s10 - s01, s02 + s20, s12 + s21, n + 2.0 * s22 - t],
+        ]
+    )
+    w, x, y, z = np.linalg.eigh(K)[1][:, -1].tolist()  # wxyz, the largest eigenvalue's
+    k = 1.0 / (w * w + x * x + y * y + z * z)
+    return np.array(
+        [
+            [1.0 - 2.0 * k * (y * y + z * z), 2.0 * k * (x * y - w * z), 2.0 * k * (x * z + w * y)],
+            [2.0 * k * (x * y + w * z), 1.0 - 2.0 * k * (x * x + z * z), 2.0 * k * (y * z - w * x)],
+            [2.0 * k * (x * z - w * y), 2.0 * k * (y * z + w * x), 1.0 - 2.0 * k * (x * x + y * y)],
+        ]
+    )
