@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from inhand.errors import ConfigError
@@ -29,6 +29,18 @@ def points(m_min: int = 1, m_max: int = 7) -> st.SearchStrategy[np.ndarray]:
     return st.integers(m_min, m_max).flatmap(
         lambda m: st.lists(st.tuples(coord, coord, coord), min_size=m, max_size=m).map(np.array)
     )
+
+
+def _rank_is_clear(R: np.ndarray) -> bool:
+    """No singular value of R in the grey zone (1e-12, 1e-6) x the largest: every one is
+    either rounding noise or well above the projection's rcond."""
+    if R.size == 0:
+        return True
+    sv = np.linalg.svd(R, compute_uv=False)
+    if sv[0] == 0.0:
+        return True
+    rel = sv / sv[0]
+    return not bool(np.any((rel > 1e-12) & (rel < 1e-6)))
 
 
 def rigid_field(p: np.ndarray, w: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -67,6 +79,11 @@ def test_projection_is_idempotent_nearest_and_keeps_rigid_fields(
 ) -> None:
     g = complete_graph(len(p))
     R = rigidity_matrix(p, g)
+    # The properties hold where the rank is clear: contacts a nanometre apart, or off a line by
+    # one, make singular values between zero and the projection's cut-off (rcond 1e-10), and
+    # there which motions keep the edges is a matter of rounding (coincident contacts are the
+    # explicit case below).
+    assume(_rank_is_clear(R))
     v = np.array(data.draw(st.lists(st.tuples(rate, rate, rate), min_size=len(p), max_size=len(p))))
     Pv = project_to_rigid(p, g, v)
     scale = 1.0 + np.abs(v).max()
