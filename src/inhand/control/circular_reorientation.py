@@ -403,7 +403,8 @@ class CircularReorientation:
             plan = self._plans[f.name]
             R, o = link_pose_floats(f.chain, q_f)
             if learn:
-                x, y, z = so3_log_floats(_times_transpose(R, plan.X_WL))
+                rows = [r[:3] for r in plan.X_WL.tolist()[:3]]
+                x, y, z = so3_log_floats(mul_transpose_floats((R[0:3], R[3:6], R[6:9]), rows))
                 x, y, z = x / theta, y / theta, z / theta
                 n = math.sqrt(x * x + y * y + z * z)
                 bound = min(1.0, _TIP_TURN_MAX / n) if n > 0 else 1.0
@@ -497,18 +498,6 @@ def _turned_z(R: Any, X_WL: list[list[float]]) -> FloatArray:
     return np.array(
         [a0 * z0 + a1 * z1 + a2 * z2, a3 * z0 + a4 * z1 + a5 * z2, a6 * z0 + a7 * z1 + a8 * z2]
     )
-
-
-def _times_transpose(R_a: tuple[float, ...], X_b: FloatArray) -> list[list[float]]:
-    """R_a R_b^T for a rotation R_a (9 floats, row-major) and the rotation of a 4x4 pose X_b,
-    in floats (a per-tick, per-finger call)."""
-    a0, a1, a2, a3, a4, a5, a6, a7, a8 = R_a
-    (b0, b1, b2, _), (b3, b4, b5, _), (b6, b7, b8, _), _ = X_b.tolist()
-    return [
-        [a0 * b0 + a1 * b1 + a2 * b2, a0 * b3 + a1 * b4 + a2 * b5, a0 * b6 + a1 * b7 + a2 * b8],
-        [a3 * b0 + a4 * b1 + a5 * b2, a3 * b3 + a4 * b4 + a5 * b5, a3 * b6 + a4 * b7 + a5 * b8],
-        [a6 * b0 + a7 * b1 + a8 * b2, a6 * b3 + a7 * b4 + a8 * b5, a6 * b6 + a7 * b7 + a8 * b8],
-    ]
 
 
 def _rotation_about(axis_W: FloatArray, c_W: FloatArray, theta: float) -> FloatArray:
