@@ -9,7 +9,12 @@ import numpy as np
 import pytest
 
 from inhand.errors import ConfigError, SensorError
-from inhand.sensors.fingertip_force import FingertipForceConfig, FingertipForceSensor
+from inhand.sensors.fingertip_force import (
+    FingertipForceConfig,
+    FingertipForceSensor,
+    _active_contact_forces,
+)
+from inhand.sensors.stages import Sample
 from inhand.spatial.rotations import axis_angle_to_matrix, matrix_to_quat, normalize_axis
 
 G = 9.81
@@ -312,4 +317,38 @@ def test_the_float_sample_equals_the_stage_pipeline(noise_std_n) -> None:
             np.testing.assert_allclose(f_fast, f_slow, rtol=0, atol=1e-15)
             assert sat_fast == sat_slow == (range_n[2] < 1.0)
             assert fast.random() == slow.random()  # the same draws were made
-            assert not f_fast.flags.writeable
+            reading = sensor._make(Sample(0.0, (f_fast, sat_fast)))  # made when delivered
+            np.testing.assert_array_equal(reading.force_S, f_fast)
+            assert not reading.force_S.flags.writeable
+
+
+@pytest.mark.parametrize("condim", [1, 3, 6])
+@pytest.mark.parametrize("cone", CONES.values(), ids=CONES.keys())
+def test_the_contact_pass_reads_what_mj_contact_force_returns(cone, condim) -> None:
+    """Issue 13: the shared pass reads an elliptic (or frictionless) contact's force straight
+    from efc_force; it must be mj_contactForce's bit for bit, turned into W as frame^T f."""
+    spec = _spec(cone)
+    spec.worldbody.add_body(name="finger", pos=[0.0, 0.0, 0.1]).add_geom(
+        name="index_tip", type=_G.mjGEOM_SPHERE, size=[R_TIP, 0, 0], condim=condim
+    )
+    obj = spec.worldbody.add_body(name="obj", pos=[0.004, 0.0, 0.1 + R_TIP + 0.019])
+    obj.add_freejoint()
+    obj.add_geom(type=_G.mjGEOM_BOX, size=[0.02, 0.02, 0.02], mass=0.1, condim=condim)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    c6, seen = np.zeros(6), 0
+    for _ in range(300):
+        mujoco.mj_step(model, data)
+        want = []
+        for i in range(data.ncon):
+            con = data.contact[i]
+            if con.efc_address < 0:
+                continue
+            mujoco.mj_contactForce(model, data, i, c6)
+            want.append((int(con.geom1), int(con.geom2), tuple(con.frame.reshape(3, 3).T @ c6[:3])))
+        got = _active_contact_forces(model, data)
+        assert [(a, b) for a, b, _ in got] == [(a, b) for a, b, _ in want]
+        for (_, _, f_got), (_, _, f_want) in zip(got, want, strict=True):
+            np.testing.assert_allclose(f_got, f_want, rtol=0, atol=1e-15)
+        seen += len(got)
+    assert seen > 100  # the box rested (and rolled) on the tip

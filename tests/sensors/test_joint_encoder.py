@@ -122,18 +122,25 @@ def test_config_validation(kw: dict[str, object], pattern: str) -> None:
         JointEncoderConfig(**(base | kw))  # type: ignore[arg-type]
 
 
+@pytest.mark.parametrize("noise", [0.0, 1e-3], ids=["noiseless", "noisy"])
 @pytest.mark.parametrize("order", [NAMES, ("j2", "j0", "j1")], ids=["contiguous", "shuffled"])
-def test_the_in_place_sample_equals_the_stage_pipeline(order: tuple[str, ...]) -> None:
-    """Issue 13: a noiseless encoder quantises in place on its own copy of qpos; the numbers
-    are the stages' (noise skipped, then Quantize) bit for bit, and qpos is left alone."""
+def test_a_sample_quantised_at_delivery_equals_the_stage_pipeline(
+    order: tuple[str, ...], noise: float
+) -> None:
+    """Issue 13: the noise is drawn when a sample is taken and the quantiser runs when it is
+    delivered; the reading is the stages' (noise, then Quantize) bit for bit, with the same
+    draws, and qpos is left alone."""
     model = _model()
     data = mujoco.MjData(model)
-    enc = JointEncoder(JointEncoderConfig(joint_names=order, rate_hz=1000.0), model)
-    rng = np.random.default_rng(4)
-    for _ in range(50):
+    cfg = JointEncoderConfig(joint_names=order, rate_hz=1000.0, noise_std_rad=noise)
+    enc = JointEncoder(cfg, model)
+    rng, ref = np.random.default_rng(4), np.random.default_rng(4)
+    for k in range(50):
         data.qpos[:] = rng.uniform(-3.0, 3.0, model.nq)
+        ref.uniform(-3.0, 3.0, model.nq)
+        data.time = k * 1e-3
         before = data.qpos.copy()
-        got = enc._take(data, rng)
-        want = enc._quantize(enc._noise(enc.ideal_q(data), rng))
-        assert got.tobytes() == want.tobytes() and not got.flags.writeable
+        got = enc.read(data, rng)
+        want = enc._quantize(enc._noise(enc.ideal_q(data), ref))
+        assert got.q.tobytes() == want.tobytes() and not got.q.flags.writeable
         np.testing.assert_array_equal(data.qpos, before)

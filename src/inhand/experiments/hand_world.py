@@ -27,6 +27,7 @@ from inhand.models.scene import HANDOVER_EQUALITY, OBJECT_BODY, PhysicsOptions, 
 from inhand.sensors.fingertip_force import FingertipForceConfig, FingertipForceSensor
 from inhand.sensors.joint_encoder import JointEncoder, JointEncoderConfig
 from inhand.sensors.readings import Reading
+from inhand.sensors.sampled import PassedOn, ScheduledSensor
 from inhand.sim.plant import SimPlant, SimPlantConfig, SimSensor
 from inhand.spatial.transforms import apply, from_pos_quat
 
@@ -130,6 +131,25 @@ class _NamedSensor:
 
     def read(self, data: mujoco.MjData, rng: np.random.Generator) -> Reading:
         return self._sensor.read(data, rng)
+
+
+class _NamedScheduled(PassedOn):
+    """:class:`_NamedSensor` of a sensor the plant samples on schedule."""
+
+    def __init__(self, sensor: ScheduledSensor, name: str) -> None:
+        super().__init__(sensor)
+        self._name = name
+
+    @property
+    def name(self) -> str:
+        return self._name
+
+
+def _named(sensor: SimSensor, name: str) -> _NamedSensor | _NamedScheduled:
+    """``sensor`` under ``name``, scheduled by the plant where the sensor is."""
+    if isinstance(sensor, ScheduledSensor):
+        return _NamedScheduled(sensor, name)
+    return _NamedSensor(sensor, name)
 
 
 def choose_object(name: str, rng: np.random.Generator) -> ObjectSpec:
@@ -253,11 +273,11 @@ def _tip_sensors(
     geoms: Mapping[str, str],
     model: mujoco.MjModel,
     tip_sensor: TipSensorFactory | None,
-) -> list[_NamedSensor]:
+) -> list[_NamedSensor | _NamedScheduled]:
     """One fingertip sensor per finger, keyed by the finger's sensor name."""
     mounts = _force_mounts(robot)
     return [
-        _NamedSensor(
+        _named(
             tip_sensor(f, model)
             if tip_sensor is not None
             else _force_sensor(config, mounts[f.name], geoms[f.name], model),

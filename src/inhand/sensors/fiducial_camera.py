@@ -222,7 +222,9 @@ class TagDetection:
     decision_margin: float
 
 
-class FiducialCameraSensor(SampledSensor[FiducialCameraConfig, "TagDetection | None"]):
+class FiducialCameraSensor(
+    SampledSensor[FiducialCameraConfig, "TagDetection | None", PoseMeasurement]
+):
     """Renders, detects and measures the tag pose at ``rate_hz``; see the module docstring.
 
     Args:
@@ -310,21 +312,10 @@ class FiducialCameraSensor(SampledSensor[FiducialCameraConfig, "TagDetection | N
             decision_margin=float(d.decision_margin),
         )
 
-    def read(self, data: mujoco.MjData, rng: np.random.Generator) -> PoseMeasurement:
-        """Advance to ``data.time`` and return the latest delivered pose (SimSensor protocol).
+    def _invalid(self, t: float) -> PoseMeasurement:
+        return _invalid(t, self.config.frame, self.config.reference)
 
-        Renders and detects only when a frame is due; image noise is drawn from ``rng`` then.
-        Before the first frame is delivered, and for a frame without the tag, the reading is
-        ``valid=False``.
-        """
-        t = float(data.time)
-        cfg = self.config
-        sample = self.poll(t, self._take, data, rng, t)
-        if sample is None:
-            return _invalid(t, cfg.frame, cfg.reference)
-        return self.reading(sample, self._pose)
-
-    def _pose(self, sample: Sample[TagDetection | None]) -> PoseMeasurement:
+    def _make(self, sample: Sample[TagDetection | None]) -> PoseMeasurement:
         cfg = self.config
         if sample.value is None:
             return _invalid(sample.t, cfg.frame, cfg.reference)
@@ -337,9 +328,10 @@ class FiducialCameraSensor(SampledSensor[FiducialCameraConfig, "TagDetection | N
             reference=cfg.reference,
         )
 
-    def _take(self, data: mujoco.MjData, rng: np.random.Generator, t: float) -> TagDetection | None:
+    def _take(self, data: mujoco.MjData, rng: np.random.Generator) -> TagDetection | None:
+        """Render and detect (only when a frame is due; the image noise is drawn then)."""
         image = self.capture(data, rng)
-        detection = self.detect(image, t)
+        detection = self.detect(image, float(data.time))
         self.last_frame, self.last_detection = image, detection
         return detection
 
@@ -464,7 +456,7 @@ class NoisyPoseConfig(TagView):
             )
 
 
-class NoisyPoseSensor(SampledSensor[NoisyPoseConfig, "FloatArray | None"]):
+class NoisyPoseSensor(SampledSensor[NoisyPoseConfig, "FloatArray | None", PoseMeasurement]):
     """True pose of the tag in C plus :class:`PoseNoiseProfile` noise; no rendering.
 
     Validity: the tag centre and its four corners must project inside the image, every ray from
@@ -514,16 +506,10 @@ class NoisyPoseSensor(SampledSensor[NoisyPoseConfig, "FloatArray | None"]):
                 return False
         return True
 
-    def read(self, data: mujoco.MjData, rng: np.random.Generator) -> PoseMeasurement:
-        """Advance to ``data.time`` and return the latest delivered pose (SimSensor protocol)."""
-        t = float(data.time)
-        frame, reference = self.config.frame, self.config.reference
-        sample = self.poll(t, self._take, data, rng)
-        if sample is None:
-            return _invalid(t, frame, reference)
-        return self.reading(sample, self._pose)
+    def _invalid(self, t: float) -> PoseMeasurement:
+        return _invalid(t, self.config.frame, self.config.reference)
 
-    def _pose(self, sample: Sample[FloatArray | None]) -> PoseMeasurement:
+    def _make(self, sample: Sample[FloatArray | None]) -> PoseMeasurement:
         frame, reference = self.config.frame, self.config.reference
         if sample.value is None:
             return _invalid(sample.t, frame, reference)

@@ -114,6 +114,7 @@ def _forces_by_geom(model: mujoco.MjModel, data: mujoco.MjData) -> dict[int, Vec
 
 
 Vec = tuple[float, float, float]
+_ZERO: Vec = (0.0, 0.0, 0.0)
 _FLOAT_PATH_LIMIT_N = 1e290
 """Above this (or NaN) a force goes through the numpy stages, whose rounding of inf and NaN
 the float path (Python's ``round``) cannot do."""
@@ -129,9 +130,15 @@ def _active_contact_forces(
 ) -> tuple[tuple[int, int, Vec], ...]:
     """(geom1, geom2, force on geom2 in the world frame, N) of every active contact, in
     contact order; computed once per state (keyed by the data, its time and its constraint
-    forces, which change with every step or forward pass)."""
-    ncon, nefc = int(data.ncon), int(data.nefc)
-    key = (id(data), float(data.time), ncon, data.efc_force[:nefc].tobytes())
+    forces, which change with every step or forward pass).
+
+    Each contact's force in its frame is what ``mj_contactForce`` returns: with elliptic
+    cones (and for a frictionless contact) it copies the constraint forces, so they are read
+    straight from ``efc_force``; pyramidal cones are decoded by ``mj_contactForce``.
+    """
+    ncon, nefc = data.ncon, data.nefc
+    efc_force = data.efc_force[:nefc].tolist()
+    key = (id(data), data.time, ncon, efc_force)
     last = _last_forces[0]  # one read: another thread may swap it meanwhile
     if last[0] == key:
         return last[1]
@@ -141,13 +148,21 @@ def _active_contact_forces(
         g1 = contacts.geom1[:ncon].tolist()
         g2 = contacts.geom2[:ncon].tolist()
         efc = contacts.efc_address[:ncon].tolist()
+        dim = contacts.dim[:ncon].tolist()
         frames = contacts.frame[:ncon].tolist()  # per contact its rows: normal, tangents
+        elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
         buf = np.zeros(6)
         for i in range(ncon):
-            if efc[i] < 0:
+            adr = efc[i]
+            if adr < 0:
                 continue
-            mujoco.mj_contactForce(model, data, i, buf)
-            a, b, c = buf[:3].tolist()
+            if dim[i] == 1:
+                a, b, c = efc_force[adr], 0.0, 0.0
+            elif elliptic:
+                a, b, c = efc_force[adr], efc_force[adr + 1], efc_force[adr + 2]
+            else:
+                mujoco.mj_contactForce(model, data, i, buf)
+                a, b, c = buf[:3].tolist()
             F = frames[i]  # the force in W is frame^T f: a normal + b t1 + c t2
             f_W = (
                 a * F[0] + b * F[3] + c * F[6],
@@ -160,7 +175,11 @@ def _active_contact_forces(
     return forces
 
 
-class FingertipForceSensor(SampledSensor[FingertipForceConfig, tuple[FloatArray, bool]]):
+_Taken = tuple[FloatArray | list[float], bool]
+"""A sample: the force in S (a list on the float path) and whether it saturated."""
+
+
+class FingertipForceSensor(SampledSensor[FingertipForceConfig, _Taken, Force3]):
     """A fingertip force sensor on a compiled model; stateful only through its sample queue.
 
     Args:
@@ -194,39 +213,34 @@ class FingertipForceSensor(SampledSensor[FingertipForceConfig, tuple[FloatArray,
         R_WS = np.asarray(data.site_xmat[self.site_id]).reshape(3, 3)
         return np.asarray(R_WS.T @ self.ideal_force_W(data), dtype=float)
 
-    def _take(self, data: mujoco.MjData, rng: np.random.Generator) -> tuple[FloatArray, bool]:
+    def _take(self, data: mujoco.MjData, rng: np.random.Generator) -> _Taken:
         """One sample: the ideal force, noise, quantisation, saturation (in plain floats,
         equal to the stages' arithmetic; a test holds them equal)."""
-        fx, fy, fz = _force_on_geom_W(self._model, data, self.geom_id)
+        fx, fy, fz = _forces_by_geom(self._model, data).get(self.geom_id, _ZERO)
         r = data.site_xmat[self.site_id].tolist()  # R_WS row-major; f_S = R_WS^T f_W
-        x = (r[0] * fx + r[3] * fy + r[6] * fz, r[1] * fx + r[4] * fy + r[7] * fz,
-             r[2] * fx + r[5] * fy + r[8] * fz)  # fmt: skip
-        if not all(abs(v) < _FLOAT_PATH_LIMIT_N for v in x):  # NaN fails too: the stages
-            f_S, saturated = self._saturate(self._quantize(self._noise(np.array(x), rng)))
+        x = r[0] * fx + r[3] * fy + r[6] * fz
+        y = r[1] * fx + r[4] * fy + r[7] * fz
+        z = r[2] * fx + r[5] * fy + r[8] * fz
+        limit = _FLOAT_PATH_LIMIT_N
+        if not (abs(x) < limit and abs(y) < limit and abs(z) < limit):  # NaN fails too
+            f_S, saturated = self._saturate(self._quantize(self._noise(np.array([x, y, z]), rng)))
             return read_only(f_S), saturated
-        std, res, (lo, hi) = self._std, self.config.resolution_n, self._range
+        std = self._std
         if std is not None:
-            z = rng.standard_normal(3).tolist()
-            x = (x[0] + std[0] * z[0], x[1] + std[1] * z[1], x[2] + std[2] * z[2])
-        out, saturated = [], False
-        for v, low, high in zip(x, lo, hi, strict=True):
-            v = res * round(v / res)
-            saturated = saturated or v < low or v > high
-            out.append(min(max(v, low), high))
-        return read_only(out), saturated
+            n = rng.standard_normal(3).tolist()
+            x, y, z = x + std[0] * n[0], y + std[1] * n[1], z + std[2] * n[2]
+        res = self.config.resolution_n
+        x, y, z = res * round(x / res), res * round(y / res), res * round(z / res)
+        (lx, ly, lz), (hx, hy, hz) = self._range
+        saturated = x < lx or x > hx or y < ly or y > hy or z < lz or z > hz
+        # the array is made when the sample is delivered
+        return [min(max(x, lx), hx), min(max(y, ly), hy), min(max(z, lz), hz)], saturated
 
-    def read(self, data: mujoco.MjData, rng: np.random.Generator) -> Force3:
-        """Advance the sensor to ``data.time`` and return its latest delivered reading.
-
-        Call once per physics step. Noise is drawn from ``rng`` only when a sample is taken.
-        Before the first sample is delivered the reading is ``valid=False`` with zero force.
-        """
-        t = float(data.time)
-        sample = self.poll(t, self._take, data, rng)
-        if sample is None:
-            return Force3(t=t, valid=False, force_S=np.zeros(3), frame=self.config.site)
-        return self.reading(sample, self._force3)
-
-    def _force3(self, sample: Sample[tuple[FloatArray, bool]]) -> Force3:
+    def _make(self, sample: Sample[_Taken]) -> Force3:
         f_S, saturated = sample.value
-        return Force3(t=sample.t, force_S=f_S, frame=self.config.site, saturated=saturated)
+        return Force3(
+            t=sample.t, force_S=read_only(f_S), frame=self.config.site, saturated=saturated
+        )
+
+    def _invalid(self, t: float) -> Force3:
+        return Force3(t=t, valid=False, force_S=np.zeros(3), frame=self.config.site)

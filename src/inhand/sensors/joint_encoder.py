@@ -58,7 +58,7 @@ class JointEncoderConfig:
         )
 
 
-class JointEncoder(SampledSensor[JointEncoderConfig, FloatArray]):
+class JointEncoder(SampledSensor[JointEncoderConfig, FloatArray, JointState]):
     """Joint encoders on a compiled model; stateful only through its sample queue.
 
     Args:
@@ -84,7 +84,6 @@ class JointEncoder(SampledSensor[JointEncoderConfig, FloatArray]):
         self._noise = GaussianNoise(config.noise_std_rad)
         self._quantize = Quantize(config.resolution_rad)
         self._silent = config.noise_std_rad == 0.0
-        self._resolution = float(config.resolution_rad)
 
     def ideal_q(self, data: mujoco.MjData) -> FloatArray:
         """Ground truth joint positions, rad, in the config's order."""
@@ -93,35 +92,20 @@ class JointEncoder(SampledSensor[JointEncoderConfig, FloatArray]):
         return np.asarray(data.qpos[self.qpos_adr], dtype=float)
 
     def _take(self, data: mujoco.MjData, rng: np.random.Generator) -> FloatArray:
-        """One sample: true positions, noise, quantisation.
+        """One sample's positions with their noise (drawn now, in the plant's order).
 
-        Noiseless encoders (the default) skip the noise stage, and the quantiser's arithmetic,
-        res * rint(q / res), runs in place on the sample's own array (this runs every physics
-        step); a test holds it equal to the stages.
+        The quantiser, which draws nothing, runs when the sample is delivered
+        (:meth:`_make`): the encoders sample at up to the physics rate, the controller reads
+        one sample in several, so the rest are never quantised.
         """
         q = self.ideal_q(data)
-        if self._silent:
-            res = self._resolution
-            np.divide(q, res, out=q)
-            np.rint(q, out=q)
-            np.multiply(q, res, out=q)
-        else:
-            q = self._quantize(self._noise(q, rng))
-        q.setflags(write=False)  # a new array of this sample's own: handed out as it is
-        return q
+        return q if self._silent else self._noise(q, rng)
 
-    def read(self, data: mujoco.MjData, rng: np.random.Generator) -> JointState:
-        """Advance to ``data.time`` and return the latest delivered reading.
+    def _make(self, sample: Sample[FloatArray]) -> JointState:
+        q = self._quantize(sample.value)
+        q.setflags(write=False)  # this reading's own array: handed out as it is
+        return JointState(t=sample.t, q=q, names=self.config.joint_names)
 
-        Call once per physics step. Before the first delivery the reading is ``valid=False``
-        with zero positions.
-        """
-        t = float(data.time)
-        sample = self.poll(t, self._take, data, rng)
+    def _invalid(self, t: float) -> JointState:
         names = self.config.joint_names
-        if sample is None:
-            return JointState(t=t, valid=False, q=np.zeros(len(names)), names=names)
-        return self.reading(sample, self._joint_state)
-
-    def _joint_state(self, sample: Sample[FloatArray]) -> JointState:
-        return JointState(t=sample.t, q=sample.value, names=self.config.joint_names)
+        return JointState(t=t, valid=False, q=np.zeros(len(names)), names=names)

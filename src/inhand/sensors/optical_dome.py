@@ -90,7 +90,7 @@ def _quat_to_mat(q: FloatArray) -> FloatArray:
     return R.reshape(3, 3)
 
 
-class OpticalDomeSensor(SampledSensor[OpticalDomeConfig, DomeImage]):
+class OpticalDomeSensor(SampledSensor[OpticalDomeConfig, DomeImage, OpticalDomeReading]):
     """The dome on a compiled model (SimSensor protocol); stateful only through its sample queue.
 
     Args:
@@ -140,12 +140,6 @@ class OpticalDomeSensor(SampledSensor[OpticalDomeConfig, DomeImage]):
         self.taxel_element = self.layout.nearest_element(self.taxel_p_S)
         self._depth_adr = int(model.sensor_adr[sensor])
         self._n_taxels = nvert
-        self._last: tuple[Sample[DomeImage], OpticalDomeReading] | None = None
-
-    def reset(self) -> None:
-        """Drop every queued sample (call at the start of an episode)."""
-        super().reset()
-        self._last = None
 
     def frame_due(self, t: float) -> bool:
         """True when :meth:`read` at time ``t`` (s) takes a new camera frame."""
@@ -227,19 +221,11 @@ class OpticalDomeSensor(SampledSensor[OpticalDomeConfig, DomeImage]):
         image = self.config.transduction(f_K, rng)
         return replace(image, slip_speed_m_s=self.element_slip_speed(data))
 
-    def read(self, data: mujoco.MjData, rng: np.random.Generator) -> OpticalDomeReading:
-        """Advance the sensor to ``data.time`` and return its latest delivered reading.
+    def _take(self, data: mujoco.MjData, rng: np.random.Generator) -> DomeImage:
+        return self.sample(data, rng)
 
-        Call once per physics step; a frame is taken (and noise drawn) only when one is due.
-        Before the first frame is delivered the reading is ``valid=False`` with zeros. Between
-        frames the same reading object is returned again (its arrays are read-only).
-        """
-        t = float(data.time)
-        s = self.poll(t, self.sample, data, rng)
-        if s is None:
-            return self._empty_reading(t)
-        if self._last is not None and self._last[0] is s:
-            return self._last[1]
+    def _make(self, s: Sample[DomeImage]) -> OpticalDomeReading:
+        """The delivered frame as a reading; its arrays copies of the frame's, read-only."""
         img = s.value
         f_K = np.column_stack([img.shear_force_K, -img.normal_force_n])
         arrays = (
@@ -253,7 +239,7 @@ class OpticalDomeSensor(SampledSensor[OpticalDomeConfig, DomeImage]):
         )
         for a in arrays:
             a.setflags(write=False)
-        reading = OpticalDomeReading(
+        return OpticalDomeReading(
             t=s.t,
             element_force_S=arrays[0],
             normal_force_n=arrays[1],
@@ -264,10 +250,8 @@ class OpticalDomeSensor(SampledSensor[OpticalDomeConfig, DomeImage]):
             saturated=arrays[5],
             slip_speed_m_s=arrays[6],
         )
-        self._last = (s, reading)
-        return reading
 
-    def _empty_reading(self, t: float) -> OpticalDomeReading:
+    def _invalid(self, t: float) -> OpticalDomeReading:
         n = self.layout.n_elements
         return OpticalDomeReading(
             t=t,

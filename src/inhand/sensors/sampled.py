@@ -3,23 +3,32 @@
 A sensor resolves its model elements by name once (:func:`element_id`, whose error names close
 matches and what exists), checks that the physics rate can reach its own (:func:`check_rate`),
 and keeps one :class:`~inhand.sensors.stages.SampleAndDelay` queue. :class:`SampledSensor` holds
-the config and that queue, gives the sensor its ``name`` and ``reset`` and takes a sample only
-when one is due (:meth:`SampledSensor.poll`), so noise is drawn only then. Its reading is made
-once per delivered sample (:meth:`SampledSensor.reading`): on the physics steps between samples
-the same reading object comes back, so a sensor costs its model's work at its own rate, not at
-the physics rate (only the due and delivery checks run every step).
+the config and that queue and gives the sensor its ``name`` and ``reset``. Taking a sample and
+delivering one are apart (the :class:`ScheduledSensor` protocol):
+
+- :meth:`SampledSensor.take` takes the sample due at the state's time (noise is drawn only
+  then); :attr:`SampledSensor.next_sample_t` says when the next is due, so a plant calls it only
+  on the physics steps where one is;
+- :meth:`SampledSensor.deliver` gives the reading delivered by a time, made once per delivered
+  sample (the same object until the next), so a plant asks for it only when it is read.
+
+A sensor thus costs its model's work at its own rate, not at the physics rate, and nothing at
+all on the steps between its samples. :meth:`SampledSensor.read` is both at once (the
+:class:`~inhand.sim.plant.SimSensor` form, for a caller that steps the sensor itself).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any, Generic, Literal, Protocol, TypeVar
+from abc import ABC, abstractmethod
+from typing import Generic, Literal, Protocol, TypeVar, runtime_checkable
 
 import mujoco
+import numpy as np
 
+from inhand.sensors.readings import Reading
 from inhand.sensors.stages import Sample, SampleAndDelay, check_rate, unknown_name_error
 
-__all__ = ["ElementKind", "SampledSensor", "element_id"]
+__all__ = ["ElementKind", "PassedOn", "SampledSensor", "ScheduledSensor", "element_id"]
 
 ElementKind = Literal["actuator", "body", "camera", "geom", "joint", "mesh", "sensor", "site"]
 """The kinds of model element a sensor looks up by name."""
@@ -37,7 +46,7 @@ _ELEMENTS: dict[str, tuple[mujoco.mjtObj, str]] = {
 
 C = TypeVar("C", bound="_Named")
 T = TypeVar("T")
-R = TypeVar("R")
+R = TypeVar("R", bound=Reading)
 
 
 class _Named(Protocol):
@@ -59,8 +68,81 @@ def element_id(model: mujoco.MjModel, kind: ElementKind, name: str) -> int:
     return i
 
 
-class SampledSensor(Generic[C, T]):
+@runtime_checkable
+class ScheduledSensor(Protocol):
+    """A sensor whose sampling and delivery a plant drives apart (a :class:`SampledSensor`, or a
+    wrapper that passes both on).
+
+    The contract: :meth:`take` is called on every physics step whose time ``t`` has
+    ``t + TIME_EPS_S >= next_sample_t`` (on the others it would do nothing), in a fixed order
+    among the plant's sensors (they share one noise generator); :meth:`deliver` at any later
+    time, which only goes forward.
+    """
+
+    @property
+    def name(self) -> str:
+        """Key of the reading in ``Observation.readings``."""
+        ...
+
+    @property
+    def next_sample_t(self) -> float:
+        """When the next sample is due, s (-inf before the first)."""
+        ...
+
+    def take(self, data: mujoco.MjData, rng: np.random.Generator) -> bool:
+        """Take the sample due at ``data.time``, if one is (drawing its noise); True if taken."""
+        ...
+
+    def deliver(self, t: float) -> Reading:
+        """The reading the device reports at ``t``, s."""
+        ...
+
+    def read(self, data: mujoco.MjData, rng: np.random.Generator) -> Reading:
+        """:meth:`take` then :meth:`deliver` at ``data.time`` (stepped by the caller)."""
+        ...
+
+
+class PassedOn:
+    """A scheduled sensor passed on as it is: a wrapper overrides only what it changes (its
+    name, the generator its noise comes from, the reading it delivers) and stays scheduled.
+
+    Args:
+        sensor: the wrapped sensor.
+    """
+
+    def __init__(self, sensor: ScheduledSensor) -> None:
+        self.sensor = sensor
+
+    @property
+    def name(self) -> str:
+        """The wrapped sensor's name."""
+        return self.sensor.name
+
+    @property
+    def next_sample_t(self) -> float:
+        """When the wrapped sensor's next sample is due, s."""
+        return self.sensor.next_sample_t
+
+    def take(self, data: mujoco.MjData, rng: np.random.Generator) -> bool:
+        """The wrapped sensor's sample, if one is due."""
+        return self.sensor.take(data, rng)
+
+    def deliver(self, t: float) -> Reading:
+        """The wrapped sensor's reading delivered by ``t``, s."""
+        return self.sensor.deliver(t)
+
+    def read(self, data: mujoco.MjData, rng: np.random.Generator) -> Reading:
+        """:meth:`take` then :meth:`deliver` at ``data.time``."""
+        self.take(data, rng)
+        return self.deliver(float(data.time))
+
+
+class SampledSensor(ABC, Generic[C, T, R]):
     """Base of a sensor that samples on physics steps: its config and its sample queue.
+
+    A subclass says what one sample is (:meth:`_take`, from the state, drawing its noise), what
+    reading a delivered sample makes (:meth:`_make`) and what it reports before its first
+    delivery (:meth:`_invalid`).
 
     Args:
         config: the sensor's configuration; its ``name`` is the key of the reading.
@@ -76,7 +158,7 @@ class SampledSensor(Generic[C, T]):
         check_rate(rate_hz, float(model.opt.timestep), sensor=config.name)
         self.config = config
         self._timing: SampleAndDelay[T] = SampleAndDelay(rate_hz, delay_s)
-        self._made: tuple[Sample[T], Any] | None = None
+        self._made: tuple[Sample[T], R] | None = None
 
     @property
     def name(self) -> str:
@@ -88,26 +170,56 @@ class SampledSensor(Generic[C, T]):
         self._timing.reset()
         self._made = None
 
-    def poll(self, t: float, take: Callable[..., T], *args: Any) -> Sample[T] | None:
-        """Record ``take(*args)`` if a sample is due at ``t`` (s), then the sample delivered by
-        ``t``.
+    @property
+    def next_sample_t(self) -> float:
+        """When the next sample is due, s (-inf before the first)."""
+        return self._timing.next_due_t
 
-        ``take`` is called only when a sample is due (it may draw noise); None before the first
-        sample is delivered. (Arguments, not a closure: this runs on every physics step.)
+    def take(self, data: mujoco.MjData, rng: np.random.Generator) -> bool:
+        """Take the sample due at ``data.time``, if one is; True if one was taken.
+
+        Noise is drawn from ``rng`` only then.
         """
+        t = float(data.time)
         timing = self._timing
-        if timing.due(t):
-            timing.record(t, take(*args))
-        return timing.output(t)
+        if not timing.due(t):
+            return False
+        timing.record(t, self._take(data, rng))
+        return True
 
-    def reading(self, sample: Sample[T], make: Callable[[Sample[T]], R]) -> R:
-        """``make(sample)``, made once per delivered sample and returned again until the next.
+    def deliver(self, t: float) -> R:
+        """The reading delivered by ``t`` (s): :meth:`_make` of the latest delivered sample,
+        made once per sample and returned again until the next, or :meth:`_invalid` before the
+        first.
 
-        Readings are frozen and their arrays copies of the sample's, so handing the same
-        object to every physics step between two deliveries is what the device does: it
-        reports one value per sample.
+        Readings are frozen and their arrays the sample's own, read-only, so handing the same
+        object out until the next delivery is what the device does: one value per sample.
         """
+        sample = self._timing.output(t)
+        if sample is None:
+            return self._invalid(t)
         made = self._made
         if made is None or made[0] is not sample:
-            made = self._made = (sample, make(sample))
+            made = self._made = (sample, self._make(sample))
         return made[1]
+
+    def read(self, data: mujoco.MjData, rng: np.random.Generator) -> R:
+        """Advance the sensor to ``data.time`` and return its latest delivered reading:
+        :meth:`take` then :meth:`deliver` (call once per physics step).
+
+        Before the first sample is delivered the reading is ``valid=False`` with zeros.
+        """
+        self.take(data, rng)
+        return self.deliver(float(data.time))
+
+    @abstractmethod
+    def _take(self, data: mujoco.MjData, rng: np.random.Generator) -> T:
+        """One sample from the state ``data`` holds, with its noise drawn from ``rng``."""
+
+    @abstractmethod
+    def _make(self, sample: Sample[T]) -> R:
+        """The reading a delivered sample makes (its arrays read-only)."""
+
+    @abstractmethod
+    def _invalid(self, t: float) -> R:
+        """The reading at ``t`` before the first delivery: ``valid=False``, zeros."""

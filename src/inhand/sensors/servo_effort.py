@@ -141,7 +141,7 @@ def _servo_law(model: mujoco.MjModel, names: tuple[str, ...]) -> _ServoLaw:
     )
 
 
-class ServoEffortSensor(SampledSensor[ServoEffortConfig, tuple[FloatArray, bool]]):
+class ServoEffortSensor(SampledSensor[ServoEffortConfig, tuple[FloatArray, bool], JointEffort]):
     """Present-current torque readings of position servos; stateful only through its queue.
 
     Args:
@@ -186,20 +186,11 @@ class ServoEffortSensor(SampledSensor[ServoEffortConfig, tuple[FloatArray, bool]
         current = self._quantize(self._noise(tau / k_t, rng))
         return k_t * current, saturated
 
-    def read(self, data: mujoco.MjData, rng: np.random.Generator) -> JointEffort:
-        """Advance to ``data.time`` and return the latest delivered reading.
-
-        Call once per physics step. Before the first delivery the reading is ``valid=False``
-        with zero torques.
-        """
-        t = float(data.time)
-        sample = self.poll(t, self._take, data, rng)
+    def _invalid(self, t: float) -> JointEffort:
         names = self.joint_names
-        if sample is None:
-            return JointEffort(t=t, valid=False, tau=np.zeros(len(names)), names=names)
-        return self.reading(sample, self._effort)
+        return JointEffort(t=t, valid=False, tau=np.zeros(len(names)), names=names)
 
-    def _effort(self, sample: Sample[tuple[FloatArray, bool]]) -> JointEffort:
+    def _make(self, sample: Sample[tuple[FloatArray, bool]]) -> JointEffort:
         tau, saturated = sample.value
         return JointEffort(
             t=sample.t, tau=read_only(tau), names=self.joint_names, saturated=saturated

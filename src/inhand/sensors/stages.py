@@ -14,7 +14,7 @@ import math
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Generic, TypeVar
+from typing import Generic, NamedTuple, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -132,9 +132,8 @@ class Saturate:
         return np.clip(x, low, high), saturated
 
 
-@dataclass(frozen=True)
-class Sample(Generic[T]):
-    """One sample: the time it was taken (s) and its value."""
+class Sample(NamedTuple, Generic[T]):
+    """One sample: the time it was taken (s) and its value (a tuple: one is made per sample)."""
 
     t: float
     value: T
@@ -149,8 +148,9 @@ class SampleAndDelay(Generic[T]):
     so there is no drift). When the physics step does not divide the period, each sample is
     taken at the step after its grid time (jitter < one step). The output at time t is the most
     recent sample with t_sample + delay_s <= t, or None before the first one is due. Taken but
-    undelivered samples wait in a deque; older delivered ones are dropped. Comparisons allow
-    ``TIME_EPS_S``.
+    undelivered samples wait in a deque; older delivered ones are dropped (when a sample is
+    recorded or an output asked for, so the queue stays short however rarely the output is
+    read). Times only go forward. Comparisons allow ``TIME_EPS_S``.
 
     Attributes:
         rate_hz: sampling rate, Hz, > 0.
@@ -177,6 +177,12 @@ class SampleAndDelay(Generic[T]):
         self._t0, self._k, self._next_t = None, 0, -math.inf
         self._queue.clear()
 
+    @property
+    def next_due_t(self) -> float:
+        """When the next sample is due, s (-inf before the first): :meth:`due` is true from
+        ``next_due_t - TIME_EPS_S`` on."""
+        return self._next_t
+
     def due(self, t: float) -> bool:
         """True when a sample must be taken at time ``t`` (s)."""
         return t + TIME_EPS_S >= self._next_t  # -inf before the first sample
@@ -189,7 +195,10 @@ class SampleAndDelay(Generic[T]):
         while self._t0 + self._k * period <= t + TIME_EPS_S:
             self._k += 1
         self._next_t = self._t0 + self._k * period  # the next grid time, as due() compares
-        self._queue.append(Sample(t, value))
+        q = self._queue
+        q.append(Sample(t, value))
+        while len(q) >= 2 and q[1].t + self.delay_s <= t + TIME_EPS_S:
+            q.popleft()  # delivered by t and superseded: no output from t on can return it
 
     def output(self, t: float) -> Sample[T] | None:
         """The most recent sample delivered by time ``t`` (s), or None if none is yet."""

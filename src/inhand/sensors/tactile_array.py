@@ -220,7 +220,7 @@ _Taken = tuple[FloatArray, FloatArray | None, bool]
 """One sample: the normal image, the shear image (None without the channel), saturated."""
 
 
-class TactileArraySensor(SampledSensor[TactileArrayConfig, _Taken]):
+class TactileArraySensor(SampledSensor[TactileArrayConfig, _Taken, TactileImage]):
     """A tactile array on a compiled model; stateful only through its sample queue.
 
     Args:
@@ -372,27 +372,18 @@ class TactileArraySensor(SampledSensor[TactileArrayConfig, _Taken]):
             img = self._spread(p_P, f_c)
         return np.asarray(img, dtype=float).reshape(shape), t_P
 
-    def read(self, data: mujoco.MjData, rng: np.random.Generator) -> TactileImage:
-        """Advance the sensor to ``data.time`` and return its latest delivered image.
+    def _invalid(self, t: float) -> TactileImage:
+        shape = (self.config.rows, self.config.cols)
+        shear = None if self._shear is None else np.zeros((*shape, 3))
+        return self._image(t, np.zeros(shape), shear, False, valid=False)
 
-        Call once per physics step. Noise is drawn from ``rng`` only when a sample is taken
-        (the normal channel's first, then the shear channel's). Before the first sample is
-        delivered the image is ``valid=False`` and zero.
-        """
-        t = float(data.time)
-        sample = self.poll(t, self._take, data, rng)
-        if sample is None:
-            shape = (self.config.rows, self.config.cols)
-            shear = None if self._shear is None else np.zeros((*shape, 3))
-            return self._image(t, np.zeros(shape), shear, False, valid=False)
-        return self.reading(sample, self._delivered)
-
-    def _delivered(self, sample: Sample[_Taken]) -> TactileImage:
+    def _make(self, sample: Sample[_Taken]) -> TactileImage:
         img, shear, saturated = sample.value
         shear_P = None if shear is None else read_only(shear)
         return self._image(sample.t, read_only(img), shear_P, saturated, valid=True)
 
     def _take(self, data: mujoco.MjData, rng: np.random.Generator) -> _Taken:
+        """One image: the normal channel's noise is drawn first, then the shear channel's."""
         ideal, tangential_P = self._ideal(data)
         f, saturated = self._saturate(self._threshold(self._noise(ideal, rng)))
         f = self._quantize(f)

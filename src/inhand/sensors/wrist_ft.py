@@ -283,7 +283,7 @@ def planar_wrench(reading: Wrench) -> tuple[FloatArray, float]:
     return np.asarray(reading.force_S[:2], dtype=float).copy(), float(reading.torque_S[2])
 
 
-class WristFTSensor(SampledSensor[WristFTConfig, tuple[FloatArray, bool]]):
+class WristFTSensor(SampledSensor[WristFTConfig, tuple[FloatArray, bool], Wrench]):
     """A wrist F/T sensor on a compiled model; stateful only through its sample queue.
 
     Args:
@@ -326,22 +326,13 @@ class WristFTSensor(SampledSensor[WristFTConfig, tuple[FloatArray, bool]]):
         """The noiseless wrench the sensor would report before its errors, (6,) in S."""
         return self._wrench_S(data, compensate=self.config.compensate_inertia)
 
-    def read(self, data: mujoco.MjData, rng: np.random.Generator) -> Wrench:
-        """Advance the sensor to ``data.time`` and return its latest delivered reading.
+    def _invalid(self, t: float) -> Wrench:
+        zeros = np.zeros(3)
+        return Wrench(
+            t=t, valid=False, force_S=zeros, torque_S=zeros.copy(), frame=self.config.site
+        )
 
-        Call once per physics step. Noise is drawn from ``rng`` only when a sample is taken.
-        Before the first sample is delivered the reading is ``valid=False`` with zero wrench.
-        """
-        t = float(data.time)
-        sample = self.poll(t, self._take, data, rng)
-        if sample is None:
-            zeros = np.zeros(3)
-            return Wrench(
-                t=t, valid=False, force_S=zeros, torque_S=zeros.copy(), frame=self.config.site
-            )
-        return self.reading(sample, self._wrench)
-
-    def _wrench(self, sample: Sample[tuple[FloatArray, bool]]) -> Wrench:
+    def _make(self, sample: Sample[tuple[FloatArray, bool]]) -> Wrench:
         w, saturated = sample.value
         return Wrench(
             t=sample.t,

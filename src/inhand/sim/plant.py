@@ -18,6 +18,8 @@ from numpy.typing import NDArray
 from inhand.control.interface import Command, Observation
 from inhand.errors import ConfigError, ModelError, PlantFailure
 from inhand.sensors.readings import JointState, Reading
+from inhand.sensors.sampled import ScheduledSensor
+from inhand.sensors.stages import TIME_EPS_S
 from inhand.sim.truth import Truth
 from inhand.sim.watch import world_built
 from inhand.spatial.transforms import invert, make
@@ -26,7 +28,6 @@ __all__ = ["SimPlant", "SimPlantConfig", "SimSensor", "SimulationFailure"]
 
 FloatArray = NDArray[np.float64]
 
-_sum = np.add.reduce  # without ndarray.sum's Python wrapper (the health check runs every step)
 _BAD_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQACC,
     mujoco.mjtWarning.mjWARN_BADQPOS,
@@ -42,7 +43,12 @@ class SimulationFailure(PlantFailure):
 
 
 class SimSensor(Protocol):
-    """A sensor model bound to a compiled model: called every physics step."""
+    """A sensor model bound to a compiled model: called every physics step.
+
+    A sensor that is also a :class:`~inhand.sensors.sampled.ScheduledSensor` (every
+    :class:`~inhand.sensors.sampled.SampledSensor`) is driven apart instead: sampled only on
+    the steps where a sample is due, delivered only when the plant is read.
+    """
 
     @property
     def name(self) -> str:
@@ -89,6 +95,11 @@ class SimPlantConfig:
     crush_force_n: float | None = None
 
 
+def _scheduled(sensor: object) -> ScheduledSensor | None:
+    """The sensor as one the plant samples on schedule, or None for one read every step."""
+    return sensor if isinstance(sensor, ScheduledSensor) else None
+
+
 def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str, what: str) -> int:
     i = int(mujoco.mj_name2id(model, kind, name))
     if i < 0:
@@ -103,8 +114,14 @@ class SimPlant:
         model: the compiled scene (autoreset is disabled here: a diverged step fails the trial).
         config: names tying the scene to the plant.
         joint_sensor: the joint encoders.
-        sensors: the other sensors, read every physics step.
-        rng: the generator every sensor draws its noise from.
+        sensors: the other sensors.
+        rng: the generator every sensor draws its noise from (the encoders first, then the
+            sensors in their order, on every step where a sample is due).
+
+    A :class:`~inhand.sensors.sampled.ScheduledSensor` takes its sample on the physics steps
+    where one is due and is delivered when the plant is read, so the steps between its samples
+    cost it nothing; any other sensor is read on every step. Both give the readings a sensor
+    stepped on its own would (the same samples, noise draws and reading objects).
     """
 
     def __init__(
@@ -147,11 +164,13 @@ class SimPlant:
         self._warnings = [(w, self.data.warning[int(w)]) for w in _BAD_WARNINGS]
         self._warning_counts = self.data.warning.number  # a live view of every warning's count
         self._qpos, self._qvel = self.data.qpos, self.data.qvel  # views, fetched once
-        self._bad_warning = np.zeros(len(self._warning_counts))
-        self._bad_warning[[int(w) for w in _BAD_WARNINGS]] = 1.0
+        self._bad_warning_ids = tuple(int(w) for w in _BAD_WARNINGS)
         self._peak_contact_n = 0.0
         self._latest: dict[str, Reading] = {}
         self._joints: JointState | None = None
+        # the sensors sampled on schedule (None: read on every step), in the order they draw
+        self._joints_scheduled = _scheduled(joint_sensor)
+        self._others = tuple((s, _scheduled(s)) for s in self._sensors)
         self._q_command = np.zeros(len(self._act_ids))
         mujoco.mj_forward(model, self.data)
         self._sample()
@@ -159,7 +178,7 @@ class SimPlant:
 
     @property
     def sensors(self) -> tuple[SimSensor, ...]:
-        """The sensors read every physics step (besides the encoders), in their given order."""
+        """The sensors besides the encoders, in their given order."""
         return self._sensors
 
     # -- Plant protocol ---------------------------------------------------------------------
@@ -180,12 +199,17 @@ class SimPlant:
 
     def read(self) -> Observation:
         """The latest readings as the devices report them."""
-        assert self._joints is not None
+        t = self.time
+        js, latest = self._joints_scheduled, self._latest
+        joints = self._joints if js is None else js.deliver(t)
+        assert isinstance(joints, JointState)
         return Observation(
-            t=self.time,
-            joints=self._joints,
+            t=t,
+            joints=joints,
             q_command=self._q_command.copy(),
-            readings=dict(self._latest),
+            readings={
+                s.name: latest[s.name] if sch is None else sch.deliver(t) for s, sch in self._others
+            },
         )
 
     def write(self, command: Command) -> None:
@@ -287,10 +311,20 @@ class SimPlant:
         return np.asarray(v6[3:] + np.cross(v6[:3], p_W - self.data.geom_xpos[geom]))
 
     def _sample(self) -> None:
+        """Sample the sensors due now (a scheduled sensor only when its sample is due: it
+        would do nothing else, and its reading waits until the plant is read)."""
         d, rng = self.data, self._rng
-        self._joints = self._joint_sensor.read(d, rng)
-        for s in self._sensors:
-            self._latest[s.name] = s.read(d, rng)
+        t = float(d.time) + TIME_EPS_S
+        js = self._joints_scheduled
+        if js is None:
+            self._joints = self._joint_sensor.read(d, rng)
+        elif t >= js.next_sample_t:
+            js.take(d, rng)
+        for s, sch in self._others:
+            if sch is None:
+                self._latest[s.name] = s.read(d, rng)
+            elif t >= sch.next_sample_t:
+                sch.take(d, rng)
 
     def _object_contacts(self) -> Iterator[tuple[int, Any, int]]:
         """(index, contact, the other geom) for every active contact touching the object."""
@@ -320,14 +354,17 @@ class SimPlant:
         self._broken = self._broken or largest > limit
 
     def _check_health(self) -> None:
+        """Raise on a bad MuJoCo warning or a non-finite state (runs after every step: a few
+        list operations, cheaper here than numpy's reductions on arrays this small)."""
         d = self.data
-        if float(self._warning_counts @ self._bad_warning) > 0.0:  # one product per step
+        counts = self._warning_counts.tolist()
+        if any(counts[i] for i in self._bad_warning_ids):
             for w, stat in self._warnings:
                 if stat.number > 0:
                     raise SimulationFailure(
                         f"MuJoCo warning {w.name} at t={d.time:.4f} s "
                         f"(info {stat.lastinfo}); autoreset is disabled"
                     )
-        # a NaN or inf anywhere makes the sum non-finite (one reduction instead of four)
-        if not math.isfinite(float(_sum(self._qpos)) + float(_sum(self._qvel))):
+        # a NaN or inf anywhere makes the sum non-finite (one sum instead of a test per value)
+        if not math.isfinite(sum(self._qpos.tolist()) + sum(self._qvel.tolist())):
             raise SimulationFailure(f"the state became non-finite at t={d.time:.4f} s")

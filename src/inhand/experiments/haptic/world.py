@@ -33,7 +33,7 @@ from inhand.sensors.fiducial_camera import (
     camera_pose_W,
 )
 from inhand.sensors.joint_encoder import JointEncoder, JointEncoderConfig
-from inhand.sensors.readings import Reading
+from inhand.sensors.sampled import PassedOn
 from inhand.sensors.wrist_ft import WristFTConfig, WristFTSensor, paper_ft_config
 from inhand.sim.disturbance import ObjectShove, ShovedPlant
 from inhand.sim.plant import SimPlantConfig, SimSensor
@@ -116,20 +116,16 @@ def mocap_config(config: MocapConfig) -> NoisyPoseConfig:
     )
 
 
-class _OwnNoise:
+class _OwnNoise(PassedOn):
     """A sensor drawing from its own generator instead of the plant's shared one."""
 
     def __init__(self, sensor: NoisyPoseSensor, rng: np.random.Generator) -> None:
-        self._sensor, self._rng = sensor, rng
+        super().__init__(sensor)
+        self._rng = rng
 
-    @property
-    def name(self) -> str:
-        """The wrapped sensor's name."""
-        return self._sensor.name
-
-    def read(self, data: mujoco.MjData, rng: np.random.Generator) -> Reading:
-        """The wrapped sensor's reading, noise from the own generator (``rng`` unused)."""
-        return self._sensor.read(data, self._rng)
+    def take(self, data: mujoco.MjData, rng: np.random.Generator) -> bool:
+        """The wrapped sensor's sample, noise from the own generator (``rng`` unused)."""
+        return self.sensor.take(data, self._rng)
 
 
 def _add_mocap(spec: mujoco.MjSpec, config: HapticConfig, obj: ObjectSpec) -> None:

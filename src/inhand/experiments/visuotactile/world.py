@@ -36,7 +36,8 @@ from inhand.sensors.fiducial_camera import (
     camera_pose_W,
 )
 from inhand.sensors.joint_encoder import JointEncoder, JointEncoderConfig
-from inhand.sensors.readings import PoseMeasurement, Reading
+from inhand.sensors.readings import PoseMeasurement
+from inhand.sensors.sampled import PassedOn
 from inhand.sensors.tactile_array import TactileArrayConfig, TactileArraySensor
 from inhand.sim.disturbance import ObjectShove, ShovedPlant
 from inhand.sim.plant import SimPlantConfig, SimSensor
@@ -67,22 +68,19 @@ def camera_noise() -> PoseNoiseProfile:
     return PoseNoiseProfile(std=(*cm, *deg))
 
 
-class _Blindable:
+class _Blindable(PassedOn):
     """The camera, blind (invalid readings) while ``start_s <= t < end_s``."""
 
     def __init__(self, sensor: NoisyPoseSensor, start_s: float, end_s: float) -> None:
-        self._sensor, self.start_s, self.end_s = sensor, start_s, end_s
+        super().__init__(sensor)
+        self._camera, self.start_s, self.end_s = sensor, start_s, end_s
 
-    @property
-    def name(self) -> str:
-        """The camera's reading name."""
-        return self._sensor.name
-
-    def read(self, data: mujoco.MjData, rng: np.random.Generator) -> Reading:
-        """The camera's reading, or an invalid one while blind."""
-        r = self._sensor.read(data, rng)
-        if self.start_s <= float(data.time) < self.end_s and isinstance(r, PoseMeasurement):
-            return PoseMeasurement(t=float(data.time), valid=False, p_AB=r.p_AB, quat_AB=r.quat_AB)
+    def deliver(self, t: float) -> PoseMeasurement:
+        """The camera's reading delivered by ``t`` (s), or an invalid one while blind (its
+        frames are taken, and their noise drawn, blind or not)."""
+        r = self._camera.deliver(t)
+        if self.start_s <= t < self.end_s:
+            return PoseMeasurement(t=t, valid=False, p_AB=r.p_AB, quat_AB=r.quat_AB)
         return r
 
 
