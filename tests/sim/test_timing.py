@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from inhand.errors import ConfigError
-from inhand.sim.timing import StateTape, replayed_step_us
+from inhand.sim.timing import StateTape, replayed_again_step_us, replayed_step_us
 
 _XML = """
 <mujoco>
@@ -61,3 +61,26 @@ def test_an_empty_tape_is_refused() -> None:
     model = mujoco.MjModel.from_xml_string(_XML)
     with pytest.raises(ConfigError, match="recorded states"):
         replayed_step_us(StateTape(model), 5)
+
+
+def test_a_tape_replaying_while_it_records_replays_every_state_once() -> None:
+    """Batches of ``replay_every`` states are stepped as they fill (so a loop and its replay
+    are sampled over the same seconds); the end replays the rest; each state's steps are
+    timed once, and ``record`` says how long it took so the loop can leave it out."""
+    model = mujoco.MjModel.from_xml_string(_XML)
+    data = mujoco.MjData(model)
+    tape = StateTape(model, substeps=5, replay_every=7)
+    spent = []
+    for k in range(30):
+        data.ctrl[0] = 0.5 * math.sin(0.3 * k)
+        spent.append(tape.record(data))
+        assert tape.replayed == 7 * ((k + 1) // 7)  # replayed in whole batches as they fill
+        for _ in range(5):
+            mujoco.mj_step(model, data)
+    assert all(s > 0.0 for s in spent) and tape.replay_s < sum(spent)
+    us = replayed_step_us(tape)
+    assert tape.replayed == 30 and math.isfinite(us) and us > 0
+    with pytest.raises(ConfigError, match="replays 5 substeps"):
+        replayed_step_us(tape, 4)
+    kept = tape.replay_s
+    assert replayed_again_step_us(tape) > 0 and tape.replay_s == kept  # its own figure

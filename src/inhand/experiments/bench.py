@@ -26,12 +26,21 @@ from inhand.experiments.reorient.run import run_trial
 from inhand.experiments.reorient.world import ReorientWorld
 from inhand.experiments.sensing.bench import SensorsBench
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext
-from inhand.sim.timing import StateTape, bare_step_times_us, replayed_step_us
+from inhand.sim.timing import (
+    StateTape,
+    bare_step_times_us,
+    replayed_again_step_us,
+    replayed_step_us,
+)
 
 __all__ = ["CLOSED_LOOP_RATIO_LIMIT", "ReorientBench", "ReorientBenchConfig", "bench_reorient"]
 
 CLOSED_LOOP_RATIO_LIMIT = 5.0
 """The s1 closed loop may cost at most this many times its own bare physics (issue 13)."""
+
+_REPLAY_EVERY = 20
+"""Ticks between the tape's bare replays during the rotation (0.2 s of the loop, then its 100
+physics steps replayed: the two sampled over the same seconds of a machine whose speed drifts)."""
 
 
 def bench_reorient(
@@ -44,8 +53,13 @@ def bench_reorient(
     safety layer):
 
     - ``bare_replay_step_us``: the rotation's own physics steps, replayed from the states the
-      loop passed through (one per tick, its commands included; :func:`replayed_step_us`).
+      loop passed through (one per tick, its commands included; :func:`replayed_step_us`),
+      in batches of 20 ticks while the loop runs, so that both figures are sampled over the
+      same seconds (the batches' time is left out of the loop's).
       ``closed_over_replay_ratio`` is the closed loop's cost over this: what the software adds.
+      ``bare_replay_after_step_us``: the same states replayed again after the run in one go
+      (the figure of the previous version: its caches hold only the physics, and on a machine
+      whose speed drifts it may come from another speed than the loop's).
     - ``bare_step_us``: the state at the rotation's start stepped with its commands held (the
       figure of earlier versions; the grasp settles, so its contacts solve faster than the
       moving ones of the rotation, and ``overhead_ratio`` over it counts that too).
@@ -54,7 +68,9 @@ def bench_reorient(
     there; the figures then carry the profiler's own cost.
     """
     config = config or ReorientExperimentConfig()
-    watch = _RotationWatch(cProfile.Profile() if profile_to is not None else None)
+    watch = _RotationWatch(
+        cProfile.Profile() if profile_to is not None else None, config.control_dt
+    )
     outcome = run_trial(
         config, phase_hook=watch.on_phase, frame_hook=watch.on_tick, record_rotation=False
     )
@@ -65,18 +81,20 @@ def bench_reorient(
     if "rotate" not in marks or "hold" not in marks or watch.tape is None or watch.start is None:
         raise ConfigError(f"the benchmark trial never rotated: {outcome.result.failure_reason}")
     world = outcome.world
-    rot_wall = marks["hold"] - marks["rotate"]
+    rot_wall = marks["hold"] - marks["rotate"] - watch.hook_s  # the tape's own time left out
     rot_sim = marks["hold_sim"] - marks["rotate_sim"]
     n_phys = max(1, round(rot_sim / world.plant.physics_dt))
     bare = float(np.median(bare_step_times_us(
         world.model, watch.start, n_steps=min(5000, max(1000, n_phys)))))  # fmt: skip
-    replayed = replayed_step_us(watch.tape, round(config.control_dt / world.plant.physics_dt))
+    replayed = replayed_step_us(watch.tape)
+    again = replayed_again_step_us(watch.tape)
     ticks = np.asarray(outcome.rotate_tick_wall_s) * 1e6
     cpu = np.asarray(outcome.rotate_tick_cpu_s) * 1e6  # the tick's own CPU time, same ticks
     closed = rot_wall / n_phys * 1e6
     return {
         "bare_step_us": bare,
         "bare_replay_step_us": replayed,
+        "bare_replay_after_step_us": again,
         "closed_loop_step_us": float(closed),
         "overhead_ratio": float(closed / bare),
         "closed_over_replay_ratio": float(closed / replayed),
@@ -99,11 +117,13 @@ class _RotationWatch:
     state at the rotation's start, the rotation's physics states (one per tick) and, when
     profiling, the profiler switched on for the rotation only."""
 
-    def __init__(self, profiler: cProfile.Profile | None) -> None:
+    def __init__(self, profiler: cProfile.Profile | None, control_dt: float) -> None:
         self.profiler = profiler
+        self._control_dt = control_dt
         self.marks: dict[str, float] = {}
         self.start: mujoco.MjData | None = None
         self.tape: StateTape | None = None
+        self.hook_s = 0.0  # wall time the tape took inside the rotation, s
         self._rotating = False
 
     def on_phase(self, phase: str, world: ReorientWorld) -> None:
@@ -115,14 +135,15 @@ class _RotationWatch:
         if phase == "rotate":
             self.start = mujoco.MjData(world.model)
             mujoco.mj_copyData(self.start, world.model, world.plant.data)
-            self.tape = StateTape(world.model)
+            n_sub = round(self._control_dt / world.plant.physics_dt)
+            self.tape = StateTape(world.model, substeps=n_sub, replay_every=_REPLAY_EVERY)
             if self.profiler is not None:
                 self.profiler.enable()
 
     def on_tick(self, world: ReorientWorld) -> Callable[[], None]:
         def record() -> None:  # after the tick's command is written, before its physics
             if self._rotating and self.tape is not None:
-                self.tape.record(world.plant.data)
+                self.hook_s += self.tape.record(world.plant.data)
 
         return record
 
@@ -163,7 +184,8 @@ class ReorientBench(Experiment[ReorientBenchConfig]):
     metric_descriptions: ClassVar[Mapping[str, str]] = MappingProxyType(
         {
             "bare_step_us": "the rotation's first state stepped with its commands held",
-            "bare_replay_step_us": "the rotation's own physics steps replayed bare",
+            "bare_replay_step_us": "the rotation's own physics replayed bare, during the loop",
+            "bare_replay_after_step_us": "the same replayed again after the loop, in one go",
             "closed_over_replay_ratio": "closed loop per step over its own physics replayed",
             "overhead_ratio": "closed loop per step over the held-commands bare step",
             "controller_tick_cpu_p99_us": "the tick's own CPU time (not other processes')",

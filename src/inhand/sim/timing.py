@@ -104,44 +104,95 @@ class StateTape:
     """The integration states a closed loop passed through, one per control tick, to replay
     its physics bare (:func:`replayed_step_us`).
 
+    With ``replay_every`` > 0 the tape replays its states in batches while the loop runs: at
+    every ``replay_every``-th state, the batch recorded since the last is stepped bare at once
+    (a tight loop, as a replay after the run would). The replay is then sampled over the same
+    seconds as the loop, so a machine whose speed drifts during the run (a shared VM's does,
+    by 2x within seconds) slows both alike and their ratio holds; replayed only after the
+    run, the two figures can come from different speeds. ``record`` returns the seconds it
+    took, for the loop's own time to leave out.
+
     Args:
         model: the compiled model of the loop's world.
+        substeps: physics steps per recorded state (the loop's steps per tick).
+        replay_every: replay every this many states while recording (0: only at the end).
     """
 
-    def __init__(self, model: mujoco.MjModel) -> None:
+    def __init__(self, model: mujoco.MjModel, *, substeps: int = 1, replay_every: int = 0) -> None:
+        if substeps < 1 or replay_every < 0:
+            raise ConfigError(
+                f"need substeps >= 1 and replay_every >= 0, got {substeps}, {replay_every}"
+            )
         self.model = model
+        self.substeps = substeps
+        self.replay_every = replay_every
         self._size = mujoco.mj_stateSize(model, _STATE)
+        self._scratch = mujoco.MjData(model)
         self.states: list[np.ndarray] = []
+        self.replayed = 0  # states replayed so far
+        self.replay_s = 0.0  # their stepping's wall time, s (restores not counted)
 
-    def record(self, data: mujoco.MjData) -> None:
+    def record(self, data: mujoco.MjData) -> float:
         """Keep ``data``'s state now (call after the tick's command is written, before the
-        tick's physics steps)."""
+        tick's physics steps); replay the pending batch when one is due. Returns the wall
+        seconds this call took (recording and any replay)."""
+        t0 = time.perf_counter()
         state = np.empty(self._size)
         mujoco.mj_getState(self.model, data, state, _STATE)
         self.states.append(state)
+        if self.replay_every and len(self.states) - self.replayed >= self.replay_every:
+            self.replay_pending()
+        return time.perf_counter() - t0
+
+    def replay_pending(self) -> None:
+        """Step every state not yet replayed ``substeps`` times bare, timing the steps."""
+        model, d, n = self.model, self._scratch, self.substeps
+        for state in self.states[self.replayed :]:
+            mujoco.mj_setState(model, d, state, _STATE)
+            t0 = time.perf_counter()
+            for _ in range(n):
+                mujoco.mj_step(model, d)
+            self.replay_s += time.perf_counter() - t0
+        self.replayed = len(self.states)
 
 
-def replayed_step_us(tape: StateTape, substeps: int) -> float:
-    """Mean wall time per physics step (us) of the tape's physics, replayed bare.
-
-    From each recorded state (its controls included) ``substeps`` ``mj_step`` calls run on a
-    private data and are timed, the state restore not: the very physics steps of the closed
-    loop, with its contacts and its moving targets, but no sensors, estimation, controller or
-    safety layer. (Holding one state's controls instead lets the grasp settle, and a settled
-    contact solves in fewer iterations than a moving one.)
+def replayed_again_step_us(tape: StateTape) -> float:
+    """Mean wall time per physics step (us) of all the tape's states replayed once more now, in
+    one tight loop (the tape's own figures are kept): the replay of earlier versions, run
+    after the loop, whose caches hold nothing but the physics.
 
     Raises:
-        ConfigError: an empty tape or ``substeps`` < 1.
+        ConfigError: an empty tape.
     """
-    if not tape.states or substeps < 1:
-        raise ConfigError(f"need recorded states and substeps >= 1, got {len(tape.states)}, "
-                         f"{substeps}")  # fmt: skip
-    model, d = tape.model, mujoco.MjData(tape.model)
-    total = 0.0
-    for state in tape.states:
-        mujoco.mj_setState(model, d, state, _STATE)
-        t0 = time.perf_counter()
-        for _ in range(substeps):
-            mujoco.mj_step(model, d)
-        total += time.perf_counter() - t0
-    return total / (len(tape.states) * substeps) * 1e6
+    if not tape.states:
+        raise ConfigError("need recorded states, got none")
+    again = StateTape(tape.model, substeps=tape.substeps)
+    again.states = tape.states
+    again.replay_pending()
+    return again.replay_s / (len(tape.states) * tape.substeps) * 1e6
+
+
+def replayed_step_us(tape: StateTape, substeps: int | None = None) -> float:
+    """Mean wall time per physics step (us) of the tape's physics, replayed bare.
+
+    From each recorded state (its controls included) ``substeps`` (default: the tape's)
+    ``mj_step`` calls run on a private data and are timed, the state restore not: the very
+    physics steps of the closed loop, with its contacts and its moving targets, but no
+    sensors, estimation, controller or safety layer. (Holding one state's controls instead
+    lets the grasp settle, and a settled contact solves in fewer iterations than a moving
+    one.) States the tape already replayed while recording keep their times; the rest are
+    replayed now.
+
+    Raises:
+        ConfigError: an empty tape, ``substeps`` < 1, or ``substeps`` other than the tape's
+            once it has replayed some.
+    """
+    n = tape.substeps if substeps is None else substeps
+    if not tape.states or n < 1:
+        raise ConfigError(f"need recorded states and substeps >= 1, got {len(tape.states)}, {n}")
+    if n != tape.substeps:
+        if tape.replayed:
+            raise ConfigError(f"the tape replays {tape.substeps} substeps per state, not {n}")
+        tape.substeps = n
+    tape.replay_pending()
+    return tape.replay_s / (len(tape.states) * n) * 1e6
