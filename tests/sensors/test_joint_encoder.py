@@ -127,9 +127,9 @@ def test_config_validation(kw: dict[str, object], pattern: str) -> None:
 def test_a_sample_quantised_at_delivery_equals_the_stage_pipeline(
     order: tuple[str, ...], noise: float
 ) -> None:
-    """Issue 13: the noise is drawn when a sample is taken and the quantiser runs when it is
-    delivered; the reading is the stages' (noise, then Quantize) bit for bit, with the same
-    draws, and qpos is left alone."""
+    """Issue 13: the noise is drawn when a sample is taken and the quantiser runs (in floats)
+    when it is delivered; the reading is the stages' (noise, then Quantize) bit for bit, signed
+    zeros included, with the same draws, and qpos is left alone."""
     model = _model()
     data = mujoco.MjData(model)
     cfg = JointEncoderConfig(joint_names=order, rate_hz=1000.0, noise_std_rad=noise)
@@ -138,6 +138,7 @@ def test_a_sample_quantised_at_delivery_equals_the_stage_pipeline(
     for k in range(50):
         data.qpos[:] = rng.uniform(-3.0, 3.0, model.nq)
         ref.uniform(-3.0, 3.0, model.nq)
+        data.qpos[k % model.nq] = (-1.0) ** k * 1e-8  # rounds to a zero that keeps its sign
         data.time = k * 1e-3
         before = data.qpos.copy()
         got = enc.read(data, rng)

@@ -119,6 +119,9 @@ class CircularReorientation:
         self._telemetry_keys = {  # per finger: its force and its force target, made once
             f.name: (f"{f.name}_force_n", f"{f.name}_target_n") for f in hand.fingers
         }
+        self._tip_centres = {  # per finger: its dome centre in L as floats, for the IK
+            f.name: tuple(f.tip_center_L.tolist()) for f in hand.fingers
+        }
 
     @property
     def rotation_point_W(self) -> FloatArray:
@@ -352,11 +355,12 @@ class CircularReorientation:
         b = kappa * theta
         tip_turn = so3_exp_floats(ux * b, uy * b, uz * b) if kappa > 0 else None
         out = {}
+        q_cmd = self._q_cmd.tolist()
         for f in self.hand.fingers:
             plan = self._plans[f.name]
-            q_f = finger_q(f, self._q_cmd)
+            q_f = tuple([q_cmd[i] for i in f.joint_indices])  # floats, as the IK reads them
             X_rows = plan.X_WL.tolist()
-            z_W = None
+            z_W: tuple[float, float, float] | None = None
             if tip_turn is not None and f.kind is FingerKind.FINGER:
                 z_W = _turned_z(tip_turn, X_rows)  # turn the tip by kappa theta about the axis
             if not self.config.rolling_compensation:
@@ -370,7 +374,7 @@ class CircularReorientation:
                 theta, plan.tip_turn_W,  # the dome's turn, predicted from the last step
             )  # fmt: skip
             out[f.name] = solve_finger_ik(
-                f, target, f.tip_center_L, q_f, z_W_target=z_W, tol_m=_IK_TOL_M
+                f, target, self._tip_centres[f.name], q_f, z_W_target=z_W, tol_m=_IK_TOL_M
             )
         return out
 
@@ -453,7 +457,7 @@ def _rolling_target(
     n_W: FloatArray,
     theta: float,
     tip_turn_W: FloatArray,
-) -> FloatArray:
+) -> tuple[float, float, float]:
     """The dome centre's target p_o + T p_c - p_c - dphi x r n (:meth:`CircularReorientation.
     _solve`), p_o = X_WL c_L (X_WL's rows), p_c = p_o + r n and dphi = theta ``tip_turn_W``,
     in floats."""
@@ -468,12 +472,10 @@ def _rolling_target(
     pz = r6 * cx + r7 * cy + r8 * cz + oz
     qx, qy, qz = px + rx, py + ry, pz + rz  # p_c
     (t0, t1, t2, tx), (t3, t4, t5, ty), (t6, t7, t8, tz), _ = T
-    return np.array(
-        [
-            px + (t0 * qx + t1 * qy + t2 * qz + tx) - qx - (dy * rz - dz * ry),
-            py + (t3 * qx + t4 * qy + t5 * qz + ty) - qy - (dz * rx - dx * rz),
-            pz + (t6 * qx + t7 * qy + t8 * qz + tz) - qz - (dx * ry - dy * rx),
-        ]
+    return (
+        px + (t0 * qx + t1 * qy + t2 * qz + tx) - qx - (dy * rz - dz * ry),
+        py + (t3 * qx + t4 * qy + t5 * qz + ty) - qy - (dz * rx - dx * rz),
+        pz + (t6 * qx + t7 * qy + t8 * qz + tz) - qz - (dx * ry - dy * rx),
     )
 
 
@@ -490,14 +492,12 @@ def _rotation_rows(R: Any, c_W: FloatArray) -> list[list[float]]:
     ]
 
 
-def _turned_z(R: Any, X_WL: list[list[float]]) -> FloatArray:
+def _turned_z(R: Any, X_WL: list[list[float]]) -> tuple[float, float, float]:
     """R z with z the third column of X_WL's rotation (its rows), in floats (per finger and
     tick)."""
     (_, _, z0, _), (_, _, z1, _), (_, _, z2, _), _ = X_WL
     (a0, a1, a2), (a3, a4, a5), (a6, a7, a8) = R
-    return np.array(
-        [a0 * z0 + a1 * z1 + a2 * z2, a3 * z0 + a4 * z1 + a5 * z2, a6 * z0 + a7 * z1 + a8 * z2]
-    )
+    return (a0 * z0 + a1 * z1 + a2 * z2, a3 * z0 + a4 * z1 + a5 * z2, a6 * z0 + a7 * z1 + a8 * z2)
 
 
 def _rotation_about(axis_W: FloatArray, c_W: FloatArray, theta: float) -> FloatArray:

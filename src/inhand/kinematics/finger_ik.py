@@ -663,7 +663,9 @@ def _vec3(a: FloatArray) -> Vec:
 
 def _floats(value: Any, n: int, name: str) -> tuple[float, ...]:
     """``value`` as n finite floats; ConfigError naming it otherwise (the per-tick check)."""
-    if isinstance(value, np.ndarray) and value.shape == (n,):
+    if type(value) is tuple and len(value) == n and all(type(v) is float for v in value):
+        x = value  # the controller's own floats
+    elif isinstance(value, np.ndarray) and value.shape == (n,):
         x = tuple(value.tolist())
     else:
         a = np.asarray(value, dtype=float)

@@ -84,6 +84,7 @@ class JointEncoder(SampledSensor[JointEncoderConfig, FloatArray, JointState]):
         self._noise = GaussianNoise(config.noise_std_rad)
         self._quantize = Quantize(config.resolution_rad)
         self._silent = config.noise_std_rad == 0.0
+        self._resolution = float(config.resolution_rad)
 
     def ideal_q(self, data: mujoco.MjData) -> FloatArray:
         """Ground truth joint positions, rad, in the config's order."""
@@ -102,7 +103,15 @@ class JointEncoder(SampledSensor[JointEncoderConfig, FloatArray, JointState]):
         return q if self._silent else self._noise(q, rng)
 
     def _make(self, sample: Sample[FloatArray]) -> JointState:
-        q = self._quantize(sample.value)
+        """The delivered reading: the quantiser's res * rint(q / res) in floats (Python's
+        round is half-to-even as rint is, res times the integer is res times its float, and a
+        zero keeps the sign rint gives it: the same bits, a test holds them), on the sample's
+        own finite values; a non-finite sample goes through the stage."""
+        res, values = self._resolution, sample.value.tolist()
+        if math.isfinite(sum(values)):
+            q = np.array([res * (round(x) or x * 0.0) for x in (v / res for v in values)])
+        else:
+            q = self._quantize(sample.value)
         q.setflags(write=False)  # this reading's own array: handed out as it is
         return JointState(t=sample.t, q=q, names=self.config.joint_names)
 

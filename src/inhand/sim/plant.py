@@ -172,6 +172,10 @@ class SimPlant:
         self._joints_scheduled = _scheduled(joint_sensor)
         self._others = tuple((s, _scheduled(s)) for s in self._sensors)
         self._q_command = np.zeros(len(self._act_ids))
+        ids = self._act_ids.tolist()
+        contiguous = bool(ids) and ids == list(range(ids[0], ids[0] + len(ids)))
+        self._act_span = slice(ids[0], ids[0] + len(ids)) if contiguous else self._act_ids
+        self._ctrl = self.data.ctrl  # a view, fetched once
         mujoco.mj_forward(model, self.data)
         self._sample()
         self._watched = world_built(model, self.data)  # a viewer, when the run has one
@@ -219,7 +223,7 @@ class SimPlant:
             raise SimulationFailure(
                 f"refused a malformed command {q!r}; the safety layer must hold"
             )
-        self.data.ctrl[self._act_ids] = q
+        self._ctrl[self._act_span] = q  # a slice when the actuators are contiguous
         self._q_command = q.copy()
 
     def step(self, n_steps: int = 1) -> None:
