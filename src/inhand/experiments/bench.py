@@ -22,7 +22,7 @@ from inhand.experiments.criteria import Criterion, at_most
 from inhand.experiments.haptic.bench import HapticBench
 from inhand.experiments.registry import register
 from inhand.experiments.reorient.config import ReorientExperimentConfig
-from inhand.experiments.reorient.run import run_trial
+from inhand.experiments.reorient.run import TrialOutcome, run_trial
 from inhand.experiments.reorient.world import ReorientWorld
 from inhand.experiments.sensing.bench import SensorsBench
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext
@@ -77,29 +77,38 @@ def bench_reorient(
     if watch.profiler is not None and profile_to is not None:
         watch.profiler.disable()
         _write_profile(watch.profiler, profile_to)
-    marks = watch.marks
-    if "rotate" not in marks or "hold" not in marks or watch.tape is None or watch.start is None:
+    if watch.tape is None or watch.start is None or not {"rotate", "hold"} <= set(watch.marks):
         raise ConfigError(f"the benchmark trial never rotated: {outcome.result.failure_reason}")
-    world = outcome.world
+    return _figures(watch, watch.tape, watch.start, outcome, config.control_dt)
+
+
+def _figures(
+    watch: _RotationWatch,
+    tape: StateTape,
+    start: mujoco.MjData,
+    outcome: TrialOutcome,
+    control_dt: float,
+) -> dict[str, float]:
+    """:func:`bench_reorient`'s figures from the rotation the watch saw."""
+    marks, world = watch.marks, outcome.world
     rot_wall = marks["hold"] - marks["rotate"] - watch.hook_s  # the tape's own time left out
     rot_sim = marks["hold_sim"] - marks["rotate_sim"]
     n_phys = max(1, round(rot_sim / world.plant.physics_dt))
     bare = float(np.median(bare_step_times_us(
-        world.model, watch.start, n_steps=min(5000, max(1000, n_phys)))))  # fmt: skip
-    replayed = replayed_step_us(watch.tape)
-    again = replayed_again_step_us(watch.tape)
+        world.model, start, n_steps=min(5000, max(1000, n_phys)))))  # fmt: skip
+    replayed = replayed_step_us(tape)
     ticks = np.asarray(outcome.rotate_tick_wall_s) * 1e6
     cpu = np.asarray(outcome.rotate_tick_cpu_s) * 1e6  # the tick's own CPU time, same ticks
     closed = rot_wall / n_phys * 1e6
     return {
         "bare_step_us": bare,
         "bare_replay_step_us": replayed,
-        "bare_replay_after_step_us": again,
+        "bare_replay_after_step_us": replayed_again_step_us(tape),
         "closed_loop_step_us": float(closed),
         "overhead_ratio": float(closed / bare),
         "closed_over_replay_ratio": float(closed / replayed),
         "tick_over_physics_ratio": float(
-            np.median(ticks) / (bare * config.control_dt / world.plant.physics_dt)
+            np.median(ticks) / (bare * control_dt / world.plant.physics_dt)
         ),
         "controller_tick_p50_us": float(np.percentile(ticks, 50)),
         "controller_tick_p99_us": float(np.percentile(ticks, 99)),
@@ -107,7 +116,7 @@ def bench_reorient(
         "controller_tick_cpu_p99_us": float(np.percentile(cpu, 99)),
         "real_time_factor": float(rot_sim / rot_wall),
         "physics_dt_s": world.plant.physics_dt,
-        "control_dt_s": config.control_dt,
+        "control_dt_s": control_dt,
         "rotation_sim_s": float(rot_sim),
     }
 
