@@ -35,17 +35,21 @@ class _Plain:
 
 
 class _Counting(PassedOn):
-    """A scheduled sensor passed on, counting the plant's calls of ``take``."""
+    """A scheduled sensor passed on, counting the samples the plant has it take and skip."""
 
     def __init__(self, sensor: ScheduledSensor) -> None:
         super().__init__(sensor)
-        self.takes, self.taken = 0, 0
+        self.taken, self.skipped = 0, 0
 
     def take(self, data: mujoco.MjData, rng: np.random.Generator) -> bool:
-        self.takes += 1
         taken = self.sensor.take(data, rng)
         self.taken += taken
         return taken
+
+    def skip(self, data: mujoco.MjData, rng: np.random.Generator) -> bool:
+        skipped = super().skip(data, rng)
+        self.skipped += skipped
+        return skipped
 
 
 def _plant(wrap: bool, seed: int) -> tuple[SimPlant, np.random.Generator]:
@@ -105,7 +109,11 @@ def test_scheduled_sensors_read_as_sensors_stepped_every_physics_step() -> None:
     assert rng_s.bit_generator.state == rng_p.bit_generator.state  # the same draws, in order
 
 
-def test_a_sensor_is_sampled_only_on_its_own_steps() -> None:
+@pytest.mark.parametrize("steps_per_call", [1, 5, 200])
+def test_a_sensor_samples_at_its_rate_and_skips_what_nobody_reads(steps_per_call: int) -> None:
+    """The s1 fingertip sensor at 250 Hz on 500 Hz physics, 1 ms late: a sample every other
+    step, and of those in one ``step(n)`` only the ones the next read can still see are made
+    (the last, and the one before it when the last is not delivered by then)."""
     world = trial_world(ReorientExperimentConfig())
     base = world.plant
     tip = base.sensors[0]
@@ -118,10 +126,15 @@ def test_a_sensor_is_sampled_only_on_its_own_steps() -> None:
         sensors=[counting],
         rng=np.random.default_rng(0),
     )
-    counting.takes = counting.taken = 0
-    plant.step(200)  # 0.4 s at 500 Hz
-    rate_hz = 1.0 / (2 * world.plant.physics_dt)  # the s1 fingertip sensors: 250 Hz
-    assert counting.takes == counting.taken == pytest.approx(0.4 * rate_hz, abs=1)
+    counting.taken = counting.skipped = 0
+    for _ in range(200 // steps_per_call):  # 0.4 s at 500 Hz
+        plant.step(steps_per_call)
+    assert counting.taken + counting.skipped == pytest.approx(0.4 * 250.0, abs=1)
+    calls = 200 // steps_per_call
+    if steps_per_call == 1:
+        assert counting.skipped == 0  # read after every step: every sample may be read
+    else:  # per call at most two samples are made (the last, and one still in its delay)
+        assert calls <= counting.taken <= 2 * calls
 
 
 def test_the_sample_queue_stays_short_when_nobody_reads_it() -> None:

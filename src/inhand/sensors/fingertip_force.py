@@ -236,6 +236,12 @@ class FingertipForceSensor(SampledSensor[FingertipForceConfig, _Taken, Force3]):
         # the array is made when the sample is delivered
         return [min(max(x, lx), hx), min(max(y, ly), hy), min(max(z, lz), hz)], saturated
 
+    skippable = True  # three normals per sample (or none), whatever the state
+
+    def _skip_draws(self, rng: np.random.Generator) -> None:
+        if self._std is not None:  # the float path's draw; the stages' draws the same three
+            rng.standard_normal(3)
+
     def _make(self, sample: Sample[_Taken]) -> Force3:
         f_S, saturated = sample.value
         return Force3(

@@ -102,6 +102,11 @@ class JointEncoder(SampledSensor[JointEncoderConfig, FloatArray, JointState]):
         q = self.ideal_q(data)
         return q if self._silent else self._noise(q, rng)
 
+    skippable = True  # the noise is one draw per joint, whatever the state
+
+    def _skip_draws(self, rng: np.random.Generator) -> None:
+        self._noise.skip((len(self.qpos_adr),), rng)
+
     def _make(self, sample: Sample[FloatArray]) -> JointState:
         """The delivered reading: the quantiser's res * rint(q / res) in floats (Python's
         round is half-to-even as rint is, res times the integer is res times its float, and a

@@ -19,16 +19,30 @@ all on the steps between its samples. :meth:`SampledSensor.read` is both at once
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
-from typing import Generic, Literal, Protocol, TypeVar, runtime_checkable
+from typing import ClassVar, Generic, Literal, Protocol, TypeVar, runtime_checkable
 
 import mujoco
 import numpy as np
 
 from inhand.sensors.readings import Reading
-from inhand.sensors.stages import Sample, SampleAndDelay, check_rate, unknown_name_error
+from inhand.sensors.stages import (
+    TIME_EPS_S,
+    Sample,
+    SampleAndDelay,
+    check_rate,
+    unknown_name_error,
+)
 
-__all__ = ["ElementKind", "PassedOn", "SampledSensor", "ScheduledSensor", "element_id"]
+__all__ = [
+    "ElementKind",
+    "PassedOn",
+    "SampledSensor",
+    "ScheduledSensor",
+    "SkippableSensor",
+    "element_id",
+]
 
 ElementKind = Literal["actuator", "body", "camera", "geom", "joint", "mesh", "sensor", "site"]
 """The kinds of model element a sensor looks up by name."""
@@ -102,6 +116,24 @@ class ScheduledSensor(Protocol):
         ...
 
 
+@runtime_checkable
+class SkippableSensor(ScheduledSensor, Protocol):
+    """A scheduled sensor that can pass over a sample nobody will read, drawing its noise."""
+
+    @property
+    def skippable(self) -> bool:
+        """Whether it can (the noise a sample draws does not depend on the state)."""
+        ...
+
+    def superseded(self, t: float, t_read: float, dt: float) -> bool:
+        """Whether a sample due at ``t`` is replaced by one delivered by ``t_read``."""
+        ...
+
+    def skip(self, data: mujoco.MjData, rng: np.random.Generator) -> bool:
+        """Pass over the sample due at ``data.time``, its noise drawn and dropped."""
+        ...
+
+
 class PassedOn:
     """A scheduled sensor passed on as it is: a wrapper overrides only what it changes (its
     name, the generator its noise comes from, the reading it delivers) and stays scheduled.
@@ -112,6 +144,9 @@ class PassedOn:
 
     def __init__(self, sensor: ScheduledSensor) -> None:
         self.sensor = sensor
+        self._skipper: SkippableSensor | None = (
+            sensor if isinstance(sensor, SkippableSensor) and sensor.skippable else None
+        )
 
     @property
     def name(self) -> str:
@@ -130,6 +165,22 @@ class PassedOn:
     def deliver(self, t: float) -> Reading:
         """The wrapped sensor's reading delivered by ``t``, s."""
         return self.sensor.deliver(t)
+
+    @property
+    def skippable(self) -> bool:
+        """Whether the wrapped sensor can skip a sample nobody reads."""
+        return self._skipper is not None
+
+    def superseded(self, t: float, t_read: float, dt: float) -> bool:
+        """The wrapped sensor's :meth:`SampledSensor.superseded` (False if it cannot skip)."""
+        s = self._skipper
+        return s is not None and s.superseded(t, t_read, dt)
+
+    def skip(self, data: mujoco.MjData, rng: np.random.Generator) -> bool:
+        """The wrapped sensor's :meth:`SampledSensor.skip`."""
+        if self._skipper is None:
+            raise TypeError(f"{self.sensor.name} cannot skip a sample")
+        return self._skipper.skip(data, rng)
 
     def read(self, data: mujoco.MjData, rng: np.random.Generator) -> Reading:
         """:meth:`take` then :meth:`deliver` at ``data.time``."""
@@ -186,6 +237,36 @@ class SampledSensor(ABC, Generic[C, T, R]):
             return False
         timing.record(t, self._take(data, rng))
         return True
+
+    skippable: ClassVar[bool] = False
+    """True when the noise a sample draws does not depend on the state (:meth:`_skip_draws`
+    can draw it without the sample), so a plant may skip a sample nobody will read."""
+
+    def superseded(self, t: float, t_read: float, dt: float) -> bool:
+        """Whether a sample due at ``t`` (s) would be replaced by a later one delivered by
+        ``t_read`` (s), the earliest time anybody reads the sensor, on physics steps of
+        ``dt`` (s): such a sample is never delivered to a reader."""
+        timing = self._timing
+        t_next = timing.next_due_after(t)  # taken at the first step from there on
+        steps = max(1, math.ceil((t_next - TIME_EPS_S - t) / dt))
+        return t + steps * dt + timing.delay_s <= t_read + TIME_EPS_S
+
+    def skip(self, data: mujoco.MjData, rng: np.random.Generator) -> bool:
+        """Pass over the sample due at ``data.time`` (if one is) without making it: its noise
+        is drawn and dropped, so every later draw is what it would have been, and the grid
+        advances as if it were taken. For a sample :meth:`superseded` says nobody reads; only
+        for a ``skippable`` sensor. True if one was due."""
+        t = float(data.time)
+        timing = self._timing
+        if not timing.due(t):
+            return False
+        self._skip_draws(rng)
+        timing.skip(t)
+        return True
+
+    def _skip_draws(self, rng: np.random.Generator) -> None:
+        """Draw exactly what :meth:`_take` draws, for a ``skippable`` sensor."""
+        raise NotImplementedError(f"{type(self).__name__} cannot skip a sample")
 
     def deliver(self, t: float) -> R:
         """The reading delivered by ``t`` (s): :meth:`_make` of the latest delivered sample,

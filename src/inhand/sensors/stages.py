@@ -83,6 +83,11 @@ class GaussianNoise:
             return x.copy()
         return x + self.std * rng.standard_normal(x.shape)
 
+    def skip(self, shape: tuple[int, ...], rng: np.random.Generator) -> None:
+        """Draw what a call on a signal of ``shape`` draws, and drop it (a sample not made)."""
+        if not self._silent:  # type: ignore[attr-defined]
+            rng.standard_normal(shape)
+
 
 @dataclass(frozen=True)
 class Quantize:
@@ -187,14 +192,29 @@ class SampleAndDelay(Generic[T]):
         """True when a sample must be taken at time ``t`` (s)."""
         return t + TIME_EPS_S >= self._next_t  # -inf before the first sample
 
+    def _grid_after(self, t: float) -> tuple[float, int]:
+        """(t_0, k) of the grid once a sample is taken at ``t``: the next grid time is
+        t_0 + k / rate_hz, the first after ``t``."""
+        t0 = t if self._t0 is None else self._t0
+        k, period = self._k, self.period_s
+        while t0 + k * period <= t + TIME_EPS_S:
+            k += 1
+        return t0, k
+
+    def next_due_after(self, t: float) -> float:
+        """When the next sample is due once one is taken at ``t``, s (nothing changes)."""
+        t0, k = self._grid_after(t)
+        return t0 + k * self.period_s
+
+    def skip(self, t: float) -> None:
+        """Advance the grid past ``t`` as :meth:`record` does, storing nothing: the sample due
+        at ``t`` is one a later sample supersedes before anybody reads the output."""
+        self._t0, self._k = self._grid_after(t)
+        self._next_t = self._t0 + self._k * self.period_s
+
     def record(self, t: float, value: T) -> None:
         """Store the sample taken at ``t`` and advance the grid past ``t``; call when ``due``."""
-        if self._t0 is None:
-            self._t0 = t
-        period = self.period_s
-        while self._t0 + self._k * period <= t + TIME_EPS_S:
-            self._k += 1
-        self._next_t = self._t0 + self._k * period  # the next grid time, as due() compares
+        self.skip(t)  # the grid's advance; the sample is stored below
         q = self._queue
         q.append(Sample(t, value))
         while len(q) >= 2 and q[1].t + self.delay_s <= t + TIME_EPS_S:

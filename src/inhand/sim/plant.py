@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from inhand.control.interface import Command, Observation
 from inhand.errors import ConfigError, ModelError, PlantFailure
 from inhand.sensors.readings import JointState, Reading
-from inhand.sensors.sampled import ScheduledSensor
+from inhand.sensors.sampled import ScheduledSensor, SkippableSensor
 from inhand.sensors.stages import TIME_EPS_S
 from inhand.sim.truth import Truth
 from inhand.sim.watch import world_built
@@ -100,6 +100,11 @@ def _scheduled(sensor: object) -> ScheduledSensor | None:
     return sensor if isinstance(sensor, ScheduledSensor) else None
 
 
+def _skipper(sensor: object) -> SkippableSensor | None:
+    """The sensor as one that can skip a sample nobody reads, or None."""
+    return sensor if isinstance(sensor, SkippableSensor) and sensor.skippable else None
+
+
 def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str, what: str) -> int:
     i = int(mujoco.mj_name2id(model, kind, name))
     if i < 0:
@@ -170,12 +175,14 @@ class SimPlant:
         self._joints: JointState | None = None
         # the sensors sampled on schedule (None: read on every step), in the order they draw
         self._joints_scheduled = _scheduled(joint_sensor)
-        self._others = tuple((s, _scheduled(s)) for s in self._sensors)
+        self._joints_skipper = _skipper(joint_sensor)
+        self._others = tuple((s, _scheduled(s), _skipper(s)) for s in self._sensors)
         self._q_command = np.zeros(len(self._act_ids))
         ids = self._act_ids.tolist()
         contiguous = bool(ids) and ids == list(range(ids[0], ids[0] + len(ids)))
         self._act_span = slice(ids[0], ids[0] + len(ids)) if contiguous else self._act_ids
         self._ctrl = self.data.ctrl  # a view, fetched once
+        self._dt = float(model.opt.timestep)
         mujoco.mj_forward(model, self.data)
         self._sample()
         self._watched = world_built(model, self.data)  # a viewer, when the run has one
@@ -212,7 +219,8 @@ class SimPlant:
             joints=joints,
             q_command=self._q_command.copy(),
             readings={
-                s.name: latest[s.name] if sch is None else sch.deliver(t) for s, sch in self._others
+                s.name: latest[s.name] if sch is None else sch.deliver(t)
+                for s, sch, _ in self._others
             },
         )
 
@@ -227,13 +235,19 @@ class SimPlant:
         self._q_command = q.copy()
 
     def step(self, n_steps: int = 1) -> None:
-        """Advance physics; raise SimulationFailure on divergence or a MuJoCo warning."""
+        """Advance physics; raise SimulationFailure on divergence or a MuJoCo warning.
+
+        Nobody reads the plant before the last of the ``n_steps``, so a sample that a later
+        one of the same sensor replaces by then is not made (a skippable sensor's noise is
+        still drawn: the readings and every draw are those of sampling it).
+        """
         m, d = self.model, self.data
+        t_read = float(d.time) + n_steps * self.physics_dt
         for _ in range(n_steps):
             mujoco.mj_step(m, d)
             self._check_health()
             self._check_crush()
-            self._sample()
+            self._sample(t_read)
         if self._watched is not None:
             self._watched()
 
@@ -314,21 +328,31 @@ class SimPlant:
         mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_GEOM, geom, v6, 0)
         return np.asarray(v6[3:] + np.cross(v6[:3], p_W - self.data.geom_xpos[geom]))
 
-    def _sample(self) -> None:
+    def _sample(self, t_read: float = -math.inf) -> None:
         """Sample the sensors due now (a scheduled sensor only when its sample is due: it
-        would do nothing else, and its reading waits until the plant is read)."""
+        would do nothing else, and its reading waits until the plant is read); a sample that
+        a later one replaces before ``t_read`` (s), when the plant is read next at the
+        earliest, is skipped where the sensor can skip it."""
         d, rng = self.data, self._rng
-        t = float(d.time) + TIME_EPS_S
-        js = self._joints_scheduled
+        t = float(d.time)
+        t_due = t + TIME_EPS_S
+        js, dt = self._joints_scheduled, self._dt
         if js is None:
             self._joints = self._joint_sensor.read(d, rng)
-        elif t >= js.next_sample_t:
-            js.take(d, rng)
-        for s, sch in self._others:
+        elif t_due >= js.next_sample_t:
+            skipper = self._joints_skipper
+            if skipper is not None and skipper.superseded(t, t_read, dt):
+                skipper.skip(d, rng)
+            else:
+                js.take(d, rng)
+        for s, sch, skipper in self._others:
             if sch is None:
                 self._latest[s.name] = s.read(d, rng)
-            elif t >= sch.next_sample_t:
-                sch.take(d, rng)
+            elif t_due >= sch.next_sample_t:
+                if skipper is not None and skipper.superseded(t, t_read, dt):
+                    skipper.skip(d, rng)
+                else:
+                    sch.take(d, rng)
 
     def _object_contacts(self) -> Iterator[tuple[int, Any, int]]:
         """(index, contact, the other geom) for every active contact touching the object."""

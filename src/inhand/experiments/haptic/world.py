@@ -127,6 +127,10 @@ class _OwnNoise(PassedOn):
         """The wrapped sensor's sample, noise from the own generator (``rng`` unused)."""
         return self.sensor.take(data, self._rng)
 
+    def skip(self, data: mujoco.MjData, rng: np.random.Generator) -> bool:
+        """The wrapped sensor's skip, its draws from the own generator (``rng`` unused)."""
+        return super().skip(data, self._rng)
+
 
 def _add_mocap(spec: mujoco.MjSpec, config: HapticConfig, obj: ObjectSpec) -> None:
     """The marker plate on the object's top face and the tracker above the start pose."""
