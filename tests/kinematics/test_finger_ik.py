@@ -183,6 +183,25 @@ def test_current_configuration_outside_the_limits_is_clipped() -> None:
 def test_malformed_input_raises_config_error(args: tuple, kwargs: dict, bad: str) -> None:
     with pytest.raises(ConfigError, match=bad):
         solve_finger_ik(HAND.finger("index"), *args, **kwargs)
+    # the same values as tuples (the controller's per-tick form) are judged alike
+    as_tuples = tuple(tuple(float(v) for v in a) for a in args)
+    kw = {k: tuple(float(x) for x in v) if isinstance(v, list) else v for k, v in kwargs.items()}
+    with pytest.raises(ConfigError, match=bad):
+        solve_finger_ik(HAND.finger("index"), *as_tuples, **kw)
+
+
+@pytest.mark.parametrize("name", FINGERS)
+def test_float_tuples_solve_as_arrays_do(name: str) -> None:
+    """Issue 13: the controller hands the IK float tuples; the answer is the arrays' bit for
+    bit, and a tuple of non-numbers is a ConfigError naming it."""
+    f = HAND.finger(name)
+    q = 0.5 * (f.chain.lower + f.chain.upper)
+    p_W, _ = _fk(f, q + 0.1, f.tip_center_L)
+    a = solve_finger_ik(f, p_W, f.tip_center_L, q)
+    t = solve_finger_ik(f, tuple(p_W.tolist()), tuple(f.tip_center_L.tolist()), tuple(q.tolist()))
+    assert a.q.tobytes() == t.q.tobytes() and a.position_error_m == t.position_error_m
+    with pytest.raises(ConfigError, match="p_W_target"):
+        solve_finger_ik(f, ("a", "b", "c"), f.tip_center_L, q)
 
 
 def test_a_chain_of_another_structure_is_a_model_error() -> None:

@@ -663,12 +663,19 @@ def _vec3(a: FloatArray) -> Vec:
 
 def _floats(value: Any, n: int, name: str) -> tuple[float, ...]:
     """``value`` as n finite floats; ConfigError naming it otherwise (the per-tick check)."""
-    if type(value) is tuple and len(value) == n and all(type(v) is float for v in value):
-        x = value  # the controller's own floats
-    elif isinstance(value, np.ndarray) and value.shape == (n,):
+    if type(value) is tuple and len(value) == n:
+        try:  # the controller's own floats, as they are (nan for any inf or nan)
+            if math.isfinite(sum(value) * 0.0) and type(value[0] * 1.0) is float:
+                return value
+        except TypeError:  # not numbers: the checks below name them
+            pass
+    if isinstance(value, np.ndarray) and value.shape == (n,):
         x = tuple(value.tolist())
     else:
-        a = np.asarray(value, dtype=float)
+        try:
+            a = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):  # not numbers
+            a = np.zeros(0)
         x = tuple(a.tolist()) if a.shape == (n,) else ()
     if len(x) != n or not math.isfinite(sum(x) * 0.0):  # nan for any inf or nan
         raise ConfigError(f"{name} must be a finite array of shape {(n,)}, got {value!r}")
