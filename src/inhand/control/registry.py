@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from inhand.control.circular_reorientation import CircularReorientation
 from inhand.control.dual_arm_rolling import DualArmRolling
 from inhand.control.grasp_acquisition import GraspAcquisition
+from inhand.control.rigid_tips import RigidTipPath
 from inhand.control.rigidity import RigidityController
 from inhand.control.threshold import ThresholdController
 from inhand.control.visuotactile import VisuotactileController
@@ -62,6 +63,12 @@ CONTROLLERS: dict[str, ControllerEntry] = {
             RigidityController,
             "s3: graph-rigidity force planning, penetration targets, no touch (LEAP-like hand)",
             "rigidity-cup",
+        ),
+        ControllerEntry(
+            "rigid-tips",
+            RigidTipPath,
+            "s3 yarn: the fingertips moved as one rigid body in free space (TRD)",
+            "rigidity-yarn",
         ),
         ControllerEntry(
             "threshold",

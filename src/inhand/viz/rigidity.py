@@ -28,21 +28,30 @@ def _path_in_plane(trial: Any) -> tuple[np.ndarray, np.ndarray]:
     return (trial.path_B - origin) @ axes * 1e3, (p - origin) @ axes * 1e3
 
 
-def plot_rigidity(method: Any, baseline: Any | None, path: Path, *, title: str) -> Path:
+def plot_rigidity(
+    method: Any,
+    baseline: Any | None,
+    path: Path,
+    *,
+    title: str,
+    tracked: str = "tag path (in the tag's plane)",
+    source: str = "truth",
+) -> Path:
     """Path (target, method, baseline), contact forces (truth) with the crush force and the
-    method's planned components, and TRD, over time."""
+    method's planned components, and TRD, over time. ``tracked`` titles the path panel and
+    ``source`` says where the tracked point comes from."""
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
     runs = [("method", method, "tab:blue"), ("baseline", baseline, "tab:orange")]
     drawn_target = False
     for name, trial, colour in runs:
         if trial is None or not len(trial.rows):
             continue
-        target, tracked = _path_in_plane(trial)
+        target, points = _path_in_plane(trial)
         if not drawn_target and len(target):
             axes[0].plot(target[:, 0], target[:, 1], color="k", lw=2, alpha=0.3, label="target")
             drawn_target = True
-        if len(tracked):
-            axes[0].plot(tracked[:, 0], tracked[:, 1], color=colour, lw=1, label=f"{name} (truth)")
+        if len(points):
+            axes[0].plot(points[:, 0], points[:, 1], color=colour, lw=1, label=f"{name} ({source})")
         t = trial.rows.column("t")
         forces = trial.rows.column("contact_force_n")
         axes[1].plot(t, forces.max(axis=1), color=colour, label=f"{name}: largest contact")
@@ -68,7 +77,7 @@ def plot_rigidity(method: Any, baseline: Any | None, path: Path, *, title: str) 
     axes[0].set(
         xlabel="along the path's first axis, mm",
         ylabel="second axis, mm",
-        title="tag path (in the tag's plane)",
+        title=tracked,
     )
     axes[0].set_aspect("equal", adjustable="datalim")
     axes[1].set(xlabel="time, s", ylabel="force, N", title="contact forces (truth) and plan")

@@ -32,7 +32,8 @@ class RigidityRunConfig:
     """One s3 trial (and its baseline).
 
     Attributes:
-        task: ``"yarn"`` (a square of the fingertips, the egg held), ``"cup"`` or ``"egg"``.
+        task: ``"yarn"`` (a square of the fingertips in free space: s3's yarn carries no
+            load; the scene's object is then a marker nothing touches), ``"cup"`` or ``"egg"``.
         fill: the cup's content, ``"empty"`` or ``"water"`` (s3: 0.008 / 0.058 kg).
         waypoints: the cup's waypoints, 2 or 3 (s3 Fig. 5: 2 empty, 3 with water).
         palm: the hand's orientation, ``"up"``, ``"side"`` or ``"down"`` (issue 10 part 8).
@@ -44,7 +45,7 @@ class RigidityRunConfig:
         letter_height_mm: the height of the egg's letters, mm (width 2.27 x). s3 gives no
             size; 10 mm keeps the tag within +-11 mm of where the hand took it, inside the
             LEAP-like hand's reach with the egg (ours).
-        square_mm: the yarn square's side, mm (centred on where the hand took the egg).
+        square_mm: the yarn square's side, mm (centred on the fingertips' shape).
         cup_step_mm: the cup's waypoint spacing, mm.
         squeeze_n: the rigidity squeeze per contact, N; None: 1 N for the egg, 0.5 N for the
             cups (a third of their 1.5 N crush force; ours).
@@ -124,7 +125,7 @@ class RigidityRunConfig:
 
     @property
     def object_name(self) -> str:
-        """The catalog object of the task (the yarn square holds the egg)."""
+        """The catalog object of the task (for the yarn: the egg, as a marker nothing touches)."""
         return f"cup_{self.fill}" if self.task == "cup" else "egg"
 
     def object(self) -> ObjectSpec:

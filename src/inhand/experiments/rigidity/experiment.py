@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Mapping
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any, ClassVar, Literal
 
 from inhand.experiments.criteria import Criterion, at_most, is_true
@@ -24,6 +25,7 @@ from inhand.viz.rigidity import plot_rigidity
 from .config import PALMS, RigidityRunConfig
 from .metrics import METRIC_MEANINGS, trial_metrics
 from .run import Mode, Trial, path_for, run_trial
+from .yarn import run_yarn
 
 __all__ = ["RigidityExperiment"]
 
@@ -111,6 +113,10 @@ class RigidityExperiment(Experiment[RigidityRunConfig]):
         )
 
     def run(self, config: RigidityRunConfig, ctx: RunContext) -> Outcome:
+        if config.task == "yarn":  # nothing held: no baseline (module docstring of .yarn)
+            length_s = path_length_m(path_for(config)) * 1e3 / config.speed_mm_s
+            progress = ctx.progress(round(length_s + 2.0, 1), "sim s")
+            return self._outcome(config, {"method": run_yarn(config, progress)})
         modes: list[Mode] = ["method", "baseline"] if config.baseline else ["method"]
         length_mm = path_length_m(path_for(config)) * 1e3
         per_run = config.grasp_timeout_s + config.release_s + length_mm / config.speed_mm_s
@@ -170,9 +176,15 @@ class RigidityExperiment(Experiment[RigidityRunConfig]):
         if not isinstance(trials, dict) or "method" not in trials or not len(trials["method"].rows):
             return []
         files = save_rows(trials["method"].rows, out_dir)
-        title = f"{self.name}: {config.object_name}, palm {config.palm}, seed {config.seed}"
+        what = "free space" if self.task == "yarn" else config.object_name
+        title = f"{self.name}: {what}, palm {config.palm}, seed {config.seed}"
+        yarn = {"tracked": "fingertips' centroid (in the square's plane)", "source": "encoders"}
         plot_rigidity(
-            trials["method"], trials.get("baseline"), out_dir / "rigidity.png", title=title
+            trials["method"],
+            trials.get("baseline"),
+            out_dir / "rigidity.png",
+            title=title,
+            **(yarn if self.task == "yarn" else {}),
         )
         return [*files, "rigidity.png"]
 
@@ -186,11 +198,26 @@ class RigidityExperiment(Experiment[RigidityRunConfig]):
 
 
 class RigidityYarn(RigidityExperiment):
-    """s3 Fig. 4."""
+    """s3 Fig. 4: the fingertips, tied by a yarn that carries no load, along a square."""
 
     task = "yarn"
     name = "rigidity-yarn"
-    summary = "s3 Fig. 4: a square of the fingertips holding the egg, TRD over time"
+    summary = "s3 Fig. 4: a square of the fingertips in free space (a yarn), TRD over time"
+    metric_descriptions: ClassVar[Mapping[str, str]] = MappingProxyType(
+        {
+            **METRIC_MEANINGS,
+            "peak_force_n": "largest one-contact force on the scene's marker (0: untouched)",
+            "max_tracking_error_mm": "fingertips' centroid (encoders) from its square, largest",
+            "rms_tracking_error_mm": "the same, RMS over the square",
+            "waypoint_times_s": "when the centroid passed each corner, from the square's start",
+        }
+    )
+
+    def headline(self, config: RigidityRunConfig) -> str:
+        return (
+            f"{self.name}: a {config.square_mm:g} mm square in free space, palm {config.palm}, "
+            f"seed {config.seed}"
+        )
 
 
 class RigidityCup(RigidityExperiment):

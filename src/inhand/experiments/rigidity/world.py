@@ -184,6 +184,9 @@ def build_rigidity_world(
         extra_sensors=_sensors(robot.actuator_names),
     )
     plant = world.plant
+    if config.task == "yarn":  # the yarn carries no load: the object is a marker nothing touches
+        g = mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_GEOM, plant.config.object_geom)
+        world.model.geom_contype[g] = world.model.geom_conaffinity[g] = 0
     X_BC = invert(world.X_world_base) @ camera_pose_W(world.model, plant.data, _CAMERA)
     g_B = R_WB.T @ np.asarray(physics.gravity, dtype=float)
     tag = world.model.site(_TAG)
