@@ -87,7 +87,8 @@ class ScheduledSensor(Protocol):
     """A sensor whose sampling and delivery a plant drives apart (a :class:`SampledSensor`, or a
     wrapper that passes both on).
 
-    The contract: :meth:`take` is called on every physics step whose time ``t`` has
+    The contract: :meth:`take` (or, for a :class:`SkippableSensor` whose sample nobody will
+    read, its ``skip``) is called on every physics step whose time ``t`` has
     ``t + TIME_EPS_S >= next_sample_t`` (on the others it would do nothing), in a fixed order
     among the plant's sensors (they share one noise generator); :meth:`deliver` at any later
     time, which only goes forward.
