@@ -164,7 +164,7 @@ class RigidTipPath:
             offset, _ = path.at(since)
             targets = task.shape_B + (offset - path.waypoints[0])
             phase = "track"
-        self._solve(targets, task)
+        self._solve(targets)
         trd = 0.0 if self._d0 is None else total_relative_deviation_pct(
             edge_lengths(measured, self._graph), self._d0)  # fmt: skip
         tel: dict[str, float | FloatArray] = {
@@ -184,7 +184,7 @@ class RigidTipPath:
     def _tips(self, q: FloatArray) -> FloatArray:
         return np.array([f.fk(q[list(f.joint_indices)])[:3, 3] for f in self.hand.fingers])
 
-    def _solve(self, targets: FloatArray, task: TipPathTask) -> None:
+    def _solve(self, targets: FloatArray) -> None:
         goal = {f.name: targets[i] for i, f in enumerate(self.hand.fingers)}
         result = solve_penetration_ik(self.hand, goal, self._q_cmd, self.config.ik)
         if np.all(np.isfinite(result.q)):
