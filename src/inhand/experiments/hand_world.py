@@ -145,8 +145,11 @@ class _NamedScheduled(PassedOn):
         return self._name
 
 
-def _named(sensor: SimSensor, name: str) -> _NamedSensor | _NamedScheduled:
-    """``sensor`` under ``name``, scheduled by the plant where the sensor is."""
+def _named(sensor: SimSensor, name: str) -> SimSensor:
+    """``sensor`` under ``name``, scheduled by the plant where the sensor is (as it is when it
+    has that name already: a wrapper costs a call on every physics step)."""
+    if sensor.name == name:
+        return sensor
     if isinstance(sensor, ScheduledSensor):
         return _NamedScheduled(sensor, name)
     return _NamedSensor(sensor, name)
@@ -273,7 +276,7 @@ def _tip_sensors(
     geoms: Mapping[str, str],
     model: mujoco.MjModel,
     tip_sensor: TipSensorFactory | None,
-) -> list[_NamedSensor | _NamedScheduled]:
+) -> list[SimSensor]:
     """One fingertip sensor per finger, keyed by the finger's sensor name."""
     mounts = _force_mounts(robot)
     return [
