@@ -145,14 +145,22 @@ class StateTape:
         return time.perf_counter() - t0
 
     def replay_pending(self) -> None:
-        """Step every state not yet replayed ``substeps`` times bare, timing the steps."""
+        """Step every state not yet replayed ``substeps`` times bare, timing the steps.
+
+        The batch is stepped twice and the second pass timed: the first brings the physics'
+        memory back into the caches the loop's own work left cold, so the figure is the bare
+        physics' (a tight loop's, as a replay after the run gives it), measured now.
+        """
         model, d, n = self.model, self._scratch, self.substeps
-        for state in self.states[self.replayed :]:
-            mujoco.mj_setState(model, d, state, _STATE)
-            t0 = time.perf_counter()
-            for _ in range(n):
-                mujoco.mj_step(model, d)
-            self.replay_s += time.perf_counter() - t0
+        pending = self.states[self.replayed :]
+        for timed in (False, True):
+            for state in pending:
+                mujoco.mj_setState(model, d, state, _STATE)
+                t0 = time.perf_counter()
+                for _ in range(n):
+                    mujoco.mj_step(model, d)
+                if timed:
+                    self.replay_s += time.perf_counter() - t0
         self.replayed = len(self.states)
 
 
