@@ -54,8 +54,9 @@ def bench_reorient(
 
     - ``bare_replay_step_us``: the rotation's own physics steps, replayed from the states the
       loop passed through (one per tick, its commands included; :func:`replayed_step_us`),
-      in batches of 20 ticks while the loop runs, so that both figures are sampled over the
-      same seconds (the batches' time is left out of the loop's).
+      in batches of 20 ticks while the loop runs (each stepped twice, the second pass timed,
+      so the caches hold the physics), so that both figures are sampled over the same seconds
+      (the batches' time is left out of the loop's).
       ``closed_over_replay_ratio`` is the closed loop's cost over this: what the software adds.
       ``bare_replay_after_step_us``: the same states replayed again after the run in one go
       (the figure of the previous version: its caches hold only the physics, and on a machine
