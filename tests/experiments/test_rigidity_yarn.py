@@ -64,7 +64,7 @@ def test_every_target_moves_by_the_same_offset_once_the_shape_is_reached() -> No
     hw = _hand()
     hand = hw.hand
     q0 = np.asarray(hw.plant.read().q_command, dtype=float)
-    tips = np.array([f.fk(q0[list(f.joint_indices)])[:3, 3] for f in hand.fingers])
+    tips = hand.tip_centres(q0)
     shape = tips + np.array([0.0, 0.0, 0.01])
     path = np.array([[0.0, 0.0, 0.0], [0.0, 0.004, 0.0]])
     task = TipPathTask(shape_B=shape, path_B=path, speed_m_s=0.004)
@@ -75,7 +75,7 @@ def test_every_target_moves_by_the_same_offset_once_the_shape_is_reached() -> No
     for k in range(int((0.3 + 1.0) / cfg.dt) + 2):
         cmd, status = ctl.step(_observation(q0, k * cfg.dt))
         q = np.asarray(cmd.q_target)
-        commanded.append(np.array([f.fk(q[list(f.joint_indices)])[:3, 3] for f in hand.fingers]))
+        commanded.append(hand.tip_centres(q))
         if status.code is Status.DONE:
             break
     assert status.code is Status.DONE
@@ -111,7 +111,7 @@ def test_the_yarn_shape_keeps_the_fingers_spread_and_closes_on_the_thumb() -> No
     world = build_rigidity_world(config, config.object(), np.random.default_rng(0))
     hand = world.hand_world.hand
     q = np.asarray(world.hand_world.plant.read().q_command, dtype=float)
-    tips = np.array([f.fk(q[list(f.joint_indices)])[:3, 3] for f in hand.fingers])
+    tips = hand.tip_centres(q)
     task, X = yarn_task(config, world, tips)
     axis = X[:3, 1]
     moved = task.shape_B - tips

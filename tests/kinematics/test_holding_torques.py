@@ -29,6 +29,8 @@ def test_leap_finger_holding_torques_match_mujoco(mount: str) -> None:
             idx = list(f.joint_indices)
             ours = f.holding_torques(q[idx], g_B)
             worst = max(worst, float(np.max(np.abs(ours - d.qfrc_bias[idx]))))
+        whole = hand.holding_torques(q, g_B)  # the hand's, in joint-vector order
+        worst = max(worst, float(np.max(np.abs(whole - d.qfrc_bias[: hand.n_joints]))))
     assert worst < 1e-9  # N m; the largest holding torques are ~0.05 N m
     assert np.max(np.abs(d.qfrc_bias)) > 1e-3  # and they are not trivially zero
 
@@ -38,3 +40,10 @@ def test_a_finger_without_a_mass_model_needs_no_torque() -> None:
 
     f = allegro.allegro_kinematics().fingers[0]
     assert np.all(f.holding_torques(np.zeros(4), [0.0, 0.0, -9.81]) == 0.0)
+
+
+def test_the_hands_tip_centres_are_its_fingers_dome_centres() -> None:
+    hand = leap.leap_kinematics()
+    q = 0.5 * (hand.lower + hand.upper)
+    want = [f.fk(q[list(f.joint_indices)])[:3, 3] for f in hand.fingers]
+    np.testing.assert_array_equal(hand.tip_centres(q), want)

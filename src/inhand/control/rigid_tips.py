@@ -136,7 +136,7 @@ class RigidTipPath:
         self._task = task
         self._path = PathReference(task.path_B, task.speed_m_s, task.dwell_s)
         self._q_cmd = np.asarray(observation.q_command, dtype=float).copy()
-        self._start = self._tips(self._q_cmd)
+        self._start = self.hand.tip_centres(self._q_cmd)
         self._t0, self._d0 = math.nan, None
 
     @property
@@ -153,7 +153,7 @@ class RigidTipPath:
         if not math.isfinite(self._t0):
             self._t0 = t
         since = t - self._t0 - cfg.shape_s - cfg.hold_s  # time on the path
-        measured = self._tips(np.asarray(observation.joints.q, dtype=float))
+        measured = self.hand.tip_centres(np.asarray(observation.joints.q, dtype=float))
         if since < 0.0:
             a = min(1.0, (t - self._t0) / cfg.shape_s)
             targets = (1.0 - a) * self._start + a * task.shape_B
@@ -181,9 +181,6 @@ class RigidTipPath:
         )
         return Command(q_target=self._target(task)), status
 
-    def _tips(self, q: FloatArray) -> FloatArray:
-        return np.array([f.fk(q[list(f.joint_indices)])[:3, 3] for f in self.hand.fingers])
-
     def _solve(self, targets: FloatArray) -> None:
         goal = {f.name: targets[i] for i, f in enumerate(self.hand.fingers)}
         result = solve_penetration_ik(self.hand, goal, self._q_cmd, self.config.ik)
@@ -194,7 +191,5 @@ class RigidTipPath:
         """The joint targets: the IK's, plus the gravity holding torques over kp."""
         q = self._q_cmd.copy()
         if self.config.gravity_feedforward:
-            for f in self.hand.fingers:
-                idx = list(f.joint_indices)
-                q[idx] += f.holding_torques(q[idx], task.g_B) / self.hand.servo_stiffness_nm_per_rad
+            q += self.hand.holding_torques(q, task.g_B) / self.hand.servo_stiffness_nm_per_rad
         return q

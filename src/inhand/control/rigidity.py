@@ -210,7 +210,7 @@ class RigidityController:
     # -- perception ----------------------------------------------------------------------------
 
     def _tip_centres(self, q: FloatArray) -> FloatArray:
-        return np.array([f.fk(q[list(f.joint_indices)])[:3, 3] for f in self._fingers])
+        return self.hand.tip_centres(q)
 
     def _grasp_frame(self, p: FloatArray) -> FloatArray:
         """G: the rigid motion of the measured tip centres ``p`` since the grasp (Kabsch),
@@ -226,13 +226,9 @@ class RigidityController:
     def _holding(self, q: FloatArray) -> FloatArray:
         """Joint torques that hold the fingers against gravity at q (the hand's mass model;
         zeros without one), N m."""
-        out = np.zeros(self.hand.n_joints)
         if self._grasp is None:
-            return out
-        for f in self._fingers:
-            idx = list(f.joint_indices)
-            out[idx] = f.holding_torques(q[idx], self._grasp.g_B)
-        return out
+            return np.zeros(self.hand.n_joints)
+        return self.hand.holding_torques(q, self._grasp.g_B)
 
     def _normal_push(self, q: FloatArray, tau: FloatArray) -> FloatArray:
         """Each finger's push along its contact normal from its contact torques ``tau`` (servo

@@ -164,6 +164,23 @@ class HandKinematics:
             out[list(f.joint_indices)] = per_finger(f)
         return out
 
+    def tip_centres(self, q: ArrayLike) -> FloatArray:
+        """Every finger's dome centre at the hand's joints q (rad), in {W}, m, shape (m, 3), in
+        the fingers' order."""
+        q = np.asarray(q, dtype=float)
+        return np.array([f.fk(q[list(f.joint_indices)])[:3, 3] for f in self.fingers])
+
+    def holding_torques(self, q: ArrayLike, g_W: ArrayLike) -> FloatArray:
+        """Joint torques holding every finger still against gravity ``g_W`` (m/s^2, in {W}) at
+        the hand's joints q, N m, in joint-vector order (zeros for a finger without a mass
+        model)."""
+        q = np.asarray(q, dtype=float)
+        out = np.zeros(self.n_joints)
+        for f in self.fingers:
+            idx = list(f.joint_indices)
+            out[idx] = f.holding_torques(q[idx], g_W)
+        return out
+
     def finger(self, name: str) -> FingerKinematics:
         """The finger called ``name``; raises ModelError listing the fingers that exist."""
         for f in self.fingers:

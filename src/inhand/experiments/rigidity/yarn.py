@@ -78,9 +78,7 @@ def run_yarn(config: RigidityRunConfig, progress: Callable[[float], None] | None
     plant = hw.plant
     ctl = RigidTipPath(RigidTipPathConfig(), hw.hand)
     obs = plant.read()
-    q = np.asarray(obs.q_command, dtype=float)
-    tips = np.array([f.fk(q[list(f.joint_indices)])[:3, 3] for f in hw.hand.fingers])
-    task, X_square = yarn_task(config, world, tips)
+    task, X_square = yarn_task(config, world, hw.hand.tip_centres(obs.q_command))
     ctl.reset(obs, task)
     trial = Trial(mode="method", crush_force_n=config.object().crush_force, world=world)
     trial.path_B = task.shape_B.mean(axis=0) + task.path_B
