@@ -19,7 +19,6 @@ all on the steps between its samples. :meth:`SampledSensor.read` is both at once
 
 from __future__ import annotations
 
-import math
 from abc import ABC, abstractmethod
 from typing import ClassVar, Generic, Literal, Protocol, TypeVar, runtime_checkable
 
@@ -28,7 +27,6 @@ import numpy as np
 
 from inhand.sensors.readings import Reading
 from inhand.sensors.stages import (
-    TIME_EPS_S,
     Sample,
     SampleAndDelay,
     check_rate,
@@ -247,10 +245,7 @@ class SampledSensor(ABC, Generic[C, T, R]):
         """Whether a sample due at ``t`` (s) would be replaced by a later one delivered by
         ``t_read`` (s), the earliest time anybody reads the sensor, on physics steps of
         ``dt`` (s): such a sample is never delivered to a reader."""
-        timing = self._timing
-        t_next = timing.next_due_after(t)  # taken at the first step from there on
-        steps = max(1, math.ceil((t_next - TIME_EPS_S - t) / dt))
-        return t + steps * dt + timing.delay_s <= t_read + TIME_EPS_S
+        return self._timing.superseded(t, t_read, dt)
 
     def skip(self, data: mujoco.MjData, rng: np.random.Generator) -> bool:
         """Pass over the sample due at ``data.time`` (if one is) without making it: its noise

@@ -206,6 +206,13 @@ class SampleAndDelay(Generic[T]):
         t0, k = self._grid_after(t)
         return t0 + k * self.period_s
 
+    def superseded(self, t: float, t_read: float, dt: float) -> bool:
+        """Whether a sample due at ``t`` (s) would be replaced by a later one delivered by
+        ``t_read`` (s), the earliest time the output is read, when samples are taken on steps
+        of ``dt`` (s): such a sample would never be output."""
+        steps = max(1, math.ceil((self.next_due_after(t) - TIME_EPS_S - t) / dt))
+        return t + steps * dt + self.delay_s <= t_read + TIME_EPS_S
+
     def skip(self, t: float) -> None:
         """Advance the grid past ``t`` as :meth:`record` does, storing nothing: the sample due
         at ``t`` is one a later sample supersedes before anybody reads the output."""
@@ -214,20 +221,24 @@ class SampleAndDelay(Generic[T]):
 
     def record(self, t: float, value: T) -> None:
         """Store the sample taken at ``t`` and advance the grid past ``t``; call when ``due``."""
-        self.skip(t)  # the grid's advance; the sample is stored below
-        q = self._queue
-        q.append(Sample(t, value))
-        while len(q) >= 2 and q[1].t + self.delay_s <= t + TIME_EPS_S:
-            q.popleft()  # delivered by t and superseded: no output from t on can return it
+        self.skip(t)  # the same advance of the grid; this sample is stored
+        self._queue.append(Sample(t, value))
+        self._drop_delivered_before_last(t)
 
     def output(self, t: float) -> Sample[T] | None:
         """The most recent sample delivered by time ``t`` (s), or None if none is yet."""
+        self._drop_delivered_before_last(t)
         q = self._queue
-        while len(q) >= 2 and q[1].t + self.delay_s <= t + TIME_EPS_S:
-            q.popleft()
         if q and q[0].t + self.delay_s <= t + TIME_EPS_S:
             return q[0]
         return None
+
+    def _drop_delivered_before_last(self, t: float) -> None:
+        """Drop the samples a later one, delivered by ``t``, supersedes: no output from ``t``
+        on can return them."""
+        q = self._queue
+        while len(q) >= 2 and q[1].t + self.delay_s <= t + TIME_EPS_S:
+            q.popleft()
 
     def step(self, t: float, value: T) -> Sample[T] | None:
         """Record ``value`` if a sample is due at ``t``, then return :meth:`output` at ``t``."""

@@ -172,11 +172,16 @@ class SimPlant:
         self._bad_warning_ids = tuple(int(w) for w in _BAD_WARNINGS)
         self._peak_contact_n = 0.0
         self._latest: dict[str, Reading] = {}
-        self._joints: JointState | None = None
-        # the sensors sampled on schedule (None: read on every step), in the order they draw
-        self._joints_scheduled = _scheduled(joint_sensor)
-        self._joints_skipper = _skipper(joint_sensor)
-        self._others = tuple((s, _scheduled(s), _skipper(s)) for s in self._sensors)
+        self._joints: Reading | None = None  # the encoders' reading, when read every step
+        # every sensor in the order they draw noise, the encoders first (key None): each as
+        # sampled on schedule and as able to skip (None: read on every step / take every sample)
+        self._order: tuple[
+            tuple[str | None, Any, ScheduledSensor | None, SkippableSensor | None], ...
+        ] = (
+            (None, joint_sensor, _scheduled(joint_sensor), _skipper(joint_sensor)),
+            *((s.name, s, _scheduled(s), _skipper(s)) for s in self._sensors),
+        )
+        self._joints_scheduled = self._order[0][2]
         self._q_command = np.zeros(len(self._act_ids))
         ids = self._act_ids.tolist()
         contiguous = bool(ids) and ids == list(range(ids[0], ids[0] + len(ids)))
@@ -219,8 +224,9 @@ class SimPlant:
             joints=joints,
             q_command=self._q_command.copy(),
             readings={
-                s.name: latest[s.name] if sch is None else sch.deliver(t)
-                for s, sch, _ in self._others
+                key: latest[key] if sch is None else sch.deliver(t)
+                for key, _, sch, _ in self._order[1:]
+                if key is not None
             },
         )
 
@@ -336,18 +342,14 @@ class SimPlant:
         d, rng = self.data, self._rng
         t = float(d.time)
         t_due = t + TIME_EPS_S
-        js, dt = self._joints_scheduled, self._dt
-        if js is None:
-            self._joints = self._joint_sensor.read(d, rng)
-        elif t_due >= js.next_sample_t:
-            skipper = self._joints_skipper
-            if skipper is not None and skipper.superseded(t, t_read, dt):
-                skipper.skip(d, rng)
-            else:
-                js.take(d, rng)
-        for s, sch, skipper in self._others:
+        dt = self._dt
+        for key, s, sch, skipper in self._order:
             if sch is None:
-                self._latest[s.name] = s.read(d, rng)
+                reading = s.read(d, rng)
+                if key is None:
+                    self._joints = reading
+                else:
+                    self._latest[key] = reading
             elif t_due >= sch.next_sample_t:
                 if skipper is not None and skipper.superseded(t, t_read, dt):
                     skipper.skip(d, rng)
