@@ -15,6 +15,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any, ClassVar, Literal
 
+from inhand.control.rigid_tips import RigidTipPathConfig
 from inhand.experiments.criteria import Criterion, at_most, is_true
 from inhand.experiments.registry import register
 from inhand.experiments.skeleton import Experiment, Outcome, RunContext
@@ -25,7 +26,6 @@ from inhand.viz.rigidity import plot_rigidity
 from .config import PALMS, RigidityRunConfig
 from .metrics import METRIC_MEANINGS, trial_metrics
 from .run import Mode, Trial, path_for, run_trial
-from .yarn import run_yarn
 
 __all__ = ["RigidityExperiment"]
 
@@ -113,13 +113,16 @@ class RigidityExperiment(Experiment[RigidityRunConfig]):
         )
 
     def run(self, config: RigidityRunConfig, ctx: RunContext) -> Outcome:
-        if config.task == "yarn":  # nothing held: no baseline (module docstring of .yarn)
-            length_s = path_length_m(path_for(config)) * 1e3 / config.speed_mm_s
-            progress = ctx.progress(round(length_s + 2.0, 1), "sim s")
-            return self._outcome(config, {"method": run_yarn(config, progress)})
-        modes: list[Mode] = ["method", "baseline"] if config.baseline else ["method"]
+        with_baseline = config.baseline and config.task != "yarn"  # the yarn holds nothing
+        modes: list[Mode] = ["method", "baseline"] if with_baseline else ["method"]
         length_mm = path_length_m(path_for(config)) * 1e3
-        per_run = config.grasp_timeout_s + config.release_s + length_mm / config.speed_mm_s
+        yarn = RigidTipPathConfig()  # the yarn's motion: its shape and rest before the path
+        before = (
+            yarn.shape_s + yarn.hold_s
+            if config.task == "yarn"
+            else config.grasp_timeout_s + config.release_s
+        )
+        per_run = before + length_mm / config.speed_mm_s
         progress = ctx.progress(round(per_run * len(modes), 1), "sim s")
         trials: dict[str, Trial] = {}
         for mode in modes:

@@ -7,8 +7,6 @@ other: :func:`run_pair`.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -16,54 +14,20 @@ from numpy.typing import NDArray
 from inhand.control.interface import Status
 from inhand.control.rigidity import RigidityController
 from inhand.control.rigidity_config import FragileGraspTask, TrackPathTask
+from inhand.errors import ConfigError
 from inhand.loop.phase import TickRecord, run_phase
 from inhand.loop.safety import SafetyConfig, SafetyFilter
-from inhand.sim.recorder import Recorder
 from inhand.spatial.polyline import PathReference
 
 from .config import RigidityRunConfig
 from .trajectories import cup_path_mm, ral_path_mm, square_path_mm
+from .trial import Mode, Trial
 from .world import CAMERA_KEY, EFFORT_KEY, RigidityWorld, build_rigidity_world
+from .yarn import run_yarn
 
 __all__ = ["Mode", "Trial", "path_for", "run_pair", "run_trial"]
 
 FloatArray = NDArray[np.float64]
-Mode = Literal["method", "baseline"]
-
-
-@dataclass
-class Trial:
-    """What one run produced (ground truth included, for metrics and plots only).
-
-    Attributes:
-        mode: ``"method"`` or ``"baseline"``.
-        rows: per tick after the hand-over was let go: truth and the controller's telemetry.
-        path_B: the tag's target path in the hand's base frame, (n, 3), m (set when the path
-            starts).
-        path_start_B: the tag's estimated pose when the path started: the path's frame, 4x4.
-        failure: why the run ended early ("" if it did not).
-        crushed / dropped: what happened to the object.
-        peak_force_n: the largest one-contact normal force over the whole run, N (truth).
-        crush_force_n: the object's crush force, N (None: unbreakable).
-        k_m_per_n: the controller's k per finger, m/N.
-        waypoint_times_s: when the tag came within 0.5 mm of each waypoint, s after the start.
-        tick_wall_s: the controller tick's wall time, s, every tick.
-        world: the trial's world (for benchmarks: its model and state at the end).
-    """
-
-    mode: Mode
-    rows: Recorder = field(default_factory=Recorder)
-    path_B: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
-    path_start_B: FloatArray = field(default_factory=lambda: np.eye(4))
-    failure: str = ""
-    crushed: bool = False
-    dropped: bool = False
-    peak_force_n: float = 0.0
-    crush_force_n: float | None = None
-    k_m_per_n: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
-    waypoint_times_s: list[float] = field(default_factory=list)
-    tick_wall_s: list[float] = field(default_factory=list)
-    world: RigidityWorld | None = None
 
 
 def path_for(config: RigidityRunConfig) -> FloatArray:
@@ -217,7 +181,12 @@ def run_trial(
     *,
     progress: Callable[[float], None] | None = None,
 ) -> Trial:
-    """One run of ``mode`` on a fresh world (module docstring)."""
+    """One run of ``mode`` on a fresh world (module docstring); the yarn's square in free
+    space (:func:`~inhand.experiments.rigidity.yarn.run_yarn`, which has no baseline)."""
+    if config.task == "yarn":
+        if mode != "method":
+            raise ConfigError("the yarn holds nothing, so it has no baseline run")
+        return run_yarn(config, progress)
     return _Run(config, mode, progress).run()
 
 
@@ -226,5 +195,6 @@ def run_pair(
 ) -> tuple[Trial, Trial | None]:
     """The method, then (with ``config.baseline``) the baseline on the same object and seed."""
     method = run_trial(config, "method", progress=progress)
-    baseline = run_trial(config, "baseline", progress=progress) if config.baseline else None
+    with_baseline = config.baseline and config.task != "yarn"
+    baseline = run_trial(config, "baseline", progress=progress) if with_baseline else None
     return method, baseline

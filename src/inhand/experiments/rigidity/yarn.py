@@ -26,8 +26,8 @@ from inhand.loop.phase import TickRecord, run_phase
 from inhand.loop.safety import SafetyConfig, SafetyFilter
 
 from .config import RigidityRunConfig
-from .run import Trial
 from .trajectories import square_path_mm
+from .trial import Trial
 from .world import RigidityWorld, build_rigidity_world
 
 __all__ = ["YARN_SPAN", "run_yarn", "yarn_task"]
