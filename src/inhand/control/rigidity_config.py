@@ -63,6 +63,9 @@ class RigidityConfig:
         hold_s: time to settle on the planned forces before reporting HOLDING, s.
         kp_position, ki_position: PI gains on the tag's position error, 1/s, 1/s^2.
         kp_rotation: P gain on its orientation error, 1/s (rotation in the loop: FACTS s3).
+            0.3: at 1/s the rolling fingertips turn the egg more than commanded and the
+            correction winds up (6-7 deg off by the end of "RAL", tracking RMS 0.32-0.41
+            mm); at 3/s up to 17 deg (tuned on seeds 3-4 of the egg).
         max_speed_m_s, max_rotation_deg_s: bounds of the commanded object motion.
         force_gain_per_s: the outer force loop's rate: each tick the targets move by
             ``force_gain_per_s dt k (f_planned - f_estimated)``, 1/s (0 disables it).
@@ -100,7 +103,7 @@ class RigidityConfig:
     hold_s: float = 0.6
     kp_position: float = 2.0
     ki_position: float = 1.0
-    kp_rotation: float = 1.0
+    kp_rotation: float = 0.3
     max_speed_m_s: float = 0.01
     max_rotation_deg_s: float = 5.0
     force_gain_per_s: float = 2.0

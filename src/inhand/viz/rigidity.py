@@ -8,6 +8,7 @@ from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.axes import Axes
 
 from inhand.viz.figure import legend_and_grid, save_figure
 
@@ -71,9 +72,7 @@ def plot_rigidity(
                 )
         if "ctl_trd_pct" in trial.rows:
             axes[2].plot(t, trial.rows.column("ctl_trd_pct"), color=colour, label=name)
-    crush = getattr(method, "crush_force_n", None)
-    if crush is not None:
-        axes[1].axhline(crush, color="tab:red", ls="--", label=f"crush {crush:g} N")
+    _crush_line(axes[1], getattr(method, "crush_force_n", None))
     axes[0].set(
         xlabel="along the path's first axis, mm",
         ylabel="second axis, mm",
@@ -85,3 +84,16 @@ def plot_rigidity(
     for ax in axes:
         legend_and_grid(ax)
     return save_figure(fig, path, title=title)
+
+
+def _crush_line(ax: Axes, crush_n: float | None) -> None:
+    """The crush force as a line, or, far above the forces drawn (the egg's 25 N against
+    ~1.5 N), named in the legend only so the forces keep the axis."""
+    if crush_n is None:
+        return
+    drawn = [np.asarray(line.get_ydata(), dtype=float) for line in ax.get_lines()]
+    top = max((float(np.nanmax(y)) for y in drawn if y.size), default=0.0)
+    if crush_n <= 3.0 * top:
+        ax.axhline(crush_n, color="tab:red", ls="--", label=f"crush {crush_n:g} N")
+    else:
+        ax.plot([], [], color="tab:red", ls="--", label=f"crush {crush_n:g} N (off the axis)")

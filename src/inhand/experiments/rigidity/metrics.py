@@ -57,20 +57,40 @@ def _tracking_rows(trial: Trial) -> np.ndarray:
 
 
 def _waypoint_passes(trial: Trial, t: np.ndarray, p: np.ndarray) -> list[tuple[float, float]]:
-    """Per waypoint after the first, in order: (time, distance) of the tag's closest approach
-    after the previous one's, s and m."""
-    out: list[tuple[float, float]] = []
-    k = 0
-    for i, w in enumerate(trial.path_B[1:], start=1):
-        # search up to where the tag comes closest to the next waypoint (or the end)
-        d = np.linalg.norm(p[k:] - w, axis=1)
-        if i + 1 < len(trial.path_B):
-            nxt = np.linalg.norm(p[k:] - trial.path_B[i + 1], axis=1)
-            d = d[: max(1, int(np.argmin(nxt)) + 1)]
-        j = int(np.argmin(d))
-        k += j
-        out.append((float(t[k]), float(d[j])))
-    return out
+    """Per waypoint after the first, in order: (time, distance) of the tag's pass, s and m.
+
+    The passes are the rows, one per waypoint and each later than the last, that bring the
+    tag closest to its waypoints in total (a monotone alignment by dynamic programming): a
+    path that comes back to a waypoint (the A of "RAL" returns along its bar) is matched
+    visit by visit, not to whichever visit lies nearest.
+    """
+    w = trial.path_B[1:]
+    n, m = len(p), len(w)
+    if m == 0 or n < m:
+        return []
+    d = np.linalg.norm(p[None, :, :] - w[:, None, :], axis=2)  # (m, n)
+    cost = d[0].copy()
+    best_before = np.zeros((m, n), dtype=int)  # argmin of the previous row's cost up to k - 1
+    for i in range(1, m):
+        arg = _running_argmin(cost)  # the cheapest pass of waypoint i - 1 up to each row
+        nxt = np.full(n, np.inf)
+        nxt[1:] = cost[arg[:-1]] + d[i, 1:]  # waypoint i at row k after one before k
+        best_before[i, 1:] = arg[:-1]
+        cost = nxt
+    k = int(np.argmin(cost))
+    rows = [k]
+    for i in range(m - 1, 0, -1):
+        k = int(best_before[i, k])
+        rows.append(k)
+    rows.reverse()
+    return [(float(t[k]), float(d[i, k])) for i, k in enumerate(rows)]
+
+
+def _running_argmin(x: np.ndarray) -> np.ndarray:
+    """Index of the smallest of x[: k + 1] for every k (the first, on ties)."""
+    run = np.minimum.accumulate(x)
+    new_low = np.concatenate([[True], run[1:] < run[:-1]])
+    return np.maximum.accumulate(np.where(new_low, np.arange(len(x)), 0))
 
 
 def trial_metrics(trial: Trial) -> dict[str, Any]:

@@ -33,7 +33,6 @@ class Trial:
         peak_force_n: the largest one-contact normal force over the whole run, N (truth).
         crush_force_n: the object's crush force, N (None: unbreakable).
         k_m_per_n: the controller's k per finger, m/N.
-        waypoint_times_s: when the tag came within 0.5 mm of each waypoint, s after the start.
         tick_wall_s: the controller tick's wall time, s, every tick.
         world: the trial's world (for benchmarks: its model and state at the end).
     """
@@ -48,6 +47,5 @@ class Trial:
     peak_force_n: float = 0.0
     crush_force_n: float | None = None
     k_m_per_n: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
-    waypoint_times_s: list[float] = field(default_factory=list)
     tick_wall_s: list[float] = field(default_factory=list)
     world: RigidityWorld | None = None
