@@ -50,6 +50,9 @@ class RigidityConfig:
         close_speed_m_s: how fast each fingertip closes on the object, m/s.
         stall_window_s: a closing fingertip touches once, over this window, s, ...
         stall_fraction: ... it advanced less than this fraction of its commanded advance.
+            0.5: with the palm down the index fingertip meets the egg's flank and slides
+            along it at 0.4 of its command while its push rises to 1.9 N, and the ring
+            slides off the egg (the press then finds no k); a free fingertip advances ~1.0.
         press_steps_m: the press test's displacements past the touch point, m (identification
             of k, issue 10 part 4); a finger stops stepping once its push passes half the
             task's admissible force.
@@ -92,7 +95,7 @@ class RigidityConfig:
     mode: Literal["method", "baseline"] = "method"
     close_speed_m_s: float = 0.008
     stall_window_s: float = 0.2
-    stall_fraction: float = 0.3
+    stall_fraction: float = 0.5
     press_steps_m: tuple[float, ...] = (0.001, 0.002, 0.003)
     press_settle_s: float = 0.5
     press_speed_m_s: float = 0.005
