@@ -10,36 +10,16 @@ from __future__ import annotations
 import numpy as np
 
 from inhand.control.interface import Status
-from inhand.control.rigidity_config import FragileGraspTask
 from inhand.experiments.rigidity.config import RigidityRunConfig
 from inhand.experiments.rigidity.run import _Run
-from inhand.loop.phase import run_phase
 
 
 def test_the_palm_down_grasp_touches_the_egg_with_every_finger_and_finds_k() -> None:
     cfg = RigidityRunConfig(task="egg", palm="down", baseline=False)
     run = _Run(cfg, "method", None)
-    hw = run.world.hand_world
-    plant = hw.plant
-    task = FragileGraspTask(
-        center_B=hw.center_B,
-        mass_kg=hw.obj.mass,
-        mu=hw.obj.friction,
-        max_force_n=cfg.max_force_n(),
-        squeeze_n=cfg.squeeze(),
-        g_B=run.world.g_B,
-        approach_B=hw.grasp_task().approach_W,
-    )
-    run.ctl.reset(plant.read(), task)
-    result = run_phase(
-        plant,
-        run.ctl,
-        run.safety,
-        control_dt=run.dt,
-        duration_s=cfg.grasp_timeout_s,
-        until=lambda s: s.code in (Status.HOLDING, Status.FAULT),
-    )
-    assert result.status.code is Status.HOLDING, result.status.reason
+    hw, plant = run.world.hand_world, run.world.hand_world.plant
+    code = run.grasp()
+    assert code is Status.HOLDING, run.trial.failure
     k_mm_per_n = run.ctl.stiffness_m_per_n[:, 0] * 1e3
     assert np.all((k_mm_per_n > 1.0) & (k_mm_per_n < 15.0)), k_mm_per_n
     truth = plant.truth()

@@ -92,9 +92,10 @@ class _Run:
             self.trial.failure = self.trial.failure or r.status.reason
         return r.status.code
 
-    def run(self) -> Trial:
-        cfg, hw, trial = self.config, self.world.hand_world, self.trial
-        plant = hw.plant
+    def grasp(self) -> Status:
+        """Close on the object held out, identify k and settle (the controller's
+        :class:`FragileGraspTask`); the phase's last status code (HOLDING when it worked)."""
+        cfg, hw = self.config, self.world.hand_world
         task = FragileGraspTask(
             center_B=hw.center_B,
             mass_kg=hw.obj.mass,
@@ -104,9 +105,15 @@ class _Run:
             g_B=self.world.g_B,
             approach_B=hw.grasp_task().approach_W,
         )
-        self.ctl.reset(plant.read(), task)
+        self.ctl.reset(hw.plant.read(), task)
         code = self._phase(cfg.grasp_timeout_s, until=lambda c: c is Status.HOLDING)
-        trial.k_m_per_n = self.ctl.stiffness_m_per_n
+        self.trial.k_m_per_n = self.ctl.stiffness_m_per_n
+        return code
+
+    def run(self) -> Trial:
+        cfg, hw, trial = self.config, self.world.hand_world, self.trial
+        plant = hw.plant
+        code = self.grasp()
         if code is not Status.HOLDING:
             trial.failure = (
                 trial.failure or f"no grasp within {cfg.grasp_timeout_s} s ({code.value})"
