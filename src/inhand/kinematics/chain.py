@@ -225,25 +225,28 @@ def holding_torques(
         coms_L: each link's centre of mass in its own frame, m, (dof, 3).
         g_B: gravity in B, m/s^2, (3,).
     """
-    frames = joint_frames(chain, q)
+    q = _check_q(chain, q)
+    links: list[tuple[Any, Any]] = []
+    _, _, axes, _ = _float_chain(chain).link_frame(q.tolist(), links)
     gx, gy, gz = (float(v) for v in np.asarray(g_B, dtype=float))
     masses = np.asarray(masses_kg, dtype=float).tolist()
-    coms_link = np.asarray(coms_L, dtype=float)
+    coms = [(x, y, z) for x, y, z in np.asarray(coms_L, dtype=float).reshape(-1, 3).tolist()]
     tau = [0.0] * chain.dof
-    # plain floats: numpy's cross on 3-vectors cost 0.7 ms per finger (half an s3 tick)
+    # plain floats: numpy's cross on 3-vectors cost 0.7 ms per finger (half an s3 tick), and
+    # the 4x4 frames another 0.1 ms
     mx = my = mz = 0.0  # sum over the links beyond joint i of c_k x w_k ...
     wx = wy = wz = 0.0  # ... and of their weights w_k
     for i in range(chain.dof - 1, -1, -1):
-        X = frames[i]
-        cx, cy, cz = (X[:3, :3] @ coms_link[i] + X[:3, 3]).tolist()
+        R, o = links[i]
+        cx, cy, cz = transform_point(R, o, coms[i])
         m = masses[i]
         ax_, ay_, az_ = m * gx, m * gy, m * gz
         mx += cy * az_ - cz * ay_
         my += cz * ax_ - cx * az_
         mz += cx * ay_ - cy * ax_
         wx, wy, wz = wx + ax_, wy + ay_, wz + az_
-        a0, a1, a2 = (X[:3, :3] @ chain.joints[i].axis_J).tolist()
-        ox, oy, oz = X[:3, 3].tolist()
+        a0, a1, a2 = axes[i]
+        ox, oy, oz = o
         rx = mx - (oy * wz - oz * wy)
         ry = my - (oz * wx - ox * wz)
         rz = mz - (ox * wy - oy * wx)

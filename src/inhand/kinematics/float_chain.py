@@ -72,9 +72,12 @@ class FloatChain:
         """Number of joints."""
         return len(self.joints)
 
-    def link_frame(self, q: list[float]) -> tuple[Mat9, Vec, list[Vec], list[Vec]]:
+    def link_frame(
+        self, q: list[float], links: list[tuple[Mat9, Vec]] | None = None
+    ) -> tuple[Mat9, Vec, list[Vec], list[Vec]]:
         """(R_BL row-major, o_BL (m), per joint its axis a_i and origin o_i in B): the last
-        link's frame and the joints' axes at joints q (rad)."""
+        link's frame and the joints' axes at joints q (rad). ``links``, when given, receives
+        every link's frame (R_BLi, o_BLi) after its joint, base to tip."""
         r00, r01, r02 = 1.0, 0.0, 0.0
         r10, r11, r12 = 0.0, 1.0, 0.0
         r20, r21, r22 = 0.0, 0.0, 1.0
@@ -144,6 +147,8 @@ class FloatChain:
                      g0 * m02 + g1 * m12 + g2 * m22)
                     for g0, g1, g2 in ((g00, g01, g02), (g10, g11, g12), (g20, g21, g22))
                 )  # fmt: skip
+            if links is not None:
+                links.append(((r00, r01, r02, r10, r11, r12, r20, r21, r22), (ox, oy, oz)))
         R = (r00, r01, r02, r10, r11, r12, r20, r21, r22)
         return R, (ox, oy, oz), axes, origins
 
