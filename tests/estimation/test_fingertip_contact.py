@@ -288,6 +288,9 @@ def test_tactile_with_shear_gives_the_3axis_estimate_of_normal_plus_shear() -> N
     # tilted off the blob by the friction angle, as the force sensor's estimate is
     tilt = np.degrees(np.arccos(c.normal_L @ (R_LP @ n_P)))
     assert tilt == pytest.approx(np.degrees(np.arctan2(1.2, 4.0)), abs=1e-9)
+    # the surface normal stays the blob's: the contact geometry, which friction does not tilt
+    np.testing.assert_allclose(c.surface_normal_L, R_LP @ n_P, atol=1e-12)
+    assert not ref.surface_normal_L.any()  # a three-axis force sensor cannot tell it
 
 
 def test_tactile_centroid_option_keeps_the_blob_point_with_the_total_force() -> None:
@@ -296,6 +299,7 @@ def test_tactile_centroid_option_keeps_the_blob_point_with_the_total_force() -> 
         image, center_L=C_L, radius=R_DOME, X_LP=make(p=C_L), threshold_n=0.01, point="centroid"
     )
     np.testing.assert_allclose(c.normal_L, n_P, atol=1e-12)
+    np.testing.assert_allclose(c.surface_normal_L, n_P, atol=1e-12)
     np.testing.assert_allclose(c.p_L, C_L + R_DOME * n_P, atol=1e-12)
     np.testing.assert_allclose(c.force_L, -4.0 * n_P + friction, atol=1e-12)
     assert c.force_n == pytest.approx(np.hypot(4.0, 1.2), rel=1e-12)

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from inhand.cli.main import main
+from inhand.control.reorient_config import FeedbackMode
 from inhand.errors import ConfigError
-from inhand.experiments.reorient.options import parse_point
+from inhand.experiments.reorient.options import modes, parse_point
 from inhand.experiments.reorient.world import hand_reach_m
 from inhand.models.registry import get_hand
 
@@ -44,3 +45,10 @@ def test_cli_refuses_a_point_out_of_reach_with_exit_2(
     assert main(["run", "reorient", "--point", "1,1,1", "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err
     assert "1,1,1" in err and "1.732 m" in err and f"{hand_reach_m():.3f} m" in err
+
+
+def test_modes_are_both_or_one_and_a_bad_one_is_named() -> None:
+    assert modes("both") == (FeedbackMode.TOUCH, FeedbackMode.NONE)
+    assert modes("touch") == (FeedbackMode.TOUCH,) and modes("none") == (FeedbackMode.NONE,)
+    with pytest.raises(ConfigError, match=r"'tuoch'.*both, touch, none"):
+        modes("tuoch")

@@ -67,3 +67,25 @@ def test_the_suite_counts_successes_unsettled_grasps_and_never_grasped_per_mode(
     assert doc["criteria"][0]["name"] == "touch_success_rate"
     assert doc["criteria"][0]["value"] == pytest.approx(0.5)
     assert (doc["status"], doc["criteria"][0]["passed"]) == ("failed", False)
+
+
+def test_estimates_off_by_more_than_5_deg_are_counted_with_the_flags_that_caught_them() -> None:
+    def row(est: float, achieved: float, flagged: bool, ok: bool) -> dict[str, object]:
+        return {
+            "success": ok, "achieved_angle_deg": achieved, "estimated_angle_deg": est,
+            "estimate_flagged": flagged, "dropped": False, "grasp_settled": True,
+        }  # fmt: skip
+
+    rows = [
+        row(19.6, 12.8, True, False),  # off by 6.8, flagged
+        row(18.1, 3.6, False, False),  # off by 14.5, missed
+        row(20.0, 15.5, True, False),  # off by 4.5: not off, flagged
+        row(19.5, 18.0, True, True),  # a success flagged
+        row(19.0, 19.5, False, True),
+        row(float("nan"), float("nan"), False, False),  # never rotated
+    ]
+    c = suite.mode_counts(rows, 20.0)
+    assert (c["estimate_off"], c["estimate_off_flagged"], c["flagged_successes"]) == (2, 1, 1)
+    # the modes' rows without the flag (a run before it existed) count as unflagged
+    old = [{k: v for k, v in r.items() if k != "estimate_flagged"} for r in rows]
+    assert suite.mode_counts(old, 20.0)["estimate_off_flagged"] == 0

@@ -31,7 +31,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from inhand.control.fingertips import FingertipState, finger_q, read_fingertips, set_finger_q
+from inhand.control.fingertips import (
+    FingertipState,
+    finger_q,
+    read_fingertips,
+    set_finger_q,
+    surface_normals_W,
+)
 from inhand.control.grasp_keeping import keep_grasp, tip_centroid
 from inhand.control.interface import Command, ControlStatus, Observation, Status, Task, fault_hold
 from inhand.control.reorient_config import (
@@ -43,6 +49,7 @@ from inhand.control.reorient_config import (
 )
 from inhand.control.tasks import ReorientTask
 from inhand.errors import ConfigError
+from inhand.estimation.surface_normal_cue import SurfaceNormalCue
 from inhand.estimation.touch_odometry import (
     TouchOdometryState,
     initial_touch_odometry,
@@ -122,6 +129,8 @@ class CircularReorientation:
         self._tip_centres = {  # per finger: its dome centre in L as floats, for the IK
             f.name: tuple(f.tip_center_L.tolist()) for f in hand.fingers
         }
+        self._normal_cue = SurfaceNormalCue((0.0, 0.0, 1.0))
+        self._tolerance = math.radians(config.stopping.estimate_tolerance_deg)
 
     @property
     def rotation_point_W(self) -> FloatArray:
@@ -163,6 +172,8 @@ class CircularReorientation:
             q_prev=np.asarray(observation.joints.q, dtype=float).copy(),
             centroid_ref_W=tip_centroid(self.hand, tips),
         )
+        self._normal_cue = SurfaceNormalCue(task.axis_W)  # the second cue (taxel domes only)
+        self._normal_cue.start(surface_normals_W(tips))
 
     def step(self, observation: Observation) -> tuple[Command, ControlStatus]:
         """One iteration of s1 Algorithm 1 (plus the touch outer loop in TOUCH mode)."""
@@ -188,7 +199,13 @@ class CircularReorientation:
             estimated_off_axis_rad=swing,
             odometry_slip_m=prog.odometry.slip_m,
             odometry_residual_m_s=prog.odometry.residual_rms_m_s,
+            estimate_flagged=0.0,
         )
+        if self._normal_cue.started:  # the second cue, where the fingertips sense it
+            cue = self._normal_cue.read(surface_normals_W(tips))
+            if cue.valid:
+                telemetry["surface_normal_angle_rad"] = cue.angle_rad
+                telemetry["estimate_flagged"] = float(abs(twist - cue.angle_rad) > self._tolerance)
         if goal_code is not None:
             return self._hold(), ControlStatus(code=goal_code, telemetry=telemetry)
         settled = prog.ticks * cfg.control_dt >= stop.slip_window_s

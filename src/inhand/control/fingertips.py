@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,6 +44,7 @@ __all__ = [
     "finger_q",
     "read_fingertips",
     "set_finger_q",
+    "surface_normals_W",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -220,4 +222,16 @@ def read_fingertips(
             p_W=R_WL @ p_L + X_WL[:3, 3],
             normal_W=R_WL @ contact.normal_L if contact.valid else np.zeros(3),
         )
+    return out
+
+
+def surface_normals_W(tips: Mapping[str, FingertipState]) -> dict[str, FloatArray | None]:
+    """Each finger's sensed surface normal in {W} (the taxel blob's, ``contact.
+    surface_normal_L`` through the encoders); None where nothing senses one (no contact, or a
+    three-axis force sensor)."""
+    out: dict[str, FloatArray | None] = {}
+    for name, tip in tips.items():
+        n_L = tip.contact.surface_normal_L
+        sensed = tip.contact.valid and bool(n_L.any())
+        out[name] = tip.X_WL[:3, :3] @ n_L if sensed else None
     return out

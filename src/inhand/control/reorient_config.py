@@ -95,6 +95,10 @@ class StoppingConfig:
             contact-velocity misfit) exceeds this, m/s.
         slip_window_s: time constant of the residual's first-order low-pass filter, s; the
             alarm is armed only after this long.
+        estimate_tolerance_deg: the estimate is flagged (telemetry ``estimate_flagged``)
+            while touch odometry and the surface-normal cue
+            (:mod:`~inhand.estimation.surface_normal_cue`, taxel domes only) disagree by more
+            than this, deg. 5: the tolerance the suite's bar allows the estimate (issue 12).
     """
 
     command_bound: float | None = 1.0
@@ -103,9 +107,18 @@ class StoppingConfig:
     contact_patience_ticks: int = 50
     slip_alarm_m_s: float = 0.004
     slip_window_s: float = 0.5
+    estimate_tolerance_deg: float = 5.0
 
     def __post_init__(self) -> None:
-        check_fields(self, positive=("done_tolerance_deg", "slip_alarm_m_s", "slip_window_s"))
+        check_fields(
+            self,
+            positive=(
+                "done_tolerance_deg",
+                "slip_alarm_m_s",
+                "slip_window_s",
+                "estimate_tolerance_deg",
+            ),
+        )
         if self.command_bound is not None and not (
             np.isfinite(self.command_bound) and self.command_bound >= 1.0
         ):

@@ -22,8 +22,9 @@ centroid's (no friction-cone bias).
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
@@ -50,6 +51,10 @@ TactilePoint = Literal["force", "centroid"]
 (:func:`estimate_fingertip_contact_tactile`): the total force's direction or the blob centroid."""
 
 
+_NO_NORMAL = np.zeros(3)
+_NO_NORMAL.setflags(write=False)
+
+
 @dataclass(frozen=True)
 class FingertipContact:
     """A fingertip contact estimate, in the link frame L. Every field is finite.
@@ -61,6 +66,10 @@ class FingertipContact:
         normal_L: outward unit contact normal, shape (3,) (zero when not valid).
         force_L: force the object exerts on the fingertip, N, shape (3,) (zero for a
             non-finite reading).
+        surface_normal_L: the dome's outward normal where a taxel dome senses the contact
+            (its blob's centroid), shape (3,): the contact geometry, which friction does not
+            tilt. Zero where it is not sensed: no blob, or a three-axis force sensor (its
+            force's direction is ``normal_L``).
     """
 
     valid: bool
@@ -68,6 +77,7 @@ class FingertipContact:
     p_L: FloatArray
     normal_L: FloatArray
     force_L: FloatArray
+    surface_normal_L: FloatArray = field(default_factory=lambda: _NO_NORMAL)
 
 
 def estimate_fingertip_contact(
@@ -219,12 +229,13 @@ def estimate_fingertip_contact_tactile(
     if blob.shear_P is not None:
         f_L = f_L + X[:3, :3] @ blob.shear_P
         if point == "force":
-            return contact_from_force_L(f_L, True, c_L, radius, min_force_n)
+            by_force = contact_from_force_L(f_L, True, c_L, radius, min_force_n)
+            return dataclasses.replace(by_force, surface_normal_L=n_L)
 
     force = float(np.linalg.norm(f_L))
     if force < max(min_force_n, 1e-12):
-        return FingertipContact(False, force, c_L.copy(), np.zeros(3), f_L)
-    return FingertipContact(True, force, c_L + radius * n_L, n_L, f_L)
+        return FingertipContact(False, force, c_L.copy(), np.zeros(3), f_L, n_L)
+    return FingertipContact(True, force, c_L + radius * n_L, n_L, f_L, n_L)
 
 
 def _check_geometry(

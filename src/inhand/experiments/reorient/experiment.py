@@ -86,6 +86,8 @@ class ReorientExperiment(Experiment[ReorientExperimentConfig]):
             "force_rms_error_n": "fingertip force RMS about each finger's own target",
             "force_rms_error_nominal_n": "the same about the nominal 5 N of s1",
             "estimated_angle_deg": "what touch odometry believed at the end",
+            "surface_normal_angle_deg": "the sensed surface normals' turn (taxel domes)",
+            "estimate_flagged": "odometry and the normals disagreed by > 5 deg at the end",
             "max_slip_mm": "largest fingertip sliding integrated over the rotation",
             "achieved_fraction": "achieved / commanded (success: 0.8 to 1.2)",
         }

@@ -64,6 +64,12 @@ class ReorientMetrics:
             over fingers.
         force_rms_error_nominal_n: the same about the nominal f_d (s1: 5 N) for every finger.
         estimated_angle_deg: what touch odometry believed at the end of the rotation.
+        surface_normal_angle_deg: the second cue at the end of the rotation: how far the
+            sensed surface normals turned about u (taxel domes only; NaN where no finger
+            senses one, as with three-axis force sensors).
+        estimate_flagged: the controller said at the end of the rotation that its estimate is
+            not trustworthy: odometry and the surface-normal cue disagreed by more than
+            ``StoppingConfig.estimate_tolerance_deg`` (never with three-axis force sensors).
         rotation_rate_deg_s: achieved angle over the rotation phase's duration.
         peak_force_n: largest fingertip force magnitude of the whole trial.
         max_slip_mm: the largest, over fingers, tangential sliding speed between fingertip and
@@ -92,6 +98,8 @@ class ReorientMetrics:
     force_rms_error_n: float
     force_rms_error_nominal_n: float
     estimated_angle_deg: float
+    surface_normal_angle_deg: float
+    estimate_flagged: bool
     rotation_rate_deg_s: float
     peak_force_n: float
     max_slip_mm: float

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
+from inhand.control.reorient_config import FeedbackMode
 from inhand.errors import ConfigError
 from inhand.experiments.values import parse_triple
 from inhand.models.objects import CATALOG
@@ -13,12 +14,15 @@ from inhand.runtime.plant_host import TRANSPORTS, Transport, check_transport
 from .config import FINGERTIP_SENSORS, PALMS, FingertipSensor, PalmMount
 
 __all__ = [
+    "MODES",
     "add_fingertip_sensor",
+    "add_modes",
     "add_palm",
     "add_speed",
     "add_transport",
     "check_object",
     "fingertip_sensor",
+    "modes",
     "palm",
     "parse_point",
     "speed",
@@ -123,3 +127,24 @@ def speed(value: float | None) -> float | None:
     if value is not None and not (math.isfinite(value) and value > 0):
         raise ConfigError(f"--speed {value!r} must be a finite number > 0 (deg/s)")
     return value
+
+
+MODES = ("both", "touch", "none")
+"""The suite's ``--modes`` choices: both feedback modes side by side, or one of them."""
+
+
+def add_modes(p: argparse.ArgumentParser) -> None:
+    """The ``--modes`` option: which feedback modes a suite runs."""
+    _add_choice(p, "--modes", MODES,
+                "both (default): touch feedback and the paper's loop side by side; touch or "
+                "none: that mode alone")  # fmt: skip
+
+
+def modes(text: str) -> tuple[FeedbackMode, ...]:
+    """The option's value as feedback modes, checked."""
+    if text == "both":
+        return (FeedbackMode.TOUCH, FeedbackMode.NONE)
+    for mode in (FeedbackMode.TOUCH, FeedbackMode.NONE):
+        if text == mode.value:
+            return (mode,)
+    raise ConfigError(f"--modes {text!r} unknown; use one of {', '.join(MODES)}")

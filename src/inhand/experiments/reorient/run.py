@@ -144,9 +144,16 @@ class _Trial:
         for key in ("odometry_slip_m", "odometry_residual_m_s", "odometry_residual_lp_m_s"):
             if key in tel:
                 row[key] = float(np.asarray(tel[key]))
-        for key in ("estimated_angle", "commanded_angle", "estimated_off_axis"):
+        for key in (
+            "estimated_angle",
+            "commanded_angle",
+            "estimated_off_axis",
+            "surface_normal_angle",
+        ):
             if f"{key}_rad" in tel:  # every rotation angle in the rows is in degrees
                 row[f"{key}_deg"] = float(np.degrees(np.asarray(tel[f"{key}_rad"])))
+        if "estimate_flagged" in tel:
+            row["estimate_flagged"] = float(np.asarray(tel["estimate_flagged"]))
         for name in truth.finger_force_P:
             if f"{name}_target_n" in tel:
                 row[f"target_{name}_n"] = float(np.asarray(tel[f"{name}_target_n"]))
@@ -342,6 +349,8 @@ def _metrics(
             forces[rot], config.controller.keeping.f_desired_n
         ),
         estimated_angle_deg=float(_column_or_nan(rec, "estimated_angle_deg")[last_rot]),
+        surface_normal_angle_deg=float(_column_or_nan(rec, "surface_normal_angle_deg")[last_rot]),
+        estimate_flagged=bool(_column_or_nan(rec, "estimate_flagged")[last_rot] > 0),
         rotation_rate_deg_s=achieved_deg / rotation_time if rotation_time > 0 else 0.0,
         peak_force_n=float(np.nanmax(forces)),
         max_slip_mm=float(np.max(np.sum(slip[rot], axis=0) * config.control_dt) * 1e3),

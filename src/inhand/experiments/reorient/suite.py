@@ -29,10 +29,12 @@ from inhand.runtime.plant_host import Transport
 from .config import FingertipSensor, PalmMount, ReorientExperimentConfig
 from .options import (
     add_fingertip_sensor,
+    add_modes,
     add_palm,
     add_speed,
     add_transport,
     fingertip_sensor,
+    modes,
     palm,
     speed,
     transport,
@@ -144,6 +146,8 @@ def _row(i: int, cfg: ReorientExperimentConfig, outcome: TrialOutcome) -> dict[s
         "achieved_angle_deg": m.get("achieved_angle_deg", float("nan")),
         "off_axis_deg": m.get("off_axis_deg", float("nan")),
         "estimated_angle_deg": m.get("estimated_angle_deg", float("nan")),
+        "surface_normal_angle_deg": m.get("surface_normal_angle_deg", float("nan")),
+        "estimate_flagged": bool(m.get("estimate_flagged", False)),
         "dropped": m.get("dropped"),  # None: never grasped
         "broken": m.get("broken"),
         "force_rms_error_n": m.get("force_rms_error_n", float("nan")),
@@ -167,6 +171,25 @@ def mode_counts(rows: list[dict[str, Any]], angle_deg: float) -> dict[str, Any]:
         "not_grasped": sum(r["dropped"] is None for r in rows),
         "released_unsettled": sum(r["grasp_settled"] is False for r in rows),
         "median_achieved_fraction": float(np.nanmedian(fractions)) if rows else float("nan"),
+        **_estimate_counts(rows),
+    }
+
+
+ESTIMATE_OFF_DEG = 5.0
+"""An estimate this far from truth at the end of a trial is wrong (issue 12), deg."""
+
+
+def _estimate_counts(rows: list[dict[str, Any]]) -> dict[str, int]:
+    """How often the estimate ended more than ``ESTIMATE_OFF_DEG`` from truth, how many of
+    those the controller flagged, and how many successes it flagged."""
+    off = [
+        abs(r["estimated_angle_deg"] - r["achieved_angle_deg"]) > ESTIMATE_OFF_DEG for r in rows
+    ]  # NaN (never rotated) compares False
+    flagged = [bool(r.get("estimate_flagged", False)) for r in rows]
+    return {
+        "estimate_off": sum(off),
+        "estimate_off_flagged": sum(o and f for o, f in zip(off, flagged, strict=True)),
+        "flagged_successes": sum(f and r["success"] for f, r in zip(flagged, rows, strict=True)),
     }
 
 
@@ -179,6 +202,8 @@ _HEADER = [
     "let go unsettled",
     "dropped",
     "median achieved/cmd",
+    "estimate off > 5 deg (flagged)",
+    "successes flagged",
 ]
 
 
@@ -192,6 +217,8 @@ def _table_row(mode: str, c: dict[str, Any]) -> list[object]:
         c["released_unsettled"],
         c["dropped"],
         c["median_achieved_fraction"],
+        f"{c['estimate_off']} ({c['estimate_off_flagged']})",
+        c["flagged_successes"],
     ]
 
 
@@ -212,6 +239,7 @@ class ReorientSuiteExperiment(Experiment[SuiteConfig]):
         add_transport(p)
         add_palm(p)
         add_speed(p)
+        add_modes(p)
         add_parallel_arguments(p)
 
     def config_from_args(self, args: argparse.Namespace) -> SuiteConfig:
@@ -219,6 +247,7 @@ class ReorientSuiteExperiment(Experiment[SuiteConfig]):
             trials=args.trials,
             angle_deg=args.angle,
             seed=args.seed,
+            modes=modes(args.modes),
             fingertip_sensor=fingertip_sensor(args.fingertip_sensor),
             transport=transport(args.transport),
             parallel=parallel_from_args(args),
