@@ -41,11 +41,17 @@ def _same_rows(a: Recorder, b: Recorder) -> None:
         assert column.tobytes() == b.column(key).tobytes(), key
 
 
+def _is_nan(v: object) -> bool:
+    """A NaN metric (a figure the run could not give) equals a NaN one."""
+    return isinstance(v, float) and math.isnan(v)
+
+
 def _same_result(local: TrialOutcome, remote: TrialOutcome, transport: str) -> None:
     lm, rm = dict(local.result.metrics), dict(remote.result.metrics)
     assert rm.keys() - lm.keys() == LINK_KEYS and rm["transport"] == transport
     for key in lm.keys() - {"wall_time_s"}:
-        assert lm[key] == rm[key], (key, lm[key], rm[key])
+        same = lm[key] == rm[key] or (_is_nan(lm[key]) and _is_nan(rm[key]))
+        assert same, (key, lm[key], rm[key])
     assert (local.result.status, local.result.failure_reason) == (
         remote.result.status,
         remote.result.failure_reason,
