@@ -4,12 +4,14 @@ the taxel dome gives the force dome's friction-tilted contact too."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
-from inhand.control.fingertips import read_fingertips
+from inhand.control.fingertips import _near_capsules, hand_contact_taxels, read_fingertips
 from inhand.control.interface import Observation
-from inhand.kinematics.chain import forward_kinematics
+from inhand.kinematics.chain import forward_kinematics, link_pose_floats
 from inhand.models.hands.allegro import PREGRASP_POSE, allegro_kinematics
 from inhand.sensors.readings import Force3, JointState, TactileImage, Wrench
 
@@ -122,3 +124,99 @@ def test_a_shear_sensing_dome_gives_the_force_domes_friction_tilted_contact() ->
     )["thumb"]
     np.testing.assert_allclose(centroid.contact.normal_L, N_P, atol=1e-12)
     np.testing.assert_allclose(centroid.contact.force_L, f_L, atol=1e-12)
+
+
+def _touching_index_pose() -> np.ndarray:
+    """The pregrasp pose with the index abducted until its dome presses 0.5 mm into the
+    middle finger's (their centres 2 r - 0.5 mm apart)."""
+    from scipy.optimize import brentq
+
+    index, middle = HAND.finger("index"), HAND.finger("middle")
+
+    def gap(a: float) -> float:
+        q = Q.copy()
+        q[index.joint_indices[0]] = a
+        c_i = forward_kinematics(index.chain, q[list(index.joint_indices)])
+        c_m = forward_kinematics(middle.chain, q[list(middle.joint_indices)])
+        d = (c_i[:3, :3] @ index.tip_center_L + c_i[:3, 3]) - (
+            c_m[:3, :3] @ middle.tip_center_L + c_m[:3, 3]
+        )
+        return float(np.linalg.norm(d)) - (2 * index.tip_radius - 0.0005)
+
+    q = Q.copy()
+    q[index.joint_indices[0]] = brentq(gap, index.lower[0], 0.0)
+    return q
+
+
+def _two_patch_image(
+    r: float, toward_hand_L: np.ndarray, toward_object_L: np.ndarray
+) -> TactileImage:
+    """A 3 x 7 dome image: a 3 x 3 patch about each direction (columns 0-2 and 4-6), every taxel
+    of the hand's patch pressed (0.5 N each), only the centre of the object's (3 N)."""
+    p = np.zeros((3, 7, 3))
+    for col0, d in ((0, toward_hand_L), (4, toward_object_L)):
+        a = np.cross(d, [0.0, 0.0, 1.0])
+        a /= np.linalg.norm(a)
+        b = np.cross(d, a)
+        for i in range(3):
+            for j in range(3):
+                v = d + 0.15 * (i - 1) * a + 0.15 * (j - 1) * b
+                p[i, col0 + j] = r * v / np.linalg.norm(v)
+    p[:, 3] = r * toward_object_L  # the gap column, unloaded
+    f = np.zeros((3, 7))
+    f[:, 0:3] = 0.5
+    f[1, 5] = 3.0
+    return TactileImage(t=0.0, force_n=f, pitch_m=0.003, taxel_p_P=p, taxel_n_P=p / r)
+
+
+def test_a_dome_pressed_by_another_finger_leaves_that_load_out() -> None:
+    """The index dome touching the middle finger carries two loads: the hand's (a larger
+    region) and the object's. The taxels within the margin of the middle finger's distal
+    capsule are the hand's: the contact is the object's patch, and the hand's load is
+    reported apart; with the check off, the larger region (the finger) wins."""
+    q = _touching_index_pose()
+    index, middle = HAND.finger("index"), HAND.finger("middle")
+    X_i = forward_kinematics(index.chain, q[list(index.joint_indices)])
+    X_m = forward_kinematics(middle.chain, q[list(middle.joint_indices)])
+    c_i = X_i[:3, :3] @ index.tip_center_L + X_i[:3, 3]
+    c_m = X_m[:3, :3] @ middle.tip_center_L + X_m[:3, 3]
+    to_hand_L = X_i[:3, :3].T @ (c_m - c_i) / np.linalg.norm(c_m - c_i)
+    to_object_L = X_i[:3, :3].T @ np.array([0.0, 0.0, -1.0])  # down, away from the middle
+    obs = Observation(
+        t=0.0, joints=JointState(t=0.0, q=q), q_command=q,
+        readings={index.sensor: _two_patch_image(index.tip_radius, to_hand_L, to_object_L)},
+    )  # fmt: skip
+    tip = read_fingertips(HAND, obs, min_force_n=0.3)["index"]
+    assert tip.contact.valid
+    assert tip.contact.force_n == pytest.approx(3.0)
+    np.testing.assert_allclose(tip.contact.normal_L, to_object_L, atol=1e-9)
+    assert tip.hand_contact_n == pytest.approx(4.5)
+    fooled = read_fingertips(HAND, obs, min_force_n=0.3, hand_contact_margin_m=None)["index"]
+    assert fooled.contact.force_n == pytest.approx(4.5)
+    assert fooled.hand_contact_n == 0.0
+    assert float(fooled.contact.normal_L @ to_hand_L) > 0.95
+    # apart (the pregrasp pose) nothing is the hand's: the larger region is taken as it is
+    apart = read_fingertips(
+        HAND, dataclasses.replace(obs, joints=JointState(t=0.0, q=Q), q_command=Q),
+        min_force_n=0.3,
+    )["index"]  # fmt: skip
+    assert apart.hand_contact_n == 0.0
+    assert apart.contact.force_n == pytest.approx(4.5)
+
+
+def test_the_hand_capsule_covers_the_distal_link_not_only_the_dome() -> None:
+    """A point beside the middle finger's distal link (half way from its last axis to its dome
+    centre) within the margin counts; one just beyond it does not; and a dome with no other
+    finger within reach is not searched at all."""
+    middle = HAND.finger("middle")
+    R, o = link_pose_floats(middle.chain, Q[list(middle.joint_indices)])
+    R_m, o_m = np.reshape(R, (3, 3)), np.array(o)
+    capsule = (o_m, o_m + R_m @ middle.tip_center_L, middle.tip_radius)
+    mid = o_m + R_m @ (0.5 * middle.tip_center_L)
+    side = R_m @ np.array([0.0, 1.0, 0.0])  # perpendicular to the capsule's axis (L's z)
+    points = np.array([mid + (middle.tip_radius + d) * side for d in (0.0015, 0.0025)])
+    np.testing.assert_array_equal(_near_capsules(points, [capsule], 0.002), [True, False])
+    index = HAND.finger("index")
+    poses = [link_pose_floats(f.chain, Q[list(f.joint_indices)]) for f in HAND.fingers]
+    image = _image(index.tip_radius, 4.0)
+    assert hand_contact_taxels(HAND, index, poses, image, 0.002) is None  # pregrasp: apart

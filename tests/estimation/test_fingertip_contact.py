@@ -159,6 +159,28 @@ def test_tactile_single_taxel_gives_its_point_normal_and_force() -> None:
     np.testing.assert_allclose(c.force_L, -4.0 * n_true, atol=1e-12)
 
 
+def test_tactile_ignored_taxels_leave_their_load_and_shear_out() -> None:
+    """Two regions: the larger is masked as not the object's, so the blob is the other, its
+    force and shear alone; a mask of another shape or dtype is a ConfigError naming it."""
+    p_P = _dome_layout(9)
+    f, shear = np.zeros((9, 9)), np.zeros((9, 9, 3))
+    f[1:4, 1:4] = 1.0  # the larger region (9 taxels, 9 N)
+    shear[1:4, 1:4] = (0.3, 0.0, 0.0)
+    f[7, 7], shear[7, 7] = 2.0, (0.0, 0.0, 0.0)
+    image = _dome_image(f, p_P, shear_P=shear)
+    kw = {"center_L": C_L, "radius": R_DOME, "X_LP": make(p=C_L), "threshold_n": 0.01}
+    ignore = np.zeros((9, 9), dtype=bool)
+    ignore[0:5, 0:5] = True
+    c = estimate_fingertip_contact_tactile(image, **kw, ignore=ignore)  # type: ignore[arg-type]
+    assert c.valid and c.force_n == pytest.approx(2.0)
+    np.testing.assert_allclose(c.normal_L, p_P[7, 7] / R_DOME, atol=1e-12)
+    whole = estimate_fingertip_contact_tactile(image, **kw)  # type: ignore[arg-type]
+    assert whole.force_n > 9.0  # unmasked: the larger region with its shear
+    for bad in (np.zeros((9, 8), dtype=bool), np.zeros((9, 9))):
+        with pytest.raises(ConfigError, match="ignore must be a boolean mask"):
+            estimate_fingertip_contact_tactile(image, **kw, ignore=bad)  # type: ignore[arg-type]
+
+
 def test_tactile_centroid_is_projected_radially_onto_the_dome() -> None:
     """Two taxels, forces 3 and 1: the point is the normalised weighted mean, on the dome."""
     p_P = _dome_layout(9)

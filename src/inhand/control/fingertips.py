@@ -19,6 +19,7 @@ import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -37,11 +38,13 @@ from inhand.sensors.readings import Force3, TactileImage
 from inhand.spatial.transforms import make
 
 __all__ = [
+    "HAND_CONTACT_MARGIN_M",
     "TACTILE_GROW_THRESHOLD_N",
     "TACTILE_POINT",
     "TACTILE_THRESHOLD_N",
     "FingertipState",
     "finger_q",
+    "hand_contact_taxels",
     "read_fingertips",
     "set_finger_q",
     "surface_normals_W",
@@ -64,6 +67,12 @@ as from the three-axis force sensor the s1 controller was tuned with (docs/sensi
 "Tactile fingertips on the s1 experiment", has the measurements behind the choice)."""
 
 
+HAND_CONTACT_MARGIN_M = 0.002
+"""A taxel within this distance of another finger's distal link (:func:`hand_contact_taxels`)
+carries that finger's load, not the object's, m (a few taxel pitches less than the gap between
+two fingertips that touch the object side by side)."""
+
+
 @dataclass(frozen=True)
 class FingertipState:
     """One fingertip at one tick, in the palm frame {W}.
@@ -73,12 +82,16 @@ class FingertipState:
         X_WL: measured pose of the distal link (encoders + FK), 4x4.
         p_W: estimated contact point in {W}, m (tip centre when no contact).
         normal_W: outward fingertip normal at the contact in {W} (the s1 z_c axis).
+        hand_contact_n: normal force on the taxels the hand's own links press (another
+            finger's distal link, :func:`hand_contact_taxels`), N, left out of ``contact``;
+            0 for a three-axis force sensor, which senses only the sum.
     """
 
     contact: FingertipContact
     X_WL: FloatArray
     p_W: FloatArray
     normal_W: FloatArray
+    hand_contact_n: float = 0.0
 
 
 def _finite3(a: FloatArray) -> tuple[float, float, float] | None:
@@ -169,6 +182,7 @@ def read_fingertips(
     tactile_threshold_n: float = TACTILE_THRESHOLD_N,
     tactile_point: TactilePoint = TACTILE_POINT,
     tactile_grow_threshold_n: float | None = TACTILE_GROW_THRESHOLD_N,
+    hand_contact_margin_m: float | None = HAND_CONTACT_MARGIN_M,
 ) -> dict[str, FingertipState]:
     """Contact point, normal and force of every finger from its reading and the encoders.
 
@@ -183,19 +197,28 @@ def read_fingertips(
             (:func:`~inhand.estimation.fingertip_contact.estimate_fingertip_contact_tactile`).
         tactile_grow_threshold_n: the blob's low (hysteresis) threshold for tactile images, N;
             None: the blob is the region above ``tactile_threshold_n`` alone.
+        hand_contact_margin_m: a tactile image's taxels within this distance of another
+            finger's distal link are that finger's contact and left out of the object's
+            (:func:`hand_contact_taxels`), m; None: every taxel is the object's.
     """
     q = observation.joints.q
     out: dict[str, FingertipState] = {}
-    for finger in hand.fingers:
+    poses = [link_pose_floats(finger.chain, finger_q(finger, q)) for finger in hand.fingers]
+    for finger, (R, o) in zip(hand.fingers, poses, strict=True):
         reading = observation.readings.get(finger.sensor)
-        R, o = link_pose_floats(finger.chain, finger_q(finger, q))
         if isinstance(reading, Force3):
             f_S = _finite3(reading.force_S)
             if f_S is not None:
                 out[finger.name] = _force_tip(finger, R, o, f_S, reading.valid, min_force_n)
                 continue
         X_WL = _pose(R, o)
+        hand_n = 0.0
         if isinstance(reading, TactileImage):
+            ignore = None
+            if hand_contact_margin_m is not None and reading.taxel_p_P is not None:
+                ignore = hand_contact_taxels(hand, finger, poses, reading, hand_contact_margin_m)
+                if ignore is not None:
+                    hand_n = float(np.sum(reading.force_n, where=ignore))
             contact = estimate_fingertip_contact_tactile(
                 reading,
                 center_L=finger.tip_center_L,
@@ -205,6 +228,7 @@ def read_fingertips(
                 min_force_n=min_force_n,
                 point=tactile_point,
                 grow_threshold_n=tactile_grow_threshold_n,
+                ignore=ignore,
             )
         else:  # no reading, another kind, or a non-finite force: no contact
             contact = estimate_fingertip_contact(
@@ -221,8 +245,76 @@ def read_fingertips(
             X_WL=X_WL,
             p_W=R_WL @ p_L + X_WL[:3, 3],
             normal_W=R_WL @ contact.normal_L if contact.valid else np.zeros(3),
+            hand_contact_n=hand_n,
         )
     return out
+
+
+def hand_contact_taxels(
+    hand: HandKinematics,
+    finger: FingerKinematics,
+    poses: list[tuple[tuple[float, ...], tuple[float, float, float]]],
+    image: TactileImage,
+    margin_m: float,
+) -> NDArray[np.bool_] | None:
+    """The taxels of ``finger``'s dome image that another finger's distal link presses.
+
+    Each finger's distal link with its dome is taken as a capsule: the segment from its link
+    frame L's origin (the last flexion axis) to the dome centre, of the dome's radius (the
+    hand's kinematic model; on the Allegro it covers the link's own capsule and the dome). A
+    taxel within ``margin_m`` of another finger's capsule carries that finger's load: the hand
+    touching itself (in s1's z case the index fingertip runs into the middle finger), which a
+    three-axis force sensor adds to the object's force and a taxel dome can leave out.
+
+    Args:
+        hand: the hand's kinematic model.
+        finger: the finger whose image it is.
+        poses: every finger's distal link pose (R_WL row-major, o_WL, m), in ``hand.fingers``'
+            order.
+        image: the finger's dome image, with its taxels' positions (in the dome frame, whose
+            origin is ``finger.tip_center_L`` with L's axes).
+        margin_m: distance from another capsule's surface below which a taxel counts, m.
+
+    Returns:
+        The mask of the image's grid, or None when no other capsule comes within reach of the
+        dome (the usual tick: a distance test per finger, no per-taxel work).
+    """
+    R, o = next(p for f, p in zip(hand.fingers, poses, strict=True) if f is finger)
+    c = np.array(_apply(R, o, finger.tip_center_L.tolist()))
+    capsules = []
+    for other, (R_g, o_g) in zip(hand.fingers, poses, strict=True):
+        if other is finger:
+            continue
+        a, b = np.array(o_g), np.array(_apply(R_g, o_g, other.tip_center_L.tolist()))
+        if _segment_distance(c, a, b) <= finger.tip_radius + other.tip_radius + margin_m:
+            capsules.append((a, b, other.tip_radius))
+    if not capsules:
+        return None
+    p_L = np.asarray(image.taxel_p_P, dtype=float) + finger.tip_center_L
+    near = _near_capsules(p_L @ np.reshape(R, (3, 3)).T + np.array(o), capsules, margin_m)
+    return near if near.any() else None
+
+
+def _near_capsules(
+    points_W: FloatArray, capsules: list[tuple[FloatArray, FloatArray, float]], margin_m: float
+) -> NDArray[np.bool_]:
+    """Which points (..., 3) lie within ``margin_m`` of a capsule (a, b, radius), m."""
+    near = np.zeros(points_W.shape[:-1], dtype=bool)
+    for a, b, radius in capsules:
+        near |= _segment_distance(points_W, a, b) < radius + margin_m
+    return near
+
+
+def _apply(R: tuple[float, ...], o: tuple[float, float, float], p: list[float]) -> list[float]:
+    """R p + o for a row-major rotation R."""
+    return [R[3 * i] * p[0] + R[3 * i + 1] * p[1] + R[3 * i + 2] * p[2] + o[i] for i in range(3)]
+
+
+def _segment_distance(points: FloatArray, a: FloatArray, b: FloatArray) -> Any:
+    """Distance of each point (..., 3) to the segment from a to b, m."""
+    ab = b - a
+    t = np.clip((points - a) @ ab / max(float(ab @ ab), 1e-18), 0.0, 1.0)
+    return np.linalg.norm(points - (a + t[..., None] * ab), axis=-1)
 
 
 def surface_normals_W(tips: Mapping[str, FingertipState]) -> dict[str, FloatArray | None]:

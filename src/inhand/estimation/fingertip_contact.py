@@ -156,6 +156,7 @@ def estimate_fingertip_contact_tactile(
     min_force_n: float = 0.3,
     point: TactilePoint = "force",
     grow_threshold_n: float | None = None,
+    ignore: ArrayLike | None = None,
 ) -> FingertipContact:
     """Contact point, normal and force on a spherical fingertip from a taxel dome's image.
 
@@ -195,14 +196,18 @@ def estimate_fingertip_contact_tactile(
         point: where the contact point and normal come from with shear (above).
         grow_threshold_n: None, or the blob's low threshold, N: the region is grown to the
             connected taxels above it (hysteresis; see ``estimate_contact_blob``).
+        ignore: None, or a boolean mask of the image's grid: taxels whose load is not the
+            object's (a contact with the hand itself, :func:`~inhand.control.fingertips.
+            hand_contact_taxels`); their force and shear are left out before the blob.
 
     Returns:
         The estimate; ``valid=False`` (never NaN) for an invalid image, non-finite values, no
         blob, a force below ``min_force_n`` or a centroid at the dome centre.
 
     Raises:
-        ConfigError: bad geometry, thresholds or ``point``, or an image without per-taxel
-            positions (a flat pad is not a fingertip dome).
+        ConfigError: bad geometry, thresholds or ``point``, an image without per-taxel
+            positions (a flat pad is not a fingertip dome), or an ``ignore`` mask of another
+            shape than the grid.
     """
     c_L, X = _check_geometry(center_L, radius, min_force_n, X_LP, "X_LP")
     if point not in ("force", "centroid"):
@@ -217,6 +222,8 @@ def estimate_fingertip_contact_tactile(
         return none
     if image.shear_P is not None and not np.all(np.isfinite(image.shear_P)):
         return none
+    if ignore is not None:
+        image = _without(image, ignore)
     blob = estimate_contact_blob(image, threshold_n=threshold_n, grow_threshold_n=grow_threshold_n)
     if not blob.valid:
         return none
@@ -236,6 +243,21 @@ def estimate_fingertip_contact_tactile(
     if force < max(min_force_n, 1e-12):
         return FingertipContact(False, force, c_L.copy(), np.zeros(3), f_L, n_L)
     return FingertipContact(True, force, c_L + radius * n_L, n_L, f_L, n_L)
+
+
+def _without(image: TactileImage, ignore: ArrayLike) -> TactileImage:
+    """The image with the taxels of the mask ``ignore`` unloaded (force and shear zero)."""
+    mask = np.asarray(ignore)
+    if mask.shape != np.shape(image.force_n) or mask.dtype != np.bool_:
+        raise ConfigError(
+            f"ignore must be a boolean mask of the image's {np.shape(image.force_n)} grid, "
+            f"got {mask.dtype} of shape {mask.shape}"
+        )
+    if not mask.any():
+        return image
+    force = np.where(mask, 0.0, image.force_n)
+    shear = None if image.shear_P is None else np.where(mask[..., None], 0.0, image.shear_P)
+    return dataclasses.replace(image, force_n=force, shear_P=shear)
 
 
 def _check_geometry(
