@@ -27,6 +27,7 @@ from inhand.control.grasp_keeping import ForceKeepingConfig
 from inhand.control.interface import ControlStatus, Observation, Status
 from inhand.control.tasks import GraspTask, ReorientTask
 from inhand.errors import ConfigError
+from inhand.estimation.surface_normal_cue import NormalCueReading
 from inhand.kinematics.chain import forward_kinematics, point_jacobian
 from inhand.kinematics.finger_ik import IkResult, solve_finger_ik
 from inhand.kinematics.hand import FingerKind
@@ -555,6 +556,10 @@ def test_defaults_are_the_former_flat_ones() -> None:
         (StoppingConfig, {"command_bound": 0.9},
          r"StoppingConfig\.command_bound must be None or >= 1, got 0\.9"),
         (StoppingConfig, {"command_bound": float("inf")}, r"command_bound .* got inf"),
+        (StoppingConfig, {"cue_command_bound": 0.5},
+         r"StoppingConfig\.cue_command_bound must be None or >= 1, got 0\.5"),
+        (StoppingConfig, {"odometry_weight": 1.2},
+         r"StoppingConfig\.odometry_weight must be in \[0, 1\], got 1\.2"),
         (StoppingConfig, {"reach_patience_ticks": 0},
          r"StoppingConfig\.reach_patience_ticks must be an integer >= 1, got 0"),
         (StoppingConfig, {"contact_patience_ticks": 2.5}, r"contact_patience_ticks .* got 2\.5"),
@@ -610,3 +615,74 @@ def test_the_tip_turn_is_learnt_from_full_steps_only_and_stays_bounded() -> None
     ctrl._commit(q_back, axis, math.radians(cfg.speed.step_deg))  # a full step turning 0.01 rad
     for f in HAND.fingers:
         assert 1.0 < float(np.linalg.norm(ctrl._plans[f.name].tip_turn_W)) <= 2.0 + 1e-12
+
+
+class _StubCue:
+    """A surface-normal cue that reads ``angle_rad`` (set by the test each tick)."""
+
+    started = True
+
+    def __init__(self) -> None:
+        self.angle_rad = 0.0
+        self.valid = True
+
+    def read(self, normals: object) -> NormalCueReading:
+        return NormalCueReading(self.valid, self.angle_rad if self.valid else math.nan, 3.0)
+
+
+@pytest.mark.parametrize(("cue_bound", "valid"), [(None, True), (1.3, True), (1.3, False)])
+def test_touch_steers_by_odometry_fused_with_a_valid_cue(
+    cue_bound: float | None, valid: bool
+) -> None:
+    """Joints that follow half of each command make odometry read about half the command; a
+    cue that reads the whole command (a face turning under the domes) pulls the fused estimate
+    up: w odometry + (1 - w) cue, which ends the rotation at gamma (or the cue's bound) instead
+    of the command bound of odometry alone."""
+    gamma, w = math.radians(4.0), 0.75
+    cfg = ReorientConfig(
+        feedback=FeedbackMode.TOUCH,
+        rolling_compensation=False,
+        keeping=_keeping(centroid_gain=0.0),
+        speed=_constant(RotationSpeedConfig().step_deg),
+        stopping=StoppingConfig(  # no cue bound: none at all (it falls back to command_bound)
+            slip_alarm_m_s=1.0,
+            odometry_weight=w,
+            command_bound=1.0 if cue_bound else None,
+            cue_command_bound=cue_bound,
+        ),
+        control_dt=DT,
+    )
+    ctrl = CircularReorientation(cfg, HAND)
+    ctrl.reset(_obs(0.0, Q_GRASP), ReorientTask(axis_W=np.array([1.0, 0, 0]), angle_rad=gamma))
+    cue = _StubCue()
+    cue.valid = valid
+    ctrl._normal_cue = cue  # type: ignore[assignment]
+    q = Q_GRASP.copy()
+    for k in range(1, 2000):
+        cmd, status = ctrl.step(_obs(k * DT, q))
+        tel = status.telemetry
+        odometry = float(tel["odometry_angle_rad"])
+        if valid:
+            assert float(tel["estimated_angle_rad"]) == pytest.approx(
+                w * odometry + (1 - w) * cue.angle_rad, abs=1e-12
+            )
+            assert tel["odometry_share"] == w
+        else:
+            assert float(tel["estimated_angle_rad"]) == odometry
+            assert tel["odometry_share"] == 1.0
+        if status.code.is_terminal:
+            break
+        cue.angle_rad = float(tel["commanded_angle_rad"])
+        q = Q_GRASP + 0.5 * (cmd.q_target - Q_GRASP)
+    assert status.code is Status.DONE
+    commanded = float(status.telemetry["commanded_angle_rad"])
+    estimated = float(status.telemetry["estimated_angle_rad"])
+    step = math.radians(cfg.speed.step_deg)
+    if not valid:  # odometry alone: the command bound (1.0) ends it
+        assert commanded == pytest.approx(gamma, abs=step)
+    elif cue_bound is None:  # the fused estimate reaches gamma
+        assert estimated == pytest.approx(gamma, abs=math.radians(cfg.stopping.done_tolerance_deg))
+        assert commanded > 1.3 * gamma
+    else:
+        assert commanded == pytest.approx(cue_bound * gamma, abs=step)
+        assert estimated < gamma

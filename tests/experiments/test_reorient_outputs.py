@@ -106,8 +106,8 @@ def _metrics(achieved: float, off_axis: float, dropped: bool = False) -> Reorien
         achieved_angle_end_of_rotation_deg=achieved, achieved_angle_after_hold_deg=achieved,
         off_axis_deg=off_axis, off_axis_after_hold_deg=off_axis, dropped=dropped, broken=False,
         force_rms_error_n=nan, force_rms_error_nominal_n=nan, estimated_angle_deg=nan,
-        surface_normal_angle_deg=nan, estimate_flagged=False, rotation_rate_deg_s=nan,
-        peak_force_n=nan, max_slip_mm=nan, sim_time_s=nan,
+        odometry_angle_deg=nan, surface_normal_angle_deg=nan, estimate_flagged=False,
+        rotation_rate_deg_s=nan, peak_force_n=nan, max_slip_mm=nan, sim_time_s=nan,
         wall_time_s=nan, rotation_time_s=nan, controller_status="done", grasp_settled=True,
         achieved_fraction=achieved / 35.0, success=False,
     )  # fmt: skip

@@ -70,10 +70,13 @@ def test_the_suite_counts_successes_unsettled_grasps_and_never_grasped_per_mode(
 
 
 def test_estimates_off_by_more_than_5_deg_are_counted_with_the_flags_that_caught_them() -> None:
-    def row(est: float, achieved: float, flagged: bool, ok: bool) -> dict[str, object]:
+    def row(
+        est: float, achieved: float, flagged: bool, ok: bool, status: str = "done"
+    ) -> dict[str, object]:
         return {
             "success": ok, "achieved_angle_deg": achieved, "estimated_angle_deg": est,
             "estimate_flagged": flagged, "dropped": False, "grasp_settled": True,
+            "controller_status": status,
         }  # fmt: skip
 
     rows = [
@@ -83,9 +86,12 @@ def test_estimates_off_by_more_than_5_deg_are_counted_with_the_flags_that_caught
         row(19.5, 18.0, True, True),  # a success flagged
         row(19.0, 19.5, False, True),
         row(float("nan"), float("nan"), False, False),  # never rotated
+        row(16.3, 10.7, False, False, "lost_contact"),  # off by 5.6, said by its status
+        row(19.5, 4.0, False, False, "ok"),  # off, the time ran out: not said
     ]
     c = suite.mode_counts(rows, 20.0)
-    assert (c["estimate_off"], c["estimate_off_flagged"], c["flagged_successes"]) == (2, 1, 1)
+    assert (c["estimate_off"], c["estimate_off_flagged"], c["flagged_successes"]) == (4, 1, 1)
+    assert c["estimate_off_said"] == 2
     # the modes' rows without the flag (a run before it existed) count as unflagged
     old = [{k: v for k, v in r.items() if k != "estimate_flagged"} for r in rows]
     assert suite.mode_counts(old, 20.0)["estimate_off_flagged"] == 0

@@ -58,7 +58,12 @@ from inhand.estimation.touch_odometry import (
 from inhand.kinematics.chain import forward_kinematics, link_pose_floats, point_jacobian_floats
 from inhand.kinematics.finger_ik import IkResult, prepare_finger_ik, solve_finger_ik
 from inhand.kinematics.hand import FingerKind, HandKinematics
-from inhand.spatial.float_rotations import mul_transpose_floats, so3_exp_floats, so3_log_floats
+from inhand.spatial.float_rotations import (
+    matmul_floats,
+    mul_transpose_floats,
+    so3_exp_floats,
+    so3_log_floats,
+)
 from inhand.spatial.rotations import swing_twist
 from inhand.spatial.transforms import apply, make, rotation_about_line
 
@@ -191,21 +196,27 @@ class CircularReorientation:
         prog.residual_lp_m_s += alpha * (prog.odometry.residual_rms_m_s - prog.residual_lp_m_s)
         prog.ticks += 1
         telemetry["odometry_residual_lp_m_s"] = prog.residual_lp_m_s
-        axis_W, theta, goal_code = self._next_step()
         twist, swing = swing_twist(prog.odometry.R_WO, task.axis_W)
         telemetry.update(
             commanded_angle_rad=float(np.sign(task.angle_rad)) * abs(prog.commanded_rad),
             estimated_angle_rad=twist,
+            odometry_angle_rad=twist,
+            odometry_share=1.0,
             estimated_off_axis_rad=swing,
             odometry_slip_m=prog.odometry.slip_m,
             odometry_residual_m_s=prog.odometry.residual_rms_m_s,
             estimate_flagged=0.0,
         )
+        correction = None  # rad added to odometry's twist about u: the fused estimate's
         if self._normal_cue.started:  # the second cue, where the fingertips sense it
             cue = self._normal_cue.read(surface_normals_W(tips))
-            if cue.valid:
+            if cue.valid:  # fused: w odometry + (1 - w) cue (StoppingConfig.odometry_weight)
+                correction = (1.0 - stop.odometry_weight) * (cue.angle_rad - twist)
                 telemetry["surface_normal_angle_rad"] = cue.angle_rad
+                telemetry["estimated_angle_rad"] = twist + correction
+                telemetry["odometry_share"] = stop.odometry_weight
                 telemetry["estimate_flagged"] = float(abs(twist - cue.angle_rad) > self._tolerance)
+        axis_W, theta, goal_code = self._next_step(correction)
         if goal_code is not None:
             return self._hold(), ControlStatus(code=goal_code, telemetry=telemetry)
         settled = prog.ticks * cfg.control_dt >= stop.slip_window_s
@@ -308,8 +319,15 @@ class CircularReorientation:
                              r6 * x + r7 * y + r8 * z])  # fmt: skip
         return (plan.X_WL @ plan.X_LF)[:3, 2]
 
-    def _next_step(self) -> tuple[FloatArray, float, Status | None]:
-        """The axis and angle of this tick's rotation step, or a terminal status."""
+    def _next_step(
+        self, correction: float | None = None
+    ) -> tuple[FloatArray, float, Status | None]:
+        """The axis and angle of this tick's rotation step, or a terminal status.
+
+        ``correction``: None, or the fused estimate's twist about u minus odometry's, rad (the
+        cue is valid): the loop then steers by odometry turned by it about u (its swing kept)
+        and is bounded by ``stopping.cue_command_bound``.
+        """
         cfg, task, prog = self.config, self._task, self._progress
         assert task is not None
         step = math.radians(cfg.speed.step_deg)
@@ -325,11 +343,17 @@ class CircularReorientation:
         a = task.angle_rad
         R_goal = so3_exp_floats(ux * a, uy * a, uz * a)
         # the rotation still to go, {W}: log(R_goal R_WO^T)
-        ex, ey, ez = so3_log_floats(mul_transpose_floats(R_goal, prog.odometry.R_WO.tolist()))
+        R_WO = prog.odometry.R_WO.tolist()
+        bound = cfg.stopping.command_bound
+        if correction is not None:  # R_swing R_twist(theta + correction): only the twist moves
+            R_WO = matmul_floats(R_WO, so3_exp_floats(ux * correction, uy * correction,
+                                                      uz * correction))  # fmt: skip
+            cue_bound = cfg.stopping.cue_command_bound
+            bound = bound if cue_bound is None else cue_bound
+        ex, ey, ez = so3_log_floats(mul_transpose_floats(R_goal, R_WO))
         e = math.sqrt(ex * ex + ey * ey + ez * ez)
         if e <= math.radians(cfg.stopping.done_tolerance_deg):
             return task.axis_W, 0.0, Status.DONE
-        bound = cfg.stopping.command_bound
         if bound is not None and abs(prog.commanded_rad) >= bound * abs(task.angle_rad):
             return task.axis_W, 0.0, Status.DONE
         step *= self._ramp_down(e)

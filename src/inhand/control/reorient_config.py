@@ -99,6 +99,14 @@ class StoppingConfig:
             while touch odometry and the surface-normal cue
             (:mod:`~inhand.estimation.surface_normal_cue`, taxel domes only) disagree by more
             than this, deg. 5: the tolerance the suite's bar allows the estimate (issue 12).
+        odometry_weight: TOUCH only, while the surface-normal cue is valid: the weight of
+            touch odometry's twist about the task axis in the fused twist the loop steers and
+            stops by, w theta_odometry + (1 - w) theta_cue, in [0, 1] (1: odometry alone, the
+            cue only flags). From the two cues' errors on the tuning suite (seed 0, taxel domes:
+            RMS 1.95 and 5.13 deg at the end; the fused one's least, 1.77, near 0.75).
+        cue_command_bound: TOUCH only, while the cue is valid: the command bound in place of
+            ``command_bound`` (the fused twist, not the command, should end the rotation; None:
+            ``command_bound``).
     """
 
     command_bound: float | None = 1.0
@@ -108,8 +116,14 @@ class StoppingConfig:
     slip_alarm_m_s: float = 0.004
     slip_window_s: float = 0.5
     estimate_tolerance_deg: float = 5.0
+    odometry_weight: float = 0.75
+    cue_command_bound: float | None = 1.3
 
     def __post_init__(self) -> None:
+        if not 0.0 <= self.odometry_weight <= 1.0:
+            raise ConfigError(
+                f"StoppingConfig.odometry_weight must be in [0, 1], got {self.odometry_weight!r}"
+            )
         check_fields(
             self,
             positive=(
@@ -119,12 +133,10 @@ class StoppingConfig:
                 "estimate_tolerance_deg",
             ),
         )
-        if self.command_bound is not None and not (
-            np.isfinite(self.command_bound) and self.command_bound >= 1.0
-        ):
-            raise ConfigError(
-                f"StoppingConfig.command_bound must be None or >= 1, got {self.command_bound!r}"
-            )
+        for name in ("command_bound", "cue_command_bound"):
+            bound = getattr(self, name)
+            if bound is not None and not (np.isfinite(bound) and bound >= 1.0):
+                raise ConfigError(f"StoppingConfig.{name} must be None or >= 1, got {bound!r}")
         for name in ("reach_patience_ticks", "contact_patience_ticks"):
             check_int(self, name, minimum=1)
 

@@ -63,7 +63,10 @@ class ReorientMetrics:
             target is that finger's f_d (the balanced target when balancing is on); then RMS
             over fingers.
         force_rms_error_nominal_n: the same about the nominal f_d (s1: 5 N) for every finger.
-        estimated_angle_deg: what touch odometry believed at the end of the rotation.
+        estimated_angle_deg: what the controller believed at the end of the rotation: touch
+            odometry's twist, fused with the surface-normal cue where that is valid
+            (``StoppingConfig.odometry_weight``).
+        odometry_angle_deg: touch odometry's own twist at the end of the rotation.
         surface_normal_angle_deg: the second cue at the end of the rotation: how far the
             sensed surface normals turned about u (taxel domes only; NaN where no finger
             senses one, as with three-axis force sensors).
@@ -98,6 +101,7 @@ class ReorientMetrics:
     force_rms_error_n: float
     force_rms_error_nominal_n: float
     estimated_angle_deg: float
+    odometry_angle_deg: float
     surface_normal_angle_deg: float
     estimate_flagged: bool
     rotation_rate_deg_s: float

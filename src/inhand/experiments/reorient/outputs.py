@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from inhand.experiments.values import phase_starts, save_rows
+from inhand.sim.recorder import Recorder
 from inhand.viz.plots import ForcesFigure, RotationFigure, plot_finger_forces, plot_rotation
 
 from .config import ReorientExperimentConfig, axis_label
@@ -41,6 +42,10 @@ def _title(outcome: TrialOutcome) -> str:
     return run_title(outcome.result.config, outcome.world.hand.name, name)
 
 
+def _column_or_nan(rec: Recorder, key: str) -> np.ndarray:
+    return rec.column(key) if key in rec else np.full(len(rec), np.nan)
+
+
 def rotation_figure(outcome: TrialOutcome) -> RotationFigure | None:
     """What ``rotation.png`` draws (None without a rotation phase): the achieved angle (truth),
     through the rotation and the final hold, the touch estimate and the command (rotation only),
@@ -54,7 +59,12 @@ def rotation_figure(outcome: TrialOutcome) -> RotationFigure | None:
     # truth through the rotation and the final hold (NaN before the rotation starts)
     series = {"achieved (truth)": rec.column("achieved_deg")}
     if "estimated_angle_deg" in rec:
-        series["estimated (touch odometry)"] = rec.column("estimated_angle_deg")
+        fused = "surface_normal_angle_deg" in rec
+        label = "estimated (odometry + surface normals)" if fused else "estimated (touch odometry)"
+        series[label] = rec.column("estimated_angle_deg")
+        if fused:
+            series["touch odometry"] = _column_or_nan(rec, "odometry_angle_deg")
+            series["surface-normal cue"] = _column_or_nan(rec, "surface_normal_angle_deg")
     if "commanded_angle_deg" in rec:
         series["commanded"] = rec.column("commanded_angle_deg")
     off_axis = {"off-axis (truth)": rec.column("off_axis_deg")}

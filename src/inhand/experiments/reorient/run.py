@@ -146,14 +146,16 @@ class _Trial:
                 row[key] = float(np.asarray(tel[key]))
         for key in (
             "estimated_angle",
+            "odometry_angle",
             "commanded_angle",
             "estimated_off_axis",
             "surface_normal_angle",
         ):
             if f"{key}_rad" in tel:  # every rotation angle in the rows is in degrees
                 row[f"{key}_deg"] = float(np.degrees(np.asarray(tel[f"{key}_rad"])))
-        if "estimate_flagged" in tel:
-            row["estimate_flagged"] = float(np.asarray(tel["estimate_flagged"]))
+        for key in ("estimate_flagged", "odometry_share"):
+            if key in tel:
+                row[key] = float(np.asarray(tel[key]))
         for name in truth.finger_force_P:
             if f"{name}_target_n" in tel:
                 row[f"target_{name}_n"] = float(np.asarray(tel[f"{name}_target_n"]))
@@ -349,6 +351,7 @@ def _metrics(
             forces[rot], config.controller.keeping.f_desired_n
         ),
         estimated_angle_deg=float(_column_or_nan(rec, "estimated_angle_deg")[last_rot]),
+        odometry_angle_deg=float(_column_or_nan(rec, "odometry_angle_deg")[last_rot]),
         surface_normal_angle_deg=float(_column_or_nan(rec, "surface_normal_angle_deg")[last_rot]),
         estimate_flagged=bool(_column_or_nan(rec, "estimate_flagged")[last_rot] > 0),
         rotation_rate_deg_s=achieved_deg / rotation_time if rotation_time > 0 else 0.0,

@@ -146,6 +146,7 @@ def _row(i: int, cfg: ReorientExperimentConfig, outcome: TrialOutcome) -> dict[s
         "achieved_angle_deg": m.get("achieved_angle_deg", float("nan")),
         "off_axis_deg": m.get("off_axis_deg", float("nan")),
         "estimated_angle_deg": m.get("estimated_angle_deg", float("nan")),
+        "odometry_angle_deg": m.get("odometry_angle_deg", float("nan")),
         "surface_normal_angle_deg": m.get("surface_normal_angle_deg", float("nan")),
         "estimate_flagged": bool(m.get("estimate_flagged", False)),
         "dropped": m.get("dropped"),  # None: never grasped
@@ -179,16 +180,27 @@ ESTIMATE_OFF_DEG = 5.0
 """An estimate this far from truth at the end of a trial is wrong (issue 12), deg."""
 
 
+ALARM_STATUSES = frozenset({"slipping", "lost_contact", "reach_limit"})
+"""Controller statuses that end a rotation saying something went wrong (not ``done``, which
+claims the goal, nor ``ok``, a rotation still running when the trial's time ran out)."""
+
+
 def _estimate_counts(rows: list[dict[str, Any]]) -> dict[str, int]:
     """How often the estimate ended more than ``ESTIMATE_OFF_DEG`` from truth, how many of
-    those the controller flagged, and how many successes it flagged."""
+    those the controller flagged, how many it said were wrong (flagged, or ended with an alarm
+    status: :data:`ALARM_STATUSES`), and how many successes it flagged."""
     off = [
         abs(r["estimated_angle_deg"] - r["achieved_angle_deg"]) > ESTIMATE_OFF_DEG for r in rows
     ]  # NaN (never rotated) compares False
     flagged = [bool(r.get("estimate_flagged", False)) for r in rows]
+    said = [
+        f or r.get("controller_status") in ALARM_STATUSES
+        for f, r in zip(flagged, rows, strict=True)
+    ]
     return {
         "estimate_off": sum(off),
         "estimate_off_flagged": sum(o and f for o, f in zip(off, flagged, strict=True)),
+        "estimate_off_said": sum(o and s for o, s in zip(off, said, strict=True)),
         "flagged_successes": sum(f and r["success"] for f, r in zip(flagged, rows, strict=True)),
     }
 
@@ -202,7 +214,7 @@ _HEADER = [
     "let go unsettled",
     "dropped",
     "median achieved/cmd",
-    "estimate off > 5 deg (flagged)",
+    "estimate off > 5 deg (flagged, said)",
     "successes flagged",
 ]
 
@@ -217,7 +229,7 @@ def _table_row(mode: str, c: dict[str, Any]) -> list[object]:
         c["released_unsettled"],
         c["dropped"],
         c["median_achieved_fraction"],
-        f"{c['estimate_off']} ({c['estimate_off_flagged']})",
+        f"{c['estimate_off']} ({c['estimate_off_flagged']}, {c['estimate_off_said']})",
         c["flagged_successes"],
     ]
 
