@@ -670,6 +670,7 @@ def test_touch_steers_by_odometry_fused_with_a_valid_cue(
         else:
             assert float(tel["estimated_angle_rad"]) == odometry
             assert tel["odometry_share"] == 1.0
+            assert tel["estimate_flagged"] == 0.0  # never valid: nothing was lost
         if status.code.is_terminal:
             break
         cue.angle_rad = float(tel["commanded_angle_rad"])
@@ -686,3 +687,22 @@ def test_touch_steers_by_odometry_fused_with_a_valid_cue(
     else:
         assert commanded == pytest.approx(cue_bound * gamma, abs=step)
         assert estimated < gamma
+
+
+def test_a_cue_lost_after_it_was_valid_flags_the_estimate_and_odometry_steers_alone() -> None:
+    cfg = ReorientConfig(feedback=FeedbackMode.TOUCH, control_dt=DT)
+    ctrl = CircularReorientation(cfg, HAND)
+    ctrl.reset(_obs(0.0, Q_GRASP), ReorientTask(axis_W=np.array([1.0, 0, 0]), angle_rad=0.3))
+    cue = _StubCue()
+    ctrl._normal_cue = cue  # type: ignore[assignment]
+    q = Q_GRASP.copy()
+    flags, shares = [], []
+    for k in range(1, 31):
+        cue.valid = k <= 10
+        cue.angle_rad = 0.0
+        cmd, status = ctrl.step(_obs(k * DT, q))
+        flags.append(status.telemetry["estimate_flagged"])
+        shares.append(status.telemetry["odometry_share"])
+        q = cmd.q_target
+    assert flags[:10] == [0.0] * 10 and flags[10:] == [1.0] * 20
+    assert shares[:10] == [cfg.stopping.odometry_weight] * 10 and shares[10:] == [1.0] * 20

@@ -135,6 +135,7 @@ class CircularReorientation:
             f.name: tuple(f.tip_center_L.tolist()) for f in hand.fingers
         }
         self._normal_cue = SurfaceNormalCue((0.0, 0.0, 1.0))
+        self._cue_seen = False  # the cue was valid at some tick of this rotation
         self._tolerance = math.radians(config.stopping.estimate_tolerance_deg)
 
     @property
@@ -179,6 +180,7 @@ class CircularReorientation:
         )
         self._normal_cue = SurfaceNormalCue(task.axis_W)  # the second cue (taxel domes only)
         self._normal_cue.start(surface_normals_W(tips))
+        self._cue_seen = False
 
     def step(self, observation: Observation) -> tuple[Command, ControlStatus]:
         """One iteration of s1 Algorithm 1 (plus the touch outer loop in TOUCH mode)."""
@@ -216,6 +218,9 @@ class CircularReorientation:
                 telemetry["estimated_angle_rad"] = twist + correction
                 telemetry["odometry_share"] = stop.odometry_weight
                 telemetry["estimate_flagged"] = float(abs(twist - cue.angle_rad) > self._tolerance)
+                self._cue_seen = True
+            elif self._cue_seen:  # the check is lost (a finger off, normals along u): unverified
+                telemetry["estimate_flagged"] = 1.0
         axis_W, theta, goal_code = self._next_step(correction)
         if goal_code is not None:
             return self._hold(), ControlStatus(code=goal_code, telemetry=telemetry)

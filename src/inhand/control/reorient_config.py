@@ -98,7 +98,8 @@ class StoppingConfig:
         estimate_tolerance_deg: the estimate is flagged (telemetry ``estimate_flagged``)
             while touch odometry and the surface-normal cue
             (:mod:`~inhand.estimation.surface_normal_cue`, taxel domes only) disagree by more
-            than this, deg. 5: the tolerance the suite's bar allows the estimate (issue 12).
+            than this, deg (5: the tolerance the suite's bar allows the estimate, issue 12),
+            and while the cue, valid earlier in the rotation, is not (nothing checks it).
         odometry_weight: TOUCH only, while the surface-normal cue is valid: the weight of
             touch odometry's twist about the task axis in the fused twist the loop steers and
             stops by, w theta_odometry + (1 - w) theta_cue, in [0, 1] (1: odometry alone, the
