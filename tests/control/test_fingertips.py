@@ -9,7 +9,13 @@ import dataclasses
 import numpy as np
 import pytest
 
-from inhand.control.fingertips import _near_capsules, hand_contact_taxels, read_fingertips
+from inhand.control.fingertips import (
+    _near_capsules,
+    _point_segment_distance,
+    _segment_distance,
+    hand_contact_taxels,
+    read_fingertips,
+)
 from inhand.control.interface import Observation
 from inhand.kinematics.chain import forward_kinematics, link_pose_floats
 from inhand.models.hands.allegro import PREGRASP_POSE, allegro_kinematics
@@ -220,3 +226,14 @@ def test_the_hand_capsule_covers_the_distal_link_not_only_the_dome() -> None:
     poses = [link_pose_floats(f.chain, Q[list(f.joint_indices)]) for f in HAND.fingers]
     image = _image(index.tip_radius, 4.0)
     assert hand_contact_taxels(HAND, index, poses, image, 0.002) is None  # pregrasp: apart
+
+
+def test_the_reach_test_in_floats_is_the_array_distance() -> None:
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        p, a, b = rng.normal(size=(3, 3)) * 0.05
+        b = a if rng.random() < 0.1 else b  # a degenerate segment too
+        ref = float(_segment_distance(p, a, b))
+        assert _point_segment_distance(p.tolist(), a.tolist(), b.tolist()) == pytest.approx(
+            ref, abs=1e-15
+        )

@@ -11,7 +11,10 @@ stops when the commanded angle reaches gamma. ``FeedbackMode.TOUCH`` (the defaul
 paper) closes the loop on touch odometry: it keeps stepping until the estimated rotation reaches
 the goal, steers each step's axis to cancel the estimated off-axis swing, and stops with
 ``REACH_LIMIT`` when the fingers can go no further or ``SLIPPING`` when the odometry residual says
-the fingers slide instead of roll.
+the fingers slide instead of roll. Where taxel domes sense the surface normals, the estimate it
+steers by is odometry's twist about u fused with the normals' turn
+(:mod:`inhand.estimation.surface_normal_cue`; ``StoppingConfig.odometry_weight``), and it flags
+the estimate while the two disagree or the cue is lost.
 
 The force adjustment is the shared grasp keeping (:mod:`inhand.control.grasp_keeping`) in both
 modes: the force law along a push axis (:class:`PushDirection`; by default the contact normal at

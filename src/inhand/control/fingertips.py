@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -69,8 +69,9 @@ as from the three-axis force sensor the s1 controller was tuned with (docs/sensi
 
 HAND_CONTACT_MARGIN_M = 0.002
 """A taxel within this distance of another finger's distal link (:func:`hand_contact_taxels`)
-carries that finger's load, not the object's, m (a few taxel pitches less than the gap between
-two fingertips that touch the object side by side)."""
+carries that finger's load, not the object's, m. Set before any run and not tuned: above the
+deepest the index pressed into the middle finger in s1's z case (1.6 mm, docs/sensing.md), so
+every loaded taxel of such a contact counts."""
 
 
 @dataclass(frozen=True)
@@ -280,14 +281,14 @@ def hand_contact_taxels(
         dome (the usual tick: a distance test per finger, no per-taxel work).
     """
     R, o = next(p for f, p in zip(hand.fingers, poses, strict=True) if f is finger)
-    c = np.array(_apply(R, o, finger.tip_center_L.tolist()))
+    c = _apply(R, o, finger.tip_center_L.tolist())
     capsules = []
     for other, (R_g, o_g) in zip(hand.fingers, poses, strict=True):
         if other is finger:
             continue
-        a, b = np.array(o_g), np.array(_apply(R_g, o_g, other.tip_center_L.tolist()))
-        if _segment_distance(c, a, b) <= finger.tip_radius + other.tip_radius + margin_m:
-            capsules.append((a, b, other.tip_radius))
+        b = _apply(R_g, o_g, other.tip_center_L.tolist())
+        if _point_segment_distance(c, o_g, b) <= finger.tip_radius + other.tip_radius + margin_m:
+            capsules.append((np.array(o_g), np.array(b), other.tip_radius))
     if not capsules:
         return None
     p_L = np.asarray(image.taxel_p_P, dtype=float) + finger.tip_center_L
@@ -308,6 +309,15 @@ def _near_capsules(
 def _apply(R: tuple[float, ...], o: tuple[float, float, float], p: list[float]) -> list[float]:
     """R p + o for a row-major rotation R."""
     return [R[3 * i] * p[0] + R[3 * i + 1] * p[1] + R[3 * i + 2] * p[2] + o[i] for i in range(3)]
+
+
+def _point_segment_distance(p: list[float], a: Sequence[float], b: list[float]) -> float:
+    """:func:`_segment_distance` of one point in floats (the per-tick reach test), m."""
+    ab = [b[0] - a[0], b[1] - a[1], b[2] - a[2]]
+    ap = [p[0] - a[0], p[1] - a[1], p[2] - a[2]]
+    length2 = max(ab[0] * ab[0] + ab[1] * ab[1] + ab[2] * ab[2], 1e-18)
+    t = min(max((ap[0] * ab[0] + ap[1] * ab[1] + ap[2] * ab[2]) / length2, 0.0), 1.0)
+    return math.dist(ap, [t * ab[0], t * ab[1], t * ab[2]])
 
 
 def _segment_distance(points: FloatArray, a: FloatArray, b: FloatArray) -> Any:
