@@ -33,6 +33,7 @@ from inhand.estimation.fingertip_contact import (
     estimate_fingertip_contact_tactile,
 )
 from inhand.kinematics.chain import link_pose_floats
+from inhand.kinematics.float_chain import transform_point
 from inhand.kinematics.hand import FingerKinematics, HandKinematics
 from inhand.sensors.readings import Force3, TactileImage
 from inhand.spatial.transforms import make
@@ -281,12 +282,12 @@ def hand_contact_taxels(
         dome (the usual tick: a distance test per finger, no per-taxel work).
     """
     R, o = next(p for f, p in zip(hand.fingers, poses, strict=True) if f is finger)
-    c = _apply(R, o, finger.tip_center_L.tolist())
+    c = transform_point(R, o, finger.tip_center_L.tolist())
     capsules = []
     for other, (R_g, o_g) in zip(hand.fingers, poses, strict=True):
         if other is finger:
             continue
-        b = _apply(R_g, o_g, other.tip_center_L.tolist())
+        b = transform_point(R_g, o_g, other.tip_center_L.tolist())
         if _point_segment_distance(c, o_g, b) <= finger.tip_radius + other.tip_radius + margin_m:
             capsules.append((np.array(o_g), np.array(b), other.tip_radius))
     if not capsules:
@@ -306,12 +307,7 @@ def _near_capsules(
     return near
 
 
-def _apply(R: tuple[float, ...], o: tuple[float, float, float], p: list[float]) -> list[float]:
-    """R p + o for a row-major rotation R."""
-    return [R[3 * i] * p[0] + R[3 * i + 1] * p[1] + R[3 * i + 2] * p[2] + o[i] for i in range(3)]
-
-
-def _point_segment_distance(p: list[float], a: Sequence[float], b: list[float]) -> float:
+def _point_segment_distance(p: Sequence[float], a: Sequence[float], b: Sequence[float]) -> float:
     """:func:`_segment_distance` of one point in floats (the per-tick reach test), m."""
     ab = [b[0] - a[0], b[1] - a[1], b[2] - a[2]]
     ap = [p[0] - a[0], p[1] - a[1], p[2] - a[2]]

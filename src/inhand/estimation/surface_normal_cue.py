@@ -15,8 +15,9 @@ axis u, in the plane normal to u::
 and the cue is the weighted mean sum w_i a_i / sum w_i; a normal nearly along u says nothing
 about a turn about u (its weight goes to zero). On a face this is the object's turn about u;
 on a round surface the normal follows the contact point rather than the object (measured on
-the hold-out suite: within 0.1-2 deg of truth on boxes and hulls, 70-85 % of it on spheres
-and cylinders), so the cue corroborates rather than replaces the odometry.
+the seed-1 hold-out suite: within 0.1-2 deg of truth on boxes and hulls, 50-85 % of it on
+spheres, cylinders and ellipsoids; 80 % on the paper's cube about x, docs/reorient.md), so the
+s1 controller fuses it with odometry rather than replacing it.
 
 Pure numpy on the callers' normals; no simulator.
 """

@@ -9,6 +9,7 @@ numpy calls: a 4-joint finger's tip and Jacobian cost ~40 us here against ~65 us
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -25,7 +26,7 @@ Mat = tuple[Vec, Vec, Vec]
 Mat9 = tuple[float, float, float, float, float, float, float, float, float]
 
 
-def transform_point(R: Mat9, o: Vec, p: Vec) -> Vec:
+def transform_point(R: Sequence[float], o: Sequence[float], p: Sequence[float]) -> Vec:
     """R p + o for a row-major rotation R (9 floats), m."""
     x, y, z = p
     return (
