@@ -124,6 +124,12 @@ class RigidityRunConfig:
             )
 
     @property
+    def has_baseline(self) -> bool:
+        """Whether the baseline runs too: asked for, and not the yarn (it holds nothing, so the
+        paper's fixed squeeze and the method command the same motion)."""
+        return self.baseline and self.task != "yarn"
+
+    @property
     def object_name(self) -> str:
         """The catalog object of the task (for the yarn: the egg, as a marker nothing touches)."""
         return f"cup_{self.fill}" if self.task == "cup" else "egg"

@@ -113,8 +113,7 @@ class RigidityExperiment(Experiment[RigidityRunConfig]):
         )
 
     def run(self, config: RigidityRunConfig, ctx: RunContext) -> Outcome:
-        with_baseline = config.baseline and config.task != "yarn"  # the yarn holds nothing
-        modes: list[Mode] = ["method", "baseline"] if with_baseline else ["method"]
+        modes: list[Mode] = ["method", "baseline"] if config.has_baseline else ["method"]
         length_mm = path_length_m(path_for(config)) * 1e3
         yarn = RigidTipPathConfig()  # the yarn's motion: its shape and rest before the path
         before = (

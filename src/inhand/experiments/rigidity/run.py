@@ -21,7 +21,7 @@ from inhand.spatial.polyline import PathReference
 
 from .config import RigidityRunConfig
 from .trajectories import cup_path_mm, ral_path_mm, square_path_mm
-from .trial import Mode, Trial
+from .trial import Mode, Trial, finish, truth_row
 from .world import CAMERA_KEY, EFFORT_KEY, RigidityWorld, build_rigidity_world
 from .yarn import run_yarn
 
@@ -137,25 +137,9 @@ class _Run:
         return self._finish()
 
     def _record(self, tick: TickRecord) -> None:
-        truth = self.world.hand_world.plant.truth()
         tag = _tag_B(self.world)
-        forces = np.array(
-            [
-                np.linalg.norm(truth.finger_force_P.get(f.name, np.zeros(3)))
-                for f in self.world.hand_world.hand.fingers
-            ]
-        )
-        row: dict[str, object] = {
-            "t": truth.t - self._t0,
-            "tag_B": tag[:3, 3],
-            "tag_R_B": tag[:3, :3].reshape(9),
-            "contact_force_n": forces,
-            "peak_contact_force_n": truth.peak_contact_force_n,
-            "broken": float(truth.object_broken),
-            "tick_wall_s": tick.tick_wall_s,
-        }
-        for key, value in tick.status.telemetry.items():
-            row[f"ctl_{key}"] = value
+        row = truth_row(self.world, tick, self._t0, tag[:3, 3])
+        row["tag_R_B"] = tag[:3, :3].reshape(9)
         self.trial.rows.record(row)
 
     def _check_object(self) -> bool:
@@ -176,10 +160,7 @@ class _Run:
         return False
 
     def _finish(self) -> Trial:
-        truth = self.world.hand_world.plant.truth()
-        self.trial.peak_force_n = truth.peak_contact_force_n
-        self.trial.crushed = self.trial.crushed or truth.object_broken
-        return self.trial
+        return finish(self.trial, self.world)
 
 
 def run_trial(
@@ -202,6 +183,5 @@ def run_pair(
 ) -> tuple[Trial, Trial | None]:
     """The method, then (with ``config.baseline``) the baseline on the same object and seed."""
     method = run_trial(config, "method", progress=progress)
-    with_baseline = config.baseline and config.task != "yarn"
-    baseline = run_trial(config, "baseline", progress=progress) if with_baseline else None
+    baseline = run_trial(config, "baseline", progress=progress) if config.has_baseline else None
     return method, baseline

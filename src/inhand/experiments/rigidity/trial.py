@@ -6,13 +6,14 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
+from inhand.loop.phase import TickRecord
 from inhand.sim.recorder import Recorder
 
 from .world import RigidityWorld
 
-__all__ = ["Mode", "Trial"]
+__all__ = ["Mode", "Trial", "finish", "truth_row"]
 
 FloatArray = NDArray[np.float64]
 Mode = Literal["method", "baseline"]
@@ -49,3 +50,36 @@ class Trial:
     k_m_per_n: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
     tick_wall_s: list[float] = field(default_factory=list)
     world: RigidityWorld | None = None
+
+
+def truth_row(
+    world: RigidityWorld, tick: TickRecord, t0: float, tag_B: ArrayLike
+) -> dict[str, object]:
+    """One tick's row: the time since ``t0`` (s), the tracked point ``tag_B`` (m, in B), the
+    contact forces and crush state (truth), the tick's wall time and the controller's telemetry
+    (as ``ctl_<key>``)."""
+    truth = world.hand_world.plant.truth()
+    row: dict[str, object] = {
+        "t": truth.t - t0,
+        "tag_B": tag_B,
+        "contact_force_n": np.array(
+            [
+                np.linalg.norm(truth.finger_force_P.get(f.name, np.zeros(3)))
+                for f in world.hand_world.hand.fingers
+            ]
+        ),
+        "peak_contact_force_n": truth.peak_contact_force_n,
+        "broken": float(truth.object_broken),
+        "tick_wall_s": tick.tick_wall_s,
+    }
+    for key, value in tick.status.telemetry.items():
+        row[f"ctl_{key}"] = value
+    return row
+
+
+def finish(trial: Trial, world: RigidityWorld) -> Trial:
+    """The trial with the run's peak contact force and crush state (truth) at its end."""
+    truth = world.hand_world.plant.truth()
+    trial.peak_force_n = truth.peak_contact_force_n
+    trial.crushed = trial.crushed or truth.object_broken
+    return trial

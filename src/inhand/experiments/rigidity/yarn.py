@@ -27,7 +27,7 @@ from inhand.loop.safety import SafetyConfig, SafetyFilter
 
 from .config import RigidityRunConfig
 from .trajectories import square_path_mm
-from .trial import Trial
+from .trial import Trial, finish, truth_row
 from .world import RigidityWorld, build_rigidity_world
 
 __all__ = ["YARN_SPAN", "run_yarn", "yarn_task"]
@@ -85,23 +85,8 @@ def run_yarn(config: RigidityRunConfig, progress: Callable[[float], None] | None
     trial.path_start_B = X_square
     t0 = plant.truth().t
 
-    fingers = hw.hand.fingers
-
     def record(tick: TickRecord) -> None:
-        truth = plant.truth()
-        row: dict[str, object] = {
-            "t": truth.t - t0,
-            "tag_B": tick.status.telemetry["tip_centroid_B"],
-            "contact_force_n": np.array(
-                [np.linalg.norm(truth.finger_force_P.get(f.name, np.zeros(3))) for f in fingers]
-            ),
-            "peak_contact_force_n": truth.peak_contact_force_n,
-            "broken": float(truth.object_broken),
-            "tick_wall_s": tick.tick_wall_s,
-        }
-        for key, value in tick.status.telemetry.items():
-            row[f"ctl_{key}"] = value
-        trial.rows.record(row)
+        trial.rows.record(truth_row(world, tick, t0, tick.status.telemetry["tip_centroid_B"]))
 
     safety = SafetyFilter(
         SafetyConfig(q_lower=hw.hand.lower, q_upper=hw.hand.upper, max_step_rad=0.05),
@@ -113,7 +98,4 @@ def run_yarn(config: RigidityRunConfig, progress: Callable[[float], None] | None
     trial.tick_wall_s.extend(result.tick_wall_s)
     faulted = result.status.code is Status.FAULT
     trial.failure = result.failure or (result.status.reason if faulted else "")
-    truth = plant.truth()
-    trial.peak_force_n = truth.peak_contact_force_n
-    trial.crushed = truth.object_broken
-    return trial
+    return finish(trial, world)
